@@ -1,0 +1,48 @@
+# tref6_ros: every target installs what it needs, idempotently, on a fresh Debian 12 / Ubuntu 24.04.
+#   make demo   the main job
+#   make test   the whole test suite
+#   make bench  the benchmarks (results under bench/results/)
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.tref6-installed
+REQS := requirements.txt requirements-ros.txt requirements-dev.txt
+export OPENCV_LOG_LEVEL ?= ERROR
+
+.PHONY: all setup demo test bench lint clean system-deps
+
+all: test
+
+setup: $(STAMP)
+
+# System libraries: open3d needs libusb-1.0 at import time.
+system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
+	  echo "installing libusb-1.0-0 (needed by open3d)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq libusb-1.0-0; \
+	fi
+
+$(STAMP): $(REQS) setup.py | system-deps
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check --upgrade "pip<26" wheel "setuptools<80"
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements-ros.txt -r requirements.txt -r requirements-dev.txt
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q test
+
+demo: $(STAMP)
+	$(VENV)/bin/tref6-bench influence --quick
+
+bench: $(STAMP)
+	$(VENV)/bin/tref6-bench all
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check tref6_ros msg_adapters test launch
+
+clean:
+	rm -rf build install log out .pytest_cache

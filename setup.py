@@ -1,0 +1,39 @@
+"""ament_python build of tref6_ros: the core library, msg_adapters and the node executables."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "tref6_ros"
+
+NODES = [
+    "infer_node",
+]
+
+TOOLS = {
+    "tref6-bench": "tref6_ros.benchmarks.__main__:main",
+}
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "msg_adapters", "msg_adapters.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.urdf") + glob("config/*.xml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+    ],
+    package_data={PACKAGE: ["py.typed"]},
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="tref6_ros developers",
+    maintainer_email="tref6-ros@example.org",
+    description="TReF-6 one-shot skill transfer for the Kinova Gen3 on ROS 2 Jazzy.",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [f"{n} = {PACKAGE}.nodes.{n}:main" for n in NODES]
+        + [f"{name} = {target}" for name, target in TOOLS.items()],
+    },
+)

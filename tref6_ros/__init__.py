@@ -1,0 +1,6 @@
+"""TReF-6 for the Kinova Gen3: the ROS-free core library and, in ``tref6_ros.nodes``, the rclpy nodes.
+
+Everything outside ``tref6_ros.nodes`` is importable and testable without ROS.
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Simulators: the paper's point-mass protocol and synthetic RGB-D scenes."""
