@@ -1,0 +1,33 @@
+# Defaults of tref6_ros.robot: the Gen3 model, its IK and the controller time parameterisation.
+# Every public function of tref6_ros.robot reads its defaults from here; keyword arguments
+# override them call by call.
+
+# URDF of the arm, relative to this config directory (or an absolute path).
+urdf: gen3_7dof.urdf
+
+# Tool point relative to end_effector_link (the "tool_frame" of the model). Identity means the
+# tool point is end_effector_link itself (Kinova's tool_frame without a gripper). Set it to
+# the TCP of the mounted tool, e.g. the grasp point between the fingers of a gripper.
+tool_offset:
+  xyz: [0.0, 0.0, 0.0]          # m
+  quat_xyzw: [0.0, 0.0, 0.0, 1.0]
+
+ik:
+  position_tolerance: 1.0e-5    # m, a solution is accepted below this position error ...
+  orientation_tolerance: 1.0e-4 # rad, ... and below this orientation error
+  max_iterations: 100           # damped least-squares iterations per attempt
+  damping: 1.0e-6               # base damping; the solver adds the squared error to it
+  max_step: 0.5                 # rad, largest joint change per iteration
+  restarts: 8                   # random restarts of Gen3.ik when the seed does not converge
+  random_seed: 0                # restarts are reproducible
+
+cartesian:
+  first_restarts: 8             # random restarts for the first waypoint only
+  max_joint_step: 0.5           # rad, consecutive waypoints moving a joint more are flagged
+
+timing:
+  velocity_fraction: 0.8        # every segment below this fraction of the velocity limits
+  acceleration_limit: 2.0       # rad/s^2, every joint (the driver's URDF gives none)
+  max_duration: 300.0           # s, longest trajectory the stretching may produce
+  min_segment: 0.002            # s, shortest time between two points (controller runs 1 kHz)
+  smoothing_window: 0.05        # s, half-width of the neighbourhood stretched together
