@@ -8,6 +8,7 @@ import pytest
 import yaml
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.config import config_file
 from tref6_ros.perception import depth as dep
 from tref6_ros.perception.camera import (
     KINOVA_WRIST_COLOR,
@@ -17,7 +18,6 @@ from tref6_ros.perception.camera import (
 )
 from tref6_ros.perception.mounting import (
     T_EE_CAMERA_LINK,
-    config_file,
     fixed_camera,
     fixed_camera_from_dict,
     look_at,

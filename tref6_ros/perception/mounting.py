@@ -23,14 +23,13 @@ thing; see that file.
 
 from __future__ import annotations
 
-import os
-import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.config import config_file
 from tref6_ros.perception import camera as _camera
 from tref6_ros.perception.camera import KINOVA_WRIST_COLOR, Intrinsics, PinholeCamera
 
@@ -197,22 +196,6 @@ def wrist_camera_at_joints(
 
 
 # ---------------------------------------------------------------------- config
-
-
-def config_file(name: str) -> Path:
-    """Locate ``config/<name>``: ``$TREF6_CONFIG_DIR``, the source checkout, or the install.
-
-    The install location is ``<prefix>/share/tref6_ros/config`` (``setup.py`` data_files).
-    """
-    candidates = []
-    if os.environ.get("TREF6_CONFIG_DIR"):
-        candidates.append(Path(os.environ["TREF6_CONFIG_DIR"]) / name)
-    candidates.append(Path(__file__).resolve().parents[2] / "config" / name)
-    candidates.append(Path(sys.prefix) / "share" / "tref6_ros" / "config" / name)
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise FileNotFoundError(f"config file {name!r} not found in {[str(c) for c in candidates]}")
 
 
 def _intrinsics_from(spec: str | dict) -> Intrinsics:

@@ -8,8 +8,6 @@ value from this configuration".
 from __future__ import annotations
 
 import functools
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,8 +15,9 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.config import config_file
+
 CONFIG_NAME = "robot.yaml"
-_PACKAGE = "tref6_ros"
 
 
 @dataclass(frozen=True)
@@ -65,25 +64,8 @@ class RobotConfig:
 
 
 def config_dir() -> Path:
-    """Directory holding ``robot.yaml``: ``$TREF6_CONFIG_DIR``, the source tree, the install.
-
-    Raises
-    ------
-    FileNotFoundError
-        When no candidate directory holds ``robot.yaml``.
-    """
-    parents = Path(__file__).resolve().parents
-    candidates = (
-        [Path(os.environ["TREF6_CONFIG_DIR"])] if os.environ.get("TREF6_CONFIG_DIR") else []
-    )
-    candidates.append(parents[2] / "config")  # source tree / editable install
-    if len(parents) > 5:  # colcon: <prefix>/lib/pythonX.Y/site-packages/tref6_ros/robot
-        candidates.append(parents[5] / "share" / _PACKAGE / "config")
-    candidates.append(Path(sys.prefix) / "share" / _PACKAGE / "config")
-    for candidate in candidates:
-        if (candidate / CONFIG_NAME).is_file():
-            return candidate
-    raise FileNotFoundError(f"{CONFIG_NAME} not found in any of {[str(c) for c in candidates]}")
+    """Directory holding ``robot.yaml`` (the package-wide lookup of :mod:`tref6_ros.config`)."""
+    return config_file(CONFIG_NAME).parent
 
 
 def pose_to_matrix(xyz: object, quat_xyzw: object, name: str = "pose") -> np.ndarray:

@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
-from tref6_ros.perception.mounting import config_file
+from tref6_ros.config import config_file
 from tref6_ros.sim.scenes.primitives import Part, box, translation
 
 __all__ = ["environment_parts", "jittered", "load_config", "rotation_about", "vec"]
