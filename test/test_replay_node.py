@@ -1,0 +1,202 @@
+"""replay_node as a separate process: a test bag's messages arrive with their types and stamps."""
+
+import numpy as np
+import pytest
+from nav_msgs.msg import Path
+from ros_helpers import REPO, GraphClient, NodeProcess, make_demo_bag, status_of, wait_until
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
+from std_msgs.msg import String
+
+from msg_adapters.compressed import compressed_depth_to_metres
+from msg_adapters.image import image_to_numpy
+from msg_adapters.joint_state import joint_state_to_arrays
+from msg_adapters.time import to_nanoseconds
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS
+
+TOPICS = {
+    "/joint_states": (JointState, DEFAULT_QOS),
+    "/camera/color/image_raw": (Image, SENSOR_QOS),
+    "/camera/color/camera_info": (CameraInfo, SENSOR_QOS),
+    "/camera/depth/image_raw/compressedDepth": (CompressedImage, SENSOR_QOS),
+    "/tref6/demo/path": (Path, LATCHED_QOS),
+}
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    return make_demo_bag(tmp_path_factory.mktemp("replay") / "demo", duration=2.0)
+
+
+@pytest.fixture(scope="module")
+def graph():
+    client = GraphClient("replay_test")
+    yield client
+    client.close()
+
+
+def subscribe_all(graph, node_name):
+    inboxes = {t: graph.subscribe(t, cls, qos) for t, (cls, qos) in TOPICS.items()}
+    status = graph.subscribe(f"/{node_name}/status", String, LATCHED_QOS)
+    return inboxes, status
+
+
+def finished(status, start=0):
+    return status.wait_for(lambda m: status_of(m)["state"] == "done", timeout=60, start=start)
+
+
+def test_bag_messages_arrive_with_types_content_and_clock(graph, bag):
+    inboxes, status = subscribe_all(graph, "replay_node")
+    clock = graph.subscribe("/clock", Clock, DEFAULT_QOS)
+    node = NodeProcess(
+        "replay_node",
+        {
+            "bag_path": str(bag["path"]),
+            "publish_clock": True,
+            "start_delay": 0.2,
+            "wait_for_subscribers": True,
+        },
+    )
+    try:
+        done = finished(status)
+        assert done is not None, node.output()
+        report = status_of(done)
+        assert report["messages"] == bag["joint_count"] + 3 * bag["frames"] + 1
+        # Reliable joint states arrive in order, mapped by name, with their recorded stamps.
+        # (KEEP_LAST 10 may drop a few if this process stalls 100 ms on a loaded machine.)
+        n = bag["joint_count"]
+        assert inboxes["/joint_states"].wait_count(int(0.9 * n)), node.output()
+        joints = inboxes["/joint_states"].snapshot()
+        stamps = np.array([to_nanoseconds(m.header.stamp) for m in joints]) - bag["t0_ns"]
+        index = np.searchsorted(np.round(bag["times"] * 1e9), stamps)
+        assert np.all(np.diff(index) > 0)
+        np.testing.assert_array_equal(stamps, np.round(bag["times"][index] * 1e9))
+        q = np.array([joint_state_to_arrays(m).positions for m in joints])
+        np.testing.assert_allclose(q, bag["joints"][index])
+        # Best-effort camera streams: delivery is checked, not completeness.
+        images = inboxes["/camera/color/image_raw"].snapshot()
+        assert len(images) >= bag["frames"] // 2
+        first = [int(image_to_numpy(m)[0, 0, 0]) for m in images]
+        assert first == sorted(first) and set(first) <= set(range(bag["frames"]))
+        assert inboxes["/camera/color/camera_info"].wait_count(1)
+        assert inboxes["/camera/depth/image_raw/compressedDepth"].wait_count(1)
+        depth = compressed_depth_to_metres(
+            inboxes["/camera/depth/image_raw/compressedDepth"].snapshot()[0]
+        )
+        assert np.nanmax(np.abs(depth - 0.8)) < 1e-3
+        # /clock carries bag time.
+        assert clock.wait_count(1)
+        ticks = [to_nanoseconds(c.clock) for c in clock.snapshot()]
+        assert all(bag["t0_ns"] <= t <= bag["t0_ns"] + 2_000_000_000 for t in ticks)
+        # Real time: the pass cannot finish before the recorded duration (a lower bound).
+        assert report["seconds"] >= bag["duration"] * 0.98
+        # The latched path reaches a subscriber that joins after playback ended.
+        late = graph.subscribe("/tref6/demo/path", Path, LATCHED_QOS)
+        got = late.wait_for()
+        assert got is not None and len(got.poses) == 10
+    finally:
+        assert node.stop() == 0
+    assert "Traceback" not in node.output()
+
+
+def test_topic_filter_offset_and_faster_than_real_time(graph, bag):
+    inboxes, status = subscribe_all(graph, "replay_fast")
+    node = NodeProcess(
+        "replay_node",
+        {
+            "bag_path": str(bag["path"]),
+            "topics": "/joint_states",
+            "start_offset": 1.0,
+            "rate": 10.0,
+            "start_delay": 0.2,
+            "wait_for_subscribers": True,
+        },
+        ros_args=["-r", "__node:=replay_fast"],
+    )
+    try:
+        done = finished(status)
+        assert done is not None, node.output()
+        report = status_of(done)
+        expected = int(np.sum(bag["times"] >= 1.0))
+        assert report["messages"] == expected
+        # A burst of 1000 msg/s may overrun a loaded subscriber (KEEP_LAST): check what arrived.
+        assert inboxes["/joint_states"].wait_count(1)
+        got = [
+            to_nanoseconds(m.header.stamp) - bag["t0_ns"]
+            for m in inboxes["/joint_states"].snapshot()
+        ]
+        assert min(got) >= 1_000_000_000 and got == sorted(got)
+        assert inboxes["/camera/color/image_raw"].snapshot() == []
+        # Ten times real time: 1 s of bag is scheduled over 0.1 s; far below 1 s even when loaded.
+        assert report["seconds"] < 1.0
+        assert report["rate"] == 10.0
+    finally:
+        assert node.stop() == 0
+
+
+def test_bad_bag_is_reported_then_play_service_with_slow_rate(graph, bag, tmp_path):
+    _, status = subscribe_all(graph, "replay_slow")
+    (tmp_path / "notabag").mkdir()
+    node = NodeProcess(
+        "replay_node",
+        {"bag_path": str(tmp_path / "notabag")},
+        ros_args=["-r", "__node:=replay_slow"],
+    )
+    try:
+        err = status.wait_for(lambda m: status_of(m)["state"] == "error")
+        assert err is not None, node.output()
+        assert "no metadata.yaml" in status_of(err)["message"]
+        assert node.alive()
+        results = graph.set_parameters(
+            "/replay_slow",
+            {"bag_path": str(bag["path"]), "rate": 2.0, "start_offset": 1.5, "start_delay": 0.0},
+        )
+        assert all(r.successful for r in results)
+        (bad,) = graph.set_parameters("/replay_slow", {"rate": -1.0})
+        assert not bad.successful and "out of range" in bad.reason
+        start = len(status.snapshot())
+        response = graph.trigger("/replay_slow/play")
+        assert response is not None and response.success, response
+        done = finished(status, start=start)
+        assert done is not None, node.output()
+        report = status_of(done)
+        assert report["messages"] > 0
+        # rate 2 over the last 0.5 s of the bag: at least 0.25 s (a lower bound, load-proof).
+        assert report["seconds"] >= 0.24
+    finally:
+        assert node.stop() == 0
+
+
+def test_params_file_loads(graph):
+    node = NodeProcess(
+        "replay_node", ros_args=["--params-file", str(REPO / "config" / "replay_node.yaml")]
+    )
+    try:
+        values = graph.get_parameters("/replay_node", ["rate", "loop", "topics", "start_delay"])
+        assert values == {"rate": 1.0, "loop": False, "topics": "", "start_delay": 1.0}
+        assert wait_until(lambda: "no bag_path set" in node.output())
+    finally:
+        assert node.stop() == 0
+
+
+def test_loop_plays_the_bag_again(graph, bag):
+    status = graph.subscribe("/replay_loop/status", String, LATCHED_QOS)
+    node = NodeProcess(
+        "replay_node",
+        {
+            "bag_path": str(bag["path"]),
+            "loop": True,
+            "rate": 0.0,
+            "start_delay": 0.0,
+            "status_period": 0.05,
+        },
+        ros_args=["-r", "__node:=replay_loop"],
+    )
+    try:
+        looped = status.wait_for(lambda m: status_of(m).get("passes", 0) >= 3)
+        assert looped is not None, node.output()
+        report = status_of(looped)
+        assert report["state"] == "looping"
+        assert report["messages"] == bag["joint_count"] + 3 * bag["frames"] + 1  # per pass
+    finally:
+        assert node.stop() == 0

@@ -1,0 +1,218 @@
+"""infer_node: influence-point inference on a demonstration path (over tref6_ros.influence).
+
+Input: ``/tref6/demo/path`` (nav_msgs/Path, reliable transient-local) or the last Path of a bag
+given by ``bag_path``. Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable
+transient-local), in the path's frame. Service ``~/infer`` (std_srvs/Trigger) re-runs the
+inference on the last path with the current parameters. Inference runs in its own
+mutually-exclusive callback group, so parameter and status traffic stays responsive.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Path
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from std_srvs.srv import Trigger
+
+from msg_adapters.path import path_to_arrays, point_stamped_msg
+from msg_adapters.time import to_nanoseconds
+from tref6_ros.influence import METHODS as INFLUENCE_METHODS
+from tref6_ros.influence import infer_influence_point
+from tref6_ros.nodes.node_support import (
+    LATCHED_QOS,
+    ParamSpec,
+    StatusReporter,
+    declare_parameters,
+    help_parser,
+    run_node,
+)
+
+NAME = "infer_node"
+METHODS = tuple(INFLUENCE_METHODS)
+PARAMS = (
+    ParamSpec(
+        "method", "tref6", "influence-point estimator (tref6_ros.influence)", choices=METHODS
+    ),
+    ParamSpec(
+        "parameterization",
+        "arc_length",
+        "differentiate over recorded time, or over arc length (human demonstrations: "
+        "the shape is reliable, the timing is not)",
+        choices=("time", "arc_length"),
+    ),
+    ParamSpec("seed", 0, "random seed of the estimator", min_value=0, max_value=2**31 - 1),
+    ParamSpec(
+        "bag_path",
+        "",
+        "rosbag2 bag to read the demonstration path from ('' = none; "
+        "setting it at run time loads the bag and infers)",
+    ),
+    ParamSpec(
+        "path_topic",
+        "/tref6/demo/path",
+        "topic of the demonstration nav_msgs/Path, live and inside bag_path",
+        read_only=True,
+    ),
+    ParamSpec(
+        "output_topic", "/tref6/influence_point", "topic of the inferred point", read_only=True
+    ),
+    ParamSpec("default_frame", "base_link", "frame used when the path's header has none"),
+)
+INTERFACES = """\
+topics:
+  subscribes  <path_topic>  nav_msgs/Path (reliable, transient-local)
+  publishes   <output_topic>  geometry_msgs/PointStamped (reliable, transient-local)
+  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+services:
+  ~/infer  std_srvs/Trigger: re-run inference on the last path with the current parameters"""
+
+
+class InferNode(Node):
+    """Infers the influence point of each demonstration path it receives."""
+
+    def __init__(self) -> None:
+        super().__init__(NAME)
+        self._work = MutuallyExclusiveCallbackGroup()
+        self._status = StatusReporter(self)
+        self.params = declare_parameters(self, PARAMS)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self._last_path: Any = None
+        self._last_source = ""
+        self._bag_timer = None
+        self._pub = self.create_publisher(PointStamped, self.params["output_topic"], LATCHED_QOS)
+        self.create_subscription(
+            Path, self.params["path_topic"], self._on_path, LATCHED_QOS, callback_group=self._work
+        )
+        self.create_service(Trigger, "~/infer", self._on_infer, callback_group=self._work)
+        self._status.report("info", "idle", f"waiting for a path on {self.params['path_topic']}")
+        if self.params["bag_path"]:
+            self._schedule_bag_load()
+
+    # ------------------------------------------------------------------ parameters
+    def _on_parameters_set(self, params: list) -> None:
+        for p in params:
+            self.params[p.name] = p.value
+            if p.name == "bag_path" and p.value:
+                self._schedule_bag_load()
+
+    def _schedule_bag_load(self) -> None:
+        """Load the bag in the work group (not in the parameter service's callback)."""
+        if self._bag_timer is not None:
+            self._bag_timer.cancel()
+            self.destroy_timer(self._bag_timer)
+        self._bag_timer = self.create_timer(0.01, self._load_bag, callback_group=self._work)
+
+    def _load_bag(self) -> None:
+        self._bag_timer.cancel()
+        path = self.params["bag_path"]
+        topic = self.params["path_topic"]
+        try:
+            from tref6_ros.bags import BagReader
+
+            with BagReader(path) as reader:
+                reader.require([topic], {topic: "nav_msgs/msg/Path"})
+                messages = reader.read_topic(topic)
+        except ValueError as exc:
+            self._status.report("error", "error", f"cannot read a path from bag: {exc}")
+            return
+        except Exception as exc:  # noqa: BLE001 - a reader fault must not kill the node
+            text = f"reading bag {path} crashed: {type(exc).__name__}: {exc}"
+            self._status.report("error", "error", text)
+            return
+        if not messages:
+            self._status.report("error", "error", f"bag {path} has no message on {topic}")
+            return
+        self._last_path, self._last_source = messages[-1].msg, f"bag {path}"
+        self._infer()
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_path(self, msg: Path) -> None:
+        self._last_path, self._last_source = msg, f"topic {self.params['path_topic']}"
+        self._infer()
+
+    def _on_infer(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if self._last_path is None:
+            response.success = False
+            response.message = "no path received yet"
+            self._status.report("warn", "idle", "~/infer called before any path arrived")
+            return response
+        response.success, response.message = self._infer()
+        return response
+
+    # ------------------------------------------------------------------ inference
+    def _infer(self) -> tuple[bool, str]:
+        """Run inference on the last path, publish the point; return (success, message)."""
+        msg, source = self._last_path, self._last_source
+        started = time.perf_counter()
+        try:
+            point, frame_id, stamp_ns, est = self._estimate(msg)
+        except ValueError as exc:
+            text = f"inference on the path from {source} failed: {exc}"
+            self._status.report("error", "error", text)
+            return False, text
+        except Exception as exc:  # noqa: BLE001 - an estimator fault must not kill the node
+            text = f"inference on the path from {source} crashed: {type(exc).__name__}: {exc}"
+            self._status.report("error", "error", text)
+            return False, text
+        out = point_stamped_msg(point, frame_id=frame_id, stamp_ns=stamp_ns)
+        self._pub.publish(out)
+        elapsed = time.perf_counter() - started
+        text = (
+            f"influence point ({point[0]:.4f}, {point[1]:.4f}, {point[2]:.4f}) m in "
+            f"{frame_id} from {est.n_samples} samples of {source} "
+            f"[{est.method}, {self.params['parameterization']}, {elapsed * 1e3:.1f} ms]"
+        )
+        self._status.report(
+            "info",
+            "ok",
+            text,
+            point=point,
+            frame_id=frame_id,
+            score=float(est.score),
+            method=est.method,
+            n_samples=int(est.n_samples),
+            converged=bool(est.converged),
+            seconds=elapsed,
+        )
+        return True, text
+
+    def _estimate(self, msg: Any) -> tuple[np.ndarray, str, int, Any]:
+        arrays = path_to_arrays(msg)
+        if len(arrays.positions) < 2:
+            raise ValueError(f"the path has {len(arrays.positions)} pose(s); need a trajectory")
+        times = arrays.times_from_start()
+        if np.all(times == 0.0):
+            times = None  # unstamped path: the estimator uses unit spacing / arc length
+        est = infer_influence_point(
+            arrays.positions,
+            times,
+            method=self.params["method"],
+            parameterization=self.params["parameterization"],
+            seed=int(self.params["seed"]),
+        )
+        point = np.asarray(est.point, dtype=np.float64)
+        if not np.all(np.isfinite(point)):
+            raise ValueError(f"the estimator returned a non-finite point {point.tolist()}")
+        frame_id = arrays.frame_id or self.params["default_frame"]
+        stamp_ns = to_nanoseconds(msg.header.stamp)
+        if stamp_ns == 0:
+            stamp_ns = self.get_clock().now().nanoseconds
+        return point, frame_id, stamp_ns, est
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ros2 run tref6_ros infer_node``."""
+    parser = help_parser(
+        NAME, "Influence-point inference (TReF-6) on a demonstration path.", PARAMS, INTERFACES
+    )
+    return run_node(InferNode, parser, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,291 @@
+"""What every tref6_ros node shares: QoS profiles, declared parameters, status, the main loop.
+
+- :class:`ParamSpec` declares a parameter with a ParameterDescriptor (description, range,
+  allowed values); :func:`declare_parameters` installs a validation callback so a bad value
+  set at run time is refused with a reason, and a bad value at start-up stops the node with a
+  clear message.
+- :class:`StatusReporter` publishes JSON status lines on ``~/status`` (std_msgs/String,
+  latched) and mirrors them to the logger.
+- :func:`run_node` parses ``--help`` with argparse *before* rclpy is initialised (so
+  ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
+  MultiThreadedExecutor and shuts down cleanly on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+
+LATCHED_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Reliable, transient-local, depth 1: paths, points, frames (late joiners get the last one)."""
+SENSOR_QOS = qos_profile_sensor_data
+"""Best-effort, volatile, depth 5: camera streams."""
+DEFAULT_QOS = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Reliable, volatile, depth 10: joint states and everything else."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One node parameter: name, default (its type is the parameter's type), description, limits.
+
+    Parameters
+    ----------
+    name, default, description
+        As declared; ``default`` fixes the type (write ``30.0`` for a float).
+    choices
+        Allowed values of a string parameter.
+    min_value, max_value
+        Inclusive range of a numeric parameter (enforced by rclpy through the descriptor).
+    read_only
+        Settable only at start-up (``-p`` or ``--params-file``).
+    check
+        Extra validation: returns a reason string for a bad value, None for a good one.
+    """
+
+    name: str
+    default: Any
+    description: str
+    choices: tuple[str, ...] | None = None
+    min_value: float | None = None
+    max_value: float | None = None
+    read_only: bool = False
+    check: Callable[[Any], str | None] | None = None
+
+    def descriptor(self) -> Any:
+        """The rcl_interfaces ParameterDescriptor of this parameter."""
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+        constraints = f"one of {', '.join(self.choices)}" if self.choices else ""
+        desc = ParameterDescriptor(
+            description=self.description,
+            read_only=self.read_only,
+            additional_constraints=constraints,
+        )
+        if self.min_value is not None or self.max_value is not None:
+            lo = self.min_value if self.min_value is not None else -sys.float_info.max
+            hi = self.max_value if self.max_value is not None else sys.float_info.max
+            if isinstance(self.default, bool):
+                pass
+            elif isinstance(self.default, int):
+                desc.integer_range = [
+                    IntegerRange(
+                        from_value=int(max(lo, -(2**63))), to_value=int(min(hi, 2**63 - 1)), step=0
+                    )
+                ]
+            elif isinstance(self.default, float):
+                desc.floating_point_range = [
+                    FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+                ]
+        return desc
+
+    def reason_to_refuse(self, value: Any) -> str | None:
+        """Why ``value`` is not acceptable (None if it is): choices and the extra check."""
+        if self.choices is not None and value not in self.choices:
+            return f"{self.name}={value!r} refused: must be one of {', '.join(self.choices)}"
+        if self.check is not None:
+            reason = self.check(value)
+            if reason:
+                return f"{self.name}={value!r} refused: {reason}"
+        return None
+
+    def help_line(self) -> str:
+        """One line for ``--help``."""
+        extra = []
+        if self.choices:
+            extra.append("{" + "|".join(self.choices) + "}")
+        if self.min_value is not None or self.max_value is not None:
+            extra.append(f"range [{self.min_value}, {self.max_value}]")
+        if self.read_only:
+            extra.append("start-up only")
+        suffix = f" ({'; '.join(extra)})" if extra else ""
+        return f"  {self.name} (default {self.default!r}){suffix}: {self.description}"
+
+
+def declare_parameters(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Declare ``specs`` on ``node`` with validation; return the values in effect.
+
+    Raises
+    ------
+    rclpy.exceptions.InvalidParameterValueException
+        If a start-up override (``-p``/``--params-file``) is refused.
+    """
+    by_name = {s.name: s for s in specs}
+
+    def validate(params: list) -> Any:
+        from rcl_interfaces.msg import SetParametersResult
+
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            reason = spec.reason_to_refuse(p.value)
+            if reason:
+                node.get_logger().warning(reason)
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(validate)
+    for spec in specs:
+        node.declare_parameter(spec.name, spec.default, spec.descriptor())
+    return {s.name: node.get_parameter(s.name).value for s in specs}
+
+
+class StatusReporter:
+    """Publish node status as JSON on ``~/status`` (std_msgs/String, latched) and to the log.
+
+    Each report is ``{"node", "level", "state", "message", ...extra fields}``; ``level`` is
+    ``info``, ``warn`` or ``error``.
+    """
+
+    def __init__(self, node: Any, topic: str = "~/status") -> None:
+        from std_msgs.msg import String
+
+        self._node = node
+        self._string = String
+        self._pub = node.create_publisher(String, topic, LATCHED_QOS)
+
+    def report(self, level: str, state: str, message: str, **fields: Any) -> None:
+        """Log ``message`` at ``level`` and publish the status line (no-op once shut down)."""
+        if not self._node.context.ok():
+            return
+        log = self._node.get_logger()
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if level == "error":
+            log.error(message)
+        elif level == "warn":
+            log.warning(message)
+        else:
+            log.info(message)
+        payload = {
+            "node": self._node.get_name(),
+            "level": level,
+            "state": state,
+            "message": message,
+            **fields,
+        }
+        publish_unless_shut_down(
+            self._node, self._pub, self._string(data=json.dumps(payload, default=_jsonable))
+        )
+
+
+def publish_unless_shut_down(node: Any, publisher: Any, msg: Any) -> bool:
+    """Publish ``msg``; return False instead of raising when the context was shut down (Ctrl-C).
+
+    For threads other than the executor's, which can race with rclpy's SIGINT handler.
+    """
+    try:
+        publisher.publish(msg)
+        return True
+    except RuntimeError:  # rclpy's RCLError: "publisher's context is invalid"
+        if node.context.ok():
+            raise
+        return False
+
+
+def _jsonable(value: Any) -> Any:
+    tolist = getattr(value, "tolist", None)
+    return tolist() if callable(tolist) else str(value)
+
+
+def help_parser(
+    prog: str, description: str, specs: Sequence[ParamSpec], interfaces: str = ""
+) -> argparse.ArgumentParser:
+    """An argparse parser whose ``--help`` documents the node's parameters and interfaces."""
+    epilog = "parameters (set with --ros-args -p name:=value or --params-file FILE):\n"
+    epilog += "\n".join(s.help_line() for s in specs)
+    if interfaces:
+        epilog += "\n\n" + interfaces.strip("\n")
+    epilog += (
+        "\n\nROS arguments follow --ros-args, e.g.\n"
+        f"  {prog} --ros-args --params-file config/{prog}.yaml -r __ns:=/robot"
+    )
+    return argparse.ArgumentParser(
+        prog=prog,
+        description=description,
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+def run_node(
+    node_factory: Callable[[], Any],
+    parser: argparse.ArgumentParser,
+    argv: Sequence[str] | None = None,
+    num_threads: int = 3,
+    executor: str = "multi",
+) -> int:
+    """Parse ``--help``, then init rclpy, spin the node and shut down cleanly; return the exit code.
+
+    Parameters
+    ----------
+    node_factory
+        Builds the node (after ``rclpy.init``).
+    parser
+        From :func:`help_parser`; sees only the non-ROS arguments.
+    argv
+        Full command line including the program name (default ``sys.argv``).
+    num_threads
+        Threads of the MultiThreadedExecutor.
+    executor
+        ``"multi"`` (MultiThreadedExecutor: callback groups run concurrently) or ``"single"``
+        (SingleThreadedExecutor: several times less overhead per callback, for nodes that take
+        high-rate topics and do their long work in their own threads).
+    """
+    argv = list(sys.argv if argv is None else argv)
+    user_args = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    parser.parse_args(user_args)
+
+    import rclpy
+    from rclpy.exceptions import InvalidParameterValueException, ParameterException
+    from rclpy.executors import (
+        ExternalShutdownException,
+        MultiThreadedExecutor,
+        SingleThreadedExecutor,
+    )
+
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = node_factory()
+        spinner = (
+            MultiThreadedExecutor(num_threads=num_threads)
+            if executor == "multi"
+            else SingleThreadedExecutor()
+        )
+        spinner.add_node(node)
+        try:
+            spinner.spin()
+        finally:
+            spinner.shutdown(timeout_sec=2.0)
+    except (InvalidParameterValueException, ParameterException) as exc:
+        print(f"{parser.prog}: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
