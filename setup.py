@@ -8,6 +8,11 @@ PACKAGE = "tref6_ros"
 
 NODES = [
     "infer_node",
+    "replay_node",
+    "record_node",
+    "frame_node",
+    "arm_sim_node",
+    "dmp_node",
 ]
 
 TOOLS = {

@@ -1,0 +1,16 @@
+# Defaults of dmp_node (ros2 run tref6_ros dmp_node --ros-args --params-file config/dmp_node.yaml)
+dmp_node:
+  ros__parameters:
+    dry_run: false          # true: plan, validate, publish /tref6/rollout, never send the trajectory
+    auto_execute: true      # plan and send on every new /tref6/task_frame (false: only on ~/execute)
+    mode: tref6             # tref6 (skill in the new task frame) | baseline (paper's baseline DMP)
+    goal_scaling: paper     # paper (|p* - x0_new| / |p* - x0_demo|, needs the interaction point) | none
+    dt: 0.01                # s, sample interval of the generalised Cartesian path (0.002 .. 0.5)
+    velocity_fraction: 0.8  # every segment below this fraction of the joint velocity limits (0.01 .. 1)
+    max_duration: 120.0     # s, longest trajectory accepted after time parameterisation (1 .. 3600)
+    trajectory_topic: /joint_trajectory_controller/joint_trajectory
+    skill_file: ""          # YAML file: loaded at start-up if it exists, each learned skill saved there
+    base_frame: base_link   # frame of demo path, task frames and interaction point (no tf lookup)
+    path_frame: end_effector_link  # frame the demo path's poses are of (record_node: end_effector_link)
+    settle_time: 0.3        # s, learn once the demonstration inputs were unchanged this long
+    switch_max_samples: 100 # without a gripper signal: detect_switches on at most this many poses

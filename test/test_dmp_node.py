@@ -1,0 +1,408 @@
+"""dmp_node as a process over real DDS: learning, generalisation to a new door, safety refusals.
+
+The test process plays ground_node, record_node and the arm: it publishes (latched) a
+synthetic door-opening demonstration with its gripper signal, the demo's task frame and new
+scenes' task frames, and a stand-in /joint_states at Kinova's home pose. The node's
+JointTrajectory is read back, re-validated and run through forward kinematics against the new
+door's true arc.
+"""
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path
+from ros_helpers import HOME, REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from trajectory_msgs.msg import JointTrajectory
+
+from msg_adapters.frames import task_frame_to_pose_stamped
+from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_msg
+from msg_adapters.path import arrays_to_path, path_to_arrays, point_stamped_msg
+from msg_adapters.skill_io import features_msg, gripper_signal_msg
+from msg_adapters.trajectory import joint_trajectory_to_plan
+from tref6_ros.nodes import dmp_node
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS
+from tref6_ros.robot import Gen3, validate_trajectory
+from tref6_ros.skill import Demonstration, Skill
+from tref6_ros.skill.synthetic import DoorScene, door_demonstration
+
+T0_NS = 1_700_000_000_000_000_000
+TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
+DEMO_SCENE = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10)
+# New cabinet: hinge 11 cm away and 5 cm up, turned 25 degrees about the vertical.
+NEW_SCENE = DoorScene(
+    hinge=(0.60, 0.15, 0.35), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
+)
+DRY_SCENE = DoorScene(
+    hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
+)
+FAR_SCENE = DoorScene(
+    hinge=(1.20, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30, hinge_point_height=-0.10
+)
+OPENING = np.radians(-70.0)  # door_demonstration's default opening
+# Tolerance the trajectory meets: the handle (tool point) stays within 1 mm of the new arc,
+# at the waypoints and in between along the controller's cubic interpolation.
+ARC_TOLERANCE = 1e-3
+
+
+@pytest.fixture(scope="module")
+def model():
+    return Gen3()
+
+
+@pytest.fixture(scope="module")
+def graph():
+    client = GraphClient("dmp_test")
+    pub = client.publisher("/joint_states", JointState, DEFAULT_QOS)
+    names = [GRIPPER_JOINT, *reversed(ARM_JOINTS)]  # not model order: mapped by name
+    positions = np.r_[0.0, np.asarray(HOME)[::-1]]
+
+    def publish_home():
+        pub.publish(
+            joint_state_msg(names, positions, stamp_ns=client.node.get_clock().now().nanoseconds)
+        )
+
+    client.node.create_timer(0.05, publish_home)
+    yield client
+    client.close()
+
+
+@pytest.fixture(scope="module")
+def skill_file(tmp_path_factory):
+    return tmp_path_factory.mktemp("dmp_node") / "skill.yaml"
+
+
+@pytest.fixture(scope="module")
+def node(skill_file):
+    proc = NodeProcess(
+        "dmp_node",
+        {"skill_file": str(skill_file)},
+        ros_args=["--params-file", str(REPO / "config" / "dmp_node.yaml")],
+    )
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def io(graph, node):
+    """Latched input publishers and output inboxes, shared by the tests in order."""
+    pubs = {
+        "path": graph.publisher("/tref6/demo/path", Path, LATCHED_QOS),
+        "gripper": graph.publisher("/tref6/demo/gripper", Float64MultiArray, LATCHED_QOS),
+        "demo_frame": graph.publisher("/tref6/demo_frame", PoseStamped, LATCHED_QOS),
+        "features": graph.publisher("/tref6/features", String, LATCHED_QOS),
+        "frame": graph.publisher("/tref6/task_frame", PoseStamped, LATCHED_QOS),
+        "point": graph.publisher("/tref6/interaction_point", PointStamped, LATCHED_QOS),
+    }
+    inbox = {
+        "trajectory": graph.subscribe(TRAJECTORY_TOPIC, JointTrajectory, DEFAULT_QOS),
+        "rollout": graph.subscribe("/tref6/rollout", Path, LATCHED_QOS),
+        "status": graph.subscribe("/dmp_node/status", String, LATCHED_QOS),
+    }
+    for pub in pubs.values():
+        assert graph.wait_for_subscriber(pub), node.output()
+    assert wait_until(lambda: graph.node.count_subscribers("/joint_states") > 0), node.output()
+    assert wait_until(lambda: graph.node.count_publishers(TRAJECTORY_TOPIC) > 0), node.output()
+    return pubs, inbox
+
+
+def wait_status(inbox, predicate, start=0, timeout=60.0):
+    msg = inbox["status"].wait_for(lambda m: predicate(status_of(m)), start=start, timeout=timeout)
+    return None if msg is None else status_of(msg)
+
+
+def publish_frame(pubs, scene, stamp_ns, with_point=True):
+    pubs["frame"].publish(task_frame_to_pose_stamped(scene.frame(), stamp_ns=stamp_ns))
+    if with_point:
+        pubs["point"].publish(point_stamped_msg(scene.handle(), stamp_ns=stamp_ns))
+
+
+def nothing_new(inbox, key, count, seconds=3.0):
+    """True if no message beyond ``count`` arrives on ``key`` for ``seconds``."""
+    return not wait_until(lambda: len(inbox[key].snapshot()) > count, seconds)
+
+
+def tool_path(model, msg):
+    """Tool positions (N, 3) at the points of a JointTrajectory, joints mapped by name."""
+    plan = joint_trajectory_to_plan(msg)
+    order = [plan.joint_names.index(n) for n in model.joint_names]
+    return model.fk(plan.positions[:, order], "tool_frame")[:, :3, 3], plan, order
+
+
+# ----------------------------------------------------------------------------- no graph
+
+
+def test_help_needs_no_ros_graph():
+    env = node_env({"ROS_DOMAIN_ID": "0", "ROS_LOCALHOST_ONLY": "1"})
+    result = subprocess.run(
+        [sys.executable, "-m", "tref6_ros.nodes.dmp_node", "--help"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=REPO,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "usage: dmp_node" in result.stdout
+    for text in ("~/execute", "/tref6/rollout", "dry_run", "{tref6|baseline}"):
+        assert text in result.stdout
+
+
+def test_without_gripper_the_task_starts_at_the_first_detected_switch():
+    demo = door_demonstration(DEMO_SCENE)
+    no_gripper = Demonstration(demo.times, demo.positions, demo.quaternions)
+    index = dmp_node.switch_task_start(no_gripper, max_samples=100)
+    # The handle starts moving on its arc at reach_time + close_time = 2.5 s.
+    assert abs(no_gripper.times[index] - 2.5) < 0.25
+
+
+def test_plan_motion_refuses_what_the_validator_rejects(monkeypatch, model):
+    demo = door_demonstration(DEMO_SCENE)
+    skill = Skill.learn(demo, DEMO_SCENE.frame())
+    real = dmp_node.time_parameterize
+
+    def reversed_times(*args, **kwargs):
+        plan = real(*args, **kwargs)
+        return dataclasses.replace(plan, times=plan.times[::-1].copy())
+
+    monkeypatch.setattr(dmp_node, "time_parameterize", reversed_times)
+    with pytest.raises(dmp_node.MotionRefused) as info:
+        dmp_node.plan_motion(
+            skill,
+            model,
+            NEW_SCENE.frame(),
+            np.asarray(HOME),
+            mode="tref6",
+            goal_scaling="paper",
+            task_start=None,
+            dt=0.01,
+            velocity_fraction=0.8,
+            max_duration=120.0,
+        )
+    assert info.value.stage == "validator"
+    assert "time_strictly_increasing" in str(info.value)
+
+
+# ----------------------------------------------------------------------------- over DDS
+
+
+def test_new_frame_before_any_skill_is_an_error_and_sends_nothing(graph, node, io):
+    pubs, inbox = io
+    start = len(inbox["status"].snapshot())
+    publish_frame(pubs, NEW_SCENE, T0_NS)
+    err = wait_status(inbox, lambda s: s["state"] == "no_skill", start)
+    assert err is not None, node.output()
+    assert err["level"] == "error" and "before any skill" in err["message"]
+    assert not err["skill_learned"]
+    response = graph.trigger("/dmp_node/execute")
+    assert response is not None and not response.success
+    assert "no skill learned yet" in response.message
+    assert nothing_new(inbox, "trajectory", 0) and not inbox["rollout"].snapshot()
+    assert node.alive()
+
+
+def test_learned_skill_sends_a_validated_trajectory_on_the_new_arc(
+    graph, node, io, model, skill_file
+):
+    pubs, inbox = io
+    demo = door_demonstration(DEMO_SCENE)
+    stamps = T0_NS + np.round(demo.times * 1e9).astype(np.int64)
+    start = len(inbox["status"].snapshot())
+    pubs["path"].publish(arrays_to_path(demo.positions, demo.quaternions, stamps_ns=stamps))
+    pubs["gripper"].publish(gripper_signal_msg(demo.gripper))
+    pubs["demo_frame"].publish(task_frame_to_pose_stamped(DEMO_SCENE.frame(), stamp_ns=T0_NS))
+    features = {
+        "task_label": "open the cabinet door",
+        "feature": "door hinge",
+        "interaction": "door handle",
+    }
+    pubs["features"].publish(features_msg(features))
+
+    learned = wait_status(inbox, lambda s: s["state"] == "learned", start)
+    assert learned is not None, node.output()
+    assert learned["task_start_index"] == int(np.flatnonzero(demo.gripper >= 0.5)[0])
+    assert learned["features"] == features
+    # The frame that came before the skill is planned now.
+    msg = inbox["trajectory"].wait_for(timeout=60.0)
+    assert msg is not None, node.output()
+    planned = wait_status(inbox, lambda s: s["state"] == "planned", start)
+    assert planned is not None and "task start at the interaction point" in planned["message"]
+
+    assert sorted(msg.joint_names) == sorted(ARM_JOINTS)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0)  # start on receipt
+    positions, plan, order = tool_path(model, msg)
+    validate_trajectory(plan)  # raises TrajectoryRejected naming the rule
+    timed_from_home = dataclasses.replace(plan, start_positions=np.asarray(HOME)[np.argsort(order)])
+    validate_trajectory(timed_from_home)  # the first segment from the arm's state too
+    last = planned["last_trajectory"]
+    assert last["validated"] and last["published"] and last["points"] == len(msg.points)
+    np.testing.assert_allclose(last["duration"], plan.duration)
+
+    # The handle part (after the reach) follows the new door's arc ...
+    k = int(np.argmin(np.abs(plan.times - last["task_start_time"])))
+    assert NEW_SCENE.arc_deviation(positions[k:]).max() < ARC_TOLERANCE
+    assert np.linalg.norm(positions[k] - NEW_SCENE.handle()) < ARC_TOLERANCE
+    assert abs(np.degrees(NEW_SCENE.opening_angle(positions[-1:])[0] - OPENING)) < 0.5
+    # ... between the waypoints too, as the controller interpolates them ...
+    t = np.linspace(plan.times[k], plan.times[-1], 4 * (len(plan.times) - k))
+    q_between, _ = timed_from_home.sample(t)
+    between = model.fk(q_between[:, order], "tool_frame")[:, :3, 3]
+    assert NEW_SCENE.arc_deviation(between).max() < ARC_TOLERANCE
+    # ... and the reach starts where the arm is.
+    home_tool = model.fk(np.asarray(HOME), "tool_frame")[:3, 3]
+    assert np.linalg.norm(positions[0] - home_tool) < 1e-3
+    # The demonstration's frame would have put the handle on the old arc: far from the new.
+    assert DEMO_SCENE.arc_deviation(positions[k:]).max() > 0.05
+
+    rollout = inbox["rollout"].wait_for()
+    assert rollout is not None
+    arrays = path_to_arrays(rollout)
+    assert len(arrays.positions) == len(msg.points)
+    np.testing.assert_allclose(arrays.positions, positions, atol=1e-4)
+    np.testing.assert_allclose(arrays.times_from_start(), plan.times - plan.times[0], atol=1e-6)
+
+    saved = Skill.load(skill_file)
+    assert saved.features == features
+
+
+def test_baseline_mode_shifts_the_demonstration_without_turning_it(graph, node, io):
+    _, inbox = io
+    assert graph.set_parameters("/dmp_node", {"mode": "baseline", "dry_run": True})[0].successful
+    n_roll = len(inbox["rollout"].snapshot())
+    try:
+        response = graph.trigger("/dmp_node/execute", timeout=60.0)
+        assert response is not None and response.success, node.output()
+        assert "baseline" in response.message and "at the interaction point" in response.message
+        assert inbox["rollout"].wait_count(n_roll + 1)
+    finally:
+        graph.set_parameters("/dmp_node", {"mode": "tref6", "dry_run": False})
+    positions = path_to_arrays(inbox["rollout"].snapshot()[-1]).positions
+    # The demonstrated arc translated to the new handle: the handle is reached, then the path
+    # leaves the new door's arc (the cabinet is turned by 25 degrees, the baseline never turns).
+    assert np.min(np.linalg.norm(positions - NEW_SCENE.handle(), axis=1)) < ARC_TOLERANCE
+    assert NEW_SCENE.arc_deviation(positions[-len(positions) // 3:]).max() > 0.05
+
+
+def test_dry_run_publishes_the_rollout_but_no_trajectory(graph, node, io):
+    pubs, inbox = io
+    (result,) = graph.set_parameters("/dmp_node", {"dry_run": True})
+    assert result.successful, result.reason
+    n_traj, n_roll = len(inbox["trajectory"].snapshot()), len(inbox["rollout"].snapshot())
+    start = len(inbox["status"].snapshot())
+    publish_frame(pubs, DRY_SCENE, T0_NS + 10**9, with_point=False)
+    planned = wait_status(inbox, lambda s: s["state"] == "planned", start)
+    assert planned is not None, node.output()
+    assert "dry run" in planned["message"] and not planned["last_trajectory"]["published"]
+    assert "not the same scene, ignored" in planned["message"]  # the old interaction point
+    assert inbox["rollout"].wait_count(n_roll + 1)
+    arrays = path_to_arrays(inbox["rollout"].snapshot()[-1])
+    tail = arrays.positions[-len(arrays.positions) // 3 :]  # well inside the task phase
+    assert DRY_SCENE.arc_deviation(tail).max() < ARC_TOLERANCE
+    assert nothing_new(inbox, "trajectory", n_traj)
+    (result,) = graph.set_parameters("/dmp_node", {"dry_run": False})
+    assert result.successful
+
+
+def test_execute_service_plans_for_the_latest_frame_and_sends(graph, node, io, model):
+    _, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    response = graph.trigger("/dmp_node/execute", timeout=60.0)
+    assert response is not None, node.output()
+    assert response.success, response.message
+    assert "validated trajectory" in response.message
+    assert inbox["trajectory"].wait_count(n_traj + 1)
+    positions, plan, _ = tool_path(model, inbox["trajectory"].snapshot()[-1])
+    validate_trajectory(plan)
+    assert DRY_SCENE.arc_deviation(positions[-len(positions) // 3 :]).max() < ARC_TOLERANCE
+
+
+def test_nan_task_frame_is_refused_and_the_node_keeps_running(graph, node, io):
+    pubs, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    start = len(inbox["status"].snapshot())
+    msg = task_frame_to_pose_stamped(NEW_SCENE.frame(), stamp_ns=T0_NS + 2 * 10**9)
+    msg.pose.position.y = float("nan")
+    pubs["frame"].publish(msg)
+    err = wait_status(inbox, lambda s: s["level"] == "error", start)
+    assert err is not None, node.output()
+    assert "new task frame refused" in err["message"] and "non-finite" in err["message"]
+    response = graph.trigger("/dmp_node/execute")
+    assert response is not None and not response.success
+    assert "last task frame was invalid" in response.message
+    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
+    assert node.alive()
+
+
+def test_unreachable_scene_is_refused_with_the_waypoints(graph, node, io):
+    pubs, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    start = len(inbox["status"].snapshot())
+    publish_frame(pubs, FAR_SCENE, T0_NS + 3 * 10**9)
+    err = wait_status(inbox, lambda s: s["level"] == "error", start)
+    assert err is not None, node.output()
+    assert "inverse kinematics" in err["message"] and "unreachable waypoints:" in err["message"]
+    assert not err["last_trajectory"]["validated"]
+    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
+    assert node.alive()
+
+
+def test_nan_in_the_demonstration_keeps_the_previous_skill(graph, node, io):
+    pubs, inbox = io
+    demo = door_demonstration(DEMO_SCENE)
+    stamps = T0_NS + np.round(demo.times * 1e9).astype(np.int64)
+    bad = arrays_to_path(demo.positions, demo.quaternions, stamps_ns=stamps)
+    bad.poses[40].pose.orientation.w = float("nan")
+    start = len(inbox["status"].snapshot())
+    pubs["path"].publish(bad)
+    err = wait_status(inbox, lambda s: s["level"] == "error", start)
+    assert err is not None, node.output()
+    assert "learning failed" in err["message"] and "path pose 40" in err["message"]
+    assert "keeping the skill from demonstration" in err["message"] and err["skill_learned"]
+    assert node.alive()
+    pubs["path"].publish(arrays_to_path(demo.positions, demo.quaternions, stamps_ns=stamps))
+    assert wait_status(inbox, lambda s: s["state"] == "learned", start) is not None
+
+
+def test_bad_parameter_values_are_refused_with_a_reason(graph, io):
+    (result,) = graph.set_parameters("/dmp_node", {"mode": "magic"})
+    assert not result.successful and "must be one of tref6, baseline" in result.reason
+    (result,) = graph.set_parameters("/dmp_node", {"dt": 0.0})
+    assert not result.successful and "out of range" in result.reason
+    (result,) = graph.set_parameters("/dmp_node", {"velocity_fraction": 1.5})
+    assert not result.successful and "out of range" in result.reason
+    (result,) = graph.set_parameters("/dmp_node", {"dry_run": "yes"})
+    assert not result.successful and "type" in result.reason.lower()
+    (result,) = graph.set_parameters("/dmp_node", {"trajectory_topic": "/elsewhere"})
+    assert not result.successful and "read-only" in result.reason
+    values = graph.get_parameters("/dmp_node", ["mode", "dt", "velocity_fraction", "dry_run"])
+    assert values == {"mode": "tref6", "dt": 0.01, "velocity_fraction": 0.8, "dry_run": False}
+
+
+def test_saved_skill_is_loaded_at_start_up(graph, skill_file):
+    assert skill_file.is_file()
+    status = graph.subscribe("/dmp_reload/status", String, LATCHED_QOS)
+    proc = NodeProcess(
+        "dmp_node",
+        {"skill_file": str(skill_file), "dry_run": True, "auto_execute": False},
+        ros_args=["-r", "__node:=dmp_reload"],
+    )
+    try:
+        loaded = status.wait_for(
+            lambda m: status_of(m)["message"].startswith("skill loaded"), timeout=60.0
+        )
+        assert loaded is not None, proc.output()
+        assert status_of(loaded)["skill_learned"]
+    finally:
+        assert proc.stop() == 0
+    assert "Traceback" not in proc.output()
+
+
+def test_ctrl_c_shuts_down_cleanly(node, io):
+    assert node.alive()
+    assert node.stop() == 0
+    assert "Traceback" not in node.output()

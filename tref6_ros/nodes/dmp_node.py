@@ -1,0 +1,606 @@
+"""dmp_node: learns the skill of a demonstration and sends its generalised motion to the arm.
+
+Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
+
+- Learning: once the demonstration path (``/tref6/demo/path``) and its task frame
+  (``/tref6/demo_frame``) are both there, and no demonstration input changed for
+  ``settle_time`` s, ``Skill.learn`` fits the skill (with the optional gripper signal and
+  features). The task phase starts where the gripper closes; without a gripper signal, at the
+  first switch of ``tref6_ros.influence.detect_switches`` on the path downsampled to at most
+  ``switch_max_samples`` poses (every k-th pose, k = ceil(poses / switch_max_samples): the
+  switch search grows with the square of the samples).
+- Motion: for each new task frame (``/tref6/task_frame``, when ``auto_execute``) or on
+  ``~/execute``: generalise from the tool pose of the latest ``/joint_states`` (FK, tool offset
+  of ``config/robot.yaml``), IK along the path (``cartesian_to_joint``), time-parameterise
+  from that joint state, validate. Only then is the Cartesian rollout published
+  (``/tref6/rollout``, stamped with the plan's times) and, unless ``dry_run``, the one complete
+  JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now).
+- A task frame that arrives before any skill exists is an error (before any joint state, a
+  warning); it is kept pending and planned once the skill and a joint state are there. A bad
+  task frame (NaN, another frame_id) is refused and clears the latest one, so ``~/execute``
+  never falls back to an older scene.
+- The interaction point (``/tref6/interaction_point``) is the new scene's task start (the
+  paper's goal scaling) only when its header stamp equals the task frame's: both come from one
+  grounding of one scene, and a point of another scene must not be used. Without it, the
+  demonstration's task start is carried over through the frames.
+- Refusals never publish: the rollout Path and the JointTrajectory go out only for a plan that
+  passed IK (every waypoint reached, no branch jump), time parameterisation and the validator.
+
+All learning and planning runs in one mutually-exclusive "work" callback group, subscriptions
+in another, so the executor stays responsive while IK runs.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from msg_adapters.frames import pose_stamped_to_task_frame
+from msg_adapters.joint_state import joint_state_to_arrays
+from msg_adapters.path import point_stamped_to_array
+from msg_adapters.skill_io import (
+    features_to_dict,
+    gripper_signal_to_array,
+    path_to_demonstration,
+    pose_trajectory_to_path,
+)
+from msg_adapters.time import to_nanoseconds
+from msg_adapters.trajectory import plan_to_joint_trajectory
+from tref6_ros.frames import TaskFrame
+from tref6_ros.nodes.node_support import (
+    DEFAULT_QOS,
+    LATCHED_QOS,
+    ParamSpec,
+    StatusReporter,
+    declare_parameters,
+    help_parser,
+    publish_unless_shut_down,
+    run_node,
+)
+from tref6_ros.robot import (
+    EE_FRAME,
+    TOOL_FRAME,
+    CartesianReport,
+    Gen3,
+    TrajectoryRejected,
+    ValidatedPlan,
+    cartesian_to_joint,
+    time_parameterize,
+)
+from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
+
+NAME = "dmp_node"
+MODES = ("tref6", "baseline")
+GOAL_SCALINGS = ("paper", "none")
+WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
+
+
+def _topic_check(value: str) -> str | None:
+    return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
+
+
+PARAMS = (
+    ParamSpec("dry_run", False, "plan, validate and publish the rollout Path, but never send "
+              "the JointTrajectory"),
+    ParamSpec("auto_execute", True, "plan and send on every new task frame (false: only on "
+              "~/execute)"),
+    ParamSpec("mode", "tref6", "tref6: the skill in the new task frame; baseline: the paper's "
+              "baseline DMP (the demonstration shifted to the new task start, never rotated)",
+              choices=MODES),
+    ParamSpec("goal_scaling", "paper", "paper: scale the task motion by |p* - x0_new| / "
+              "|p* - x0_demo| (needs the interaction point); none: plain relative DMP",
+              choices=GOAL_SCALINGS),
+    ParamSpec("dt", 0.01, "sample interval of the generalised Cartesian path (s)",
+              min_value=0.002, max_value=0.5),
+    ParamSpec("velocity_fraction", 0.8, "every segment stays below this fraction of the joint "
+              "velocity limits", min_value=0.01, max_value=1.0),
+    ParamSpec("max_duration", 120.0, "longest acceptable trajectory after time "
+              "parameterisation (s); longer is refused", min_value=1.0, max_value=3600.0),
+    ParamSpec("trajectory_topic", "/joint_trajectory_controller/joint_trajectory",
+              "trajectory_msgs/JointTrajectory topic of the arm's controller", read_only=True,
+              check=_topic_check),
+    ParamSpec("skill_file", "", "YAML file: a skill there is loaded at start-up, each learned "
+              "skill is saved there ('' = no persistence)", read_only=True),
+    ParamSpec("base_frame", "base_link", "frame of the arm's base; demo path, frames and "
+              "interaction point must be in it (no tf lookup)", read_only=True,
+              check=lambda v: None if v and not v.startswith("/") else "must be a tf frame name"),
+    ParamSpec("path_frame", EE_FRAME, "robot frame whose poses the demo path holds; "
+              "end_effector_link paths get the tool offset of config/robot.yaml applied",
+              choices=(EE_FRAME, TOOL_FRAME)),
+    ParamSpec("settle_time", 0.3, "learn once the demonstration inputs were unchanged this "
+              "long (s), so a path and its gripper signal are learned together",
+              min_value=0.0, max_value=10.0),
+    ParamSpec("switch_max_samples", 100, "without a gripper signal, the path is downsampled to "
+              "at most this many poses for detect_switches", min_value=20, max_value=2000),
+)
+INTERFACES = """\
+topics (remap with -r):
+  subscribes  /tref6/demo/path  nav_msgs/Path, the demonstration (reliable, transient-local)
+  subscribes  /tref6/demo/gripper  std_msgs/Float64MultiArray, optional, one value per path
+              pose, 0 open .. 1 closed (reliable, transient-local)
+  subscribes  /tref6/demo_frame  geometry_msgs/PoseStamped, the demo's task frame (latched)
+  subscribes  /tref6/task_frame  geometry_msgs/PoseStamped, the new scene's task frame (latched)
+  subscribes  /tref6/interaction_point  geometry_msgs/PointStamped, optional, the new scene's
+              task start, used when its stamp equals the task frame's (latched)
+  subscribes  /tref6/features  std_msgs/String, JSON feature descriptions (latched)
+  subscribes  /joint_states  sensor_msgs/JointState (reliable, volatile)
+  publishes   /tref6/rollout  nav_msgs/Path, the validated motion's tool path (latched)
+  publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
+  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+services:
+  ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)"""
+
+
+class MotionRefused(ValueError):
+    """The chain from skill to validated plan stopped; ``stage`` names where."""
+
+    def __init__(self, stage: str, reason: str) -> None:
+        self.stage = stage
+        super().__init__(f"{stage}: {reason}")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A planned motion: the Cartesian rollout, its IK report and the validated joint plan."""
+
+    trajectory: PoseTrajectory
+    ik: CartesianReport
+    plan: ValidatedPlan
+    goal_scale: float
+
+
+def switch_task_start(demo: Demonstration, max_samples: int) -> int:
+    """First task-phase sample of a demonstration without gripper signal.
+
+    ``detect_switches`` runs on every k-th pose, k = ceil(len(demo) / max_samples) (its search
+    grows with the square of the samples); its first switch is mapped back to the full
+    demonstration. No switch (or a path it cannot judge, such as a straight line) gives 0:
+    the whole demonstration is the task phase.
+    """
+    from tref6_ros.influence import detect_switches
+
+    stride = max(1, math.ceil(len(demo) / max_samples))
+    index = np.arange(0, len(demo), stride)
+    try:
+        switches = detect_switches(demo.positions[index], demo.times[index])
+    except ValueError:
+        return 0
+    return int(index[switches[0]]) if len(switches) else 0
+
+
+def plan_motion(
+    skill: Skill,
+    model: Gen3,
+    frame: TaskFrame,
+    q_now: np.ndarray,
+    *,
+    mode: str,
+    goal_scaling: str,
+    task_start: np.ndarray | None,
+    dt: float,
+    velocity_fraction: float,
+    max_duration: float,
+) -> Motion:
+    """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
+
+    Raises
+    ------
+    MotionRefused
+        Naming the stage (generalisation, inverse kinematics, time parameterisation, validator)
+        and the reason; nothing of a refused motion may be published.
+    """
+    start_pose = model.fk(q_now, TOOL_FRAME)
+    try:
+        if mode == "baseline":
+            shifted = task_start if task_start is not None else frame.to_base_positions(
+                skill.task_start[0])
+            trajectory = skill.baseline(start_pose, task_start=shifted, dt=dt)
+            scale = 1.0
+        else:
+            trajectory = skill.generalize(frame, start_pose, task_start=task_start,
+                                          goal_scaling=goal_scaling, dt=dt)
+            scale = skill.goal_scale(frame, task_start) if goal_scaling == "paper" else 1.0
+    except ValueError as exc:
+        raise MotionRefused("generalisation", str(exc)) from None
+    try:
+        q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now)
+        report.raise_if_unreachable()
+    except ValueError as exc:
+        raise MotionRefused("inverse kinematics", str(exc)) from None
+    if report.jumps.size:
+        raise MotionRefused("inverse kinematics", f"the IK solution jumps to another branch "
+                            f"before waypoints {report.jumps[:10].tolist()} (the arm would "
+                            "leave the Cartesian path between them)")
+    try:
+        plan = time_parameterize(q, q_now, times=trajectory.times, limits=model.limits,
+                                 velocity_fraction=velocity_fraction, max_duration=max_duration)
+    except ValueError as exc:
+        raise MotionRefused("time parameterisation", str(exc)) from None
+    try:
+        validated = plan.validated(limits=model.limits)
+    except TrajectoryRejected as exc:
+        raise MotionRefused("validator", str(exc)) from None
+    return Motion(trajectory, report, validated, scale)
+
+
+class DmpNode(Node):
+    """Learns the skill and sends its generalised motion, validated, to the arm."""
+
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__(NAME, **node_options)
+        self._inputs = MutuallyExclusiveCallbackGroup()
+        self._work = MutuallyExclusiveCallbackGroup()
+        self._status = StatusReporter(self)
+        self.params = declare_parameters(self, PARAMS)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self._model = Gen3()
+        self._lock = threading.Lock()
+        # demonstration inputs (written by subscriptions, read by the work group)
+        self._path: Any = None
+        self._gripper: np.ndarray | None = None
+        self._demo_frame: TaskFrame | None = None
+        self._features: dict[str, Any] = {}
+        self._demo_changed = 0.0  # monotonic time of the last change; 0 = nothing new
+        self._switch_cache: tuple[Any, int] | None = None  # (path message, task start)
+        # scene inputs
+        self._frame: TaskFrame | None = None
+        self._frame_stamp = 0
+        self._frame_error = ""
+        self._pending = False  # a task frame waits to be planned
+        self._point: tuple[int, str, np.ndarray] | None = None  # (stamp ns, frame_id, xyz)
+        self._joints: Any = None
+        self._waiting_note = ""
+        # outputs
+        self._skill: Skill | None = None
+        self._skill_source = ""
+        self._last: dict[str, Any] | None = None
+
+        self._rollout_pub = self.create_publisher(PathMsg, "/tref6/rollout", LATCHED_QOS)
+        self._trajectory_pub = self.create_publisher(
+            JointTrajectory, self.params["trajectory_topic"], DEFAULT_QOS
+        )
+        subscriptions = (
+            (PathMsg, "/tref6/demo/path", self._on_path, LATCHED_QOS),
+            (Float64MultiArray, "/tref6/demo/gripper", self._on_gripper, LATCHED_QOS),
+            (PoseStamped, "/tref6/demo_frame", self._on_demo_frame, LATCHED_QOS),
+            (String, "/tref6/features", self._on_features, LATCHED_QOS),
+            (PoseStamped, "/tref6/task_frame", self._on_task_frame, LATCHED_QOS),
+            (PointStamped, "/tref6/interaction_point", self._on_point, LATCHED_QOS),
+            (JointState, "/joint_states", self._on_joint_state, DEFAULT_QOS),
+        )
+        for cls, topic, callback, qos in subscriptions:
+            self.create_subscription(cls, topic, callback, qos, callback_group=self._inputs)
+        self.create_service(Trigger, "~/execute", self._on_execute, callback_group=self._work)
+        self._load_skill()
+        self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
+
+    # ------------------------------------------------------------------ status
+    def _report(self, level: str, state: str, message: str, **fields: Any) -> None:
+        self._status.report(
+            level,
+            state,
+            message,
+            skill_learned=self._skill is not None,
+            skill_source=self._skill_source,
+            task_start_index=None if self._skill is None
+            else self._skill.demo_info.get("task_start_index"),
+            dry_run=bool(self.params["dry_run"]),
+            last_trajectory=self._last,
+            **fields,
+        )
+
+    def _on_parameters_set(self, params: list) -> None:
+        for p in params:
+            self.params[p.name] = p.value
+
+    # ------------------------------------------------------------------ inputs
+    def _on_path(self, msg: PathMsg) -> None:
+        with self._lock:
+            self._path, self._demo_changed = msg, time.monotonic()
+
+    def _on_gripper(self, msg: Float64MultiArray) -> None:
+        try:
+            values = gripper_signal_to_array(msg)
+        except ValueError as exc:
+            self._report("error", "error", f"gripper signal on /tref6/demo/gripper ignored: {exc}")
+            values = None
+        with self._lock:
+            self._gripper, self._demo_changed = values, time.monotonic()
+
+    def _on_demo_frame(self, msg: PoseStamped) -> None:
+        try:
+            frame = self._frame_in_base(msg, "demonstration task frame")
+        except ValueError as exc:
+            self._report("error", "error", f"{exc}: not used")
+            return
+        with self._lock:
+            self._demo_frame, self._demo_changed = frame, time.monotonic()
+
+    def _on_features(self, msg: String) -> None:
+        try:
+            features = features_to_dict(msg)
+        except ValueError as exc:
+            self._report("error", "error", f"/tref6/features ignored: {exc}")
+            return
+        with self._lock:
+            self._features, self._demo_changed = features, time.monotonic()
+
+    def _on_task_frame(self, msg: PoseStamped) -> None:
+        try:
+            frame = self._frame_in_base(msg, "new task frame")
+        except ValueError as exc:
+            with self._lock:
+                self._frame, self._pending, self._frame_error = None, False, str(exc)
+            self._report("error", "error", f"{exc}: no motion planned for it")
+            return
+        auto = bool(self.params["auto_execute"])  # turning it on later plans later frames only
+        with self._lock:
+            self._frame, self._frame_stamp = frame, to_nanoseconds(msg.header.stamp)
+            self._frame_error, self._pending, self._waiting_note = "", auto, ""
+            has_skill = self._skill is not None
+        if not has_skill:
+            self._report("error", "no_skill", "new task frame received before any skill exists "
+                         "(needs the demo path and demo frame): no trajectory; the frame is kept "
+                         "and planned once a skill is learned")
+        elif not auto:
+            self._report("info", "ready", "new task frame received: call ~/execute to plan and "
+                         "send (auto_execute is false)")
+
+    def _on_point(self, msg: PointStamped) -> None:
+        _, xyz, frame_id = point_stamped_to_array(msg)
+        frame_id = frame_id or self.params["base_frame"]
+        if not np.all(np.isfinite(xyz)) or frame_id != self.params["base_frame"]:
+            with self._lock:
+                self._point = None
+            problem = ("non-finite" if not np.all(np.isfinite(xyz))
+                       else f"in frame {frame_id!r}, not {self.params['base_frame']!r}")
+            self._report("error", "error", f"interaction point {xyz.tolist()} is {problem}: "
+                         "ignored")
+            return
+        with self._lock:
+            self._point = (to_nanoseconds(msg.header.stamp), frame_id, xyz)
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        if any(name in self._model.joint_names for name in msg.name):  # not a gripper-only one
+            self._joints = msg
+
+    def _frame_in_base(self, msg: PoseStamped, what: str) -> TaskFrame:
+        base = self.params["base_frame"]
+        try:
+            frame = pose_stamped_to_task_frame(msg, default_frame=base)
+        except ValueError as exc:
+            raise ValueError(f"{what} refused: {exc}") from None
+        if frame.frame_id != base:
+            raise ValueError(f"{what} refused: it is in frame {frame.frame_id!r}, the arm plans "
+                             f"in {base!r} (no tf lookup here)")
+        return frame
+
+    # ------------------------------------------------------------------ work group
+    def _tick(self) -> None:
+        with self._lock:
+            changed = self._demo_changed
+            ready = self._path is not None and self._demo_frame is not None
+        if changed and time.monotonic() - changed >= self.params["settle_time"]:
+            if ready:
+                self._learn()
+            else:
+                with self._lock:
+                    self._demo_changed = 0.0
+                missing = "demo path" if self._path is None else "demo frame"
+                self._report("info", "waiting", f"demonstration input received; waiting for "
+                             f"the {missing} to learn the skill")
+        if self._pending and self.params["auto_execute"]:
+            self._plan_pending()
+
+    def _plan_pending(self) -> None:
+        """Plan the pending frame once a skill and a joint state exist (one note otherwise)."""
+        if self._skill is None:
+            return
+        if self._joints is None:
+            note = "a task frame is pending but no /joint_states arrived yet: waiting"
+            if note != self._waiting_note:
+                self._waiting_note = note
+                self._report("warn", "waiting", note)
+            return
+        self._execute("new task frame")
+
+    def _learn(self) -> None:
+        with self._lock:
+            path, gripper, demo_frame = self._path, self._gripper, self._demo_frame
+            features, self._demo_changed = dict(self._features), 0.0
+        started = time.perf_counter()
+        try:
+            skill, note = self._fit(path, gripper, demo_frame, features)
+        except ValueError as exc:
+            keep = f"; keeping the skill from {self._skill_source}" if self._skill else ""
+            self._report("error", "error", f"learning failed: {exc}{keep}")
+            return
+        except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
+            self._report("error", "error", f"learning crashed: {type(exc).__name__}: {exc}")
+            return
+        with self._lock:
+            self._skill = skill
+            self._skill_source = f"demonstration of {len(path.poses)} poses"
+        saved = self._save_skill(skill)
+        info = skill.demo_info
+        self._report(
+            "info",
+            "learned",
+            f"skill learned from {info['n_samples']} poses ({info['duration']:.2f} s), task "
+            f"phase from sample {info['task_start_index']} ({note}) in "
+            f"{time.perf_counter() - started:.2f} s{saved}",
+            features=skill.features,
+        )
+
+    def _fit(
+        self, path: Any, gripper: np.ndarray | None, frame: TaskFrame, features: dict
+    ) -> tuple[Skill, str]:
+        base = self.params["base_frame"]
+        offset = None if self.params["path_frame"] == TOOL_FRAME else self._model.tool_offset
+        if gripper is not None and len(gripper) != len(path.poses):
+            self._report("warn", "learning", f"gripper signal has {len(gripper)} values for "
+                         f"{len(path.poses)} path poses: ignored, phases from detect_switches")
+            gripper = None
+        demo, frame_id = path_to_demonstration(path, gripper, tool_offset=offset)
+        if (frame_id or base) != base:
+            raise ValueError(f"the demo path is in frame {frame_id!r}, the arm plans in {base!r}")
+        if gripper is not None:
+            return Skill.learn(demo, frame, features=features), "gripper close"
+        if self._switch_cache is None or self._switch_cache[0] is not path:
+            index = switch_task_start(demo, int(self.params["switch_max_samples"]))
+            self._switch_cache = (path, index)
+        index = self._switch_cache[1]
+        return (Skill.learn(demo, frame, task_start_index=index, features=features),
+                "no gripper signal: first detect_switches switch")
+
+    def _on_execute(self, request: Trigger.Request, response: Trigger.Response
+                    ) -> Trigger.Response:
+        response.success, response.message = self._execute("~/execute")
+        return response
+
+    def _execute(self, trigger: str) -> tuple[bool, str]:
+        """Plan for the latest task frame and publish; return (success, message)."""
+        with self._lock:
+            skill, frame, frame_stamp = self._skill, self._frame, self._frame_stamp
+            point, joints, frame_error = self._point, self._joints, self._frame_error
+        refusal = None
+        if skill is None:
+            refusal = "no skill learned yet (needs the demo path and demo frame)"
+        elif frame is None:
+            refusal = (f"the last task frame was invalid ({frame_error})" if frame_error
+                       else "no task frame received on /tref6/task_frame")
+        elif joints is None:
+            refusal = "no joint state received on /joint_states"
+        if refusal:
+            text = f"{trigger} refused: {refusal}"
+            self._report("error", "refused", text)
+            return False, text
+        with self._lock:  # this attempt serves the pending frame (it plans the latest one)
+            self._pending = False
+        try:
+            q_now = joint_state_to_arrays(joints, self._model.joint_names).positions
+        except ValueError as exc:
+            text = f"{trigger} refused: joint state unusable: {exc}"
+            self._report("error", "refused", text)
+            return False, text
+        task_start, point_note = self._task_start(point, frame_stamp)
+        params = dict(self.params)
+        started = time.perf_counter()
+        try:
+            motion = plan_motion(
+                skill, self._model, frame, q_now, mode=params["mode"],
+                goal_scaling=params["goal_scaling"], task_start=task_start, dt=params["dt"],
+                velocity_fraction=params["velocity_fraction"],
+                max_duration=params["max_duration"],
+            )
+        except ValueError as exc:
+            self._last = {"validated": False, "published": False, "error": str(exc)}
+            text = f"{trigger}: no trajectory, {exc}"
+            self._report("error", "error", text)
+            return False, text
+        except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
+            self._last = {"validated": False, "published": False, "error": repr(exc)}
+            text = f"{trigger}: planning crashed: {type(exc).__name__}: {exc}"
+            self._report("error", "error", text)
+            return False, text
+        return self._publish(motion, trigger, point_note, time.perf_counter() - started)
+
+    def _task_start(self, point: tuple | None, frame_stamp: int) -> tuple[np.ndarray | None, str]:
+        """The interaction point if it belongs to the task frame's scene (same stamp)."""
+        if point is None:
+            return None, "no interaction point: task start carried over through the frames"
+        stamp, _, xyz = point
+        if stamp != frame_stamp:
+            return None, (f"interaction point stamped {stamp} ns, task frame {frame_stamp} ns: "
+                          "not the same scene, ignored (task start carried over)")
+        return xyz, "task start at the interaction point"
+
+    def _publish(self, motion: Motion, trigger: str, point_note: str, seconds: float
+                 ) -> tuple[bool, str]:
+        plan, trajectory = motion.plan, motion.trajectory
+        now_ns = self.get_clock().now().nanoseconds
+        rollout = pose_trajectory_to_path(trajectory, plan.times, start_ns=now_ns,
+                                          frame_id=self.params["base_frame"])
+        dry_run = bool(self.params["dry_run"])
+        publish_unless_shut_down(self, self._rollout_pub, rollout)
+        if not dry_run:
+            publish_unless_shut_down(self, self._trajectory_pub, plan_to_joint_trajectory(plan))
+        k = trajectory.task_start_index
+        self._last = {
+            "points": plan.plan.n_points,
+            "duration": plan.duration,
+            "validated": True,
+            "published": not dry_run,
+            "mode": self.params["mode"],
+            "goal_scaling": self.params["goal_scaling"],
+            "goal_scale": motion.goal_scale,
+            "task_start_time": float(plan.times[k]),
+            "ik": motion.ik.summary(),
+        }
+        sent = ("dry run: rollout published, trajectory NOT sent" if dry_run
+                else f"sent on {self._trajectory_pub.topic_name}")
+        text = (f"{trigger}: validated trajectory of {plan.plan.n_points} points, "
+                f"{plan.duration:.2f} s ({self.params['mode']}, {point_note}); {sent} "
+                f"[planned in {seconds:.2f} s]")
+        self._report("info", "planned", text)
+        return True, text
+
+    # ------------------------------------------------------------------ persistence
+    def _load_skill(self) -> None:
+        name = self.params["skill_file"]
+        if not name or not Path(name).expanduser().is_file():
+            note = f" ({name} does not exist yet)" if name else ""
+            self._report("info", "idle", f"waiting for a demonstration{note}")
+            return
+        path = Path(name).expanduser()
+        try:
+            self._skill = Skill.load(path)
+        except (ValueError, OSError) as exc:
+            self._report("error", "error", f"cannot load the skill from {path}: {exc}")
+            return
+        self._skill_source = f"file {path}"
+        self._report("info", "learned", f"skill loaded from {path}", features=self._skill.features)
+
+    def _save_skill(self, skill: Skill) -> str:
+        name = self.params["skill_file"]
+        if not name:
+            return ""
+        path = Path(name).expanduser()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            skill.save(path)
+        except OSError as exc:
+            self._report("warn", "learned", f"could not save the skill to {path}: {exc}")
+            return ""
+        return f"; saved to {path}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ros2 run tref6_ros dmp_node``."""
+    parser = help_parser(
+        NAME,
+        "Learn the TReF-6 skill of a demonstration and send its generalised, validated motion "
+        "to the Kinova Gen3's joint_trajectory_controller.",
+        PARAMS,
+        INTERFACES,
+    )
+    return run_node(DmpNode, parser, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
