@@ -1,1 +1,1 @@
-"""rclpy nodes: thin wrappers over the ROS-free core (the only modules of tref6_ros that import ROS)."""
+"""rclpy nodes: thin wrappers over the ROS-free core (the only modules that import ROS)."""
