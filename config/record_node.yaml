@@ -8,5 +8,6 @@ record_node:
     base_frame: base_link        # frame of the end-effector path
     ee_frame: end_effector_link  # model frame whose path is recorded (forward kinematics)
     path_topic: /tref6/demo/path
+    gripper_topic: /tref6/demo/gripper
     snapshot_prefix: /tref6/demo/snapshot
     autostart: false             # start recording at start-up instead of on ~/start

@@ -14,6 +14,8 @@ from msg_adapters.types import RCLPY, MessageFactory
 ARM_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 8))
 """The Gen3 7-DoF arm joints, as the Kinova driver names them."""
 GRIPPER_JOINT = "robotiq_85_left_knuckle_joint"
+GRIPPER_CLOSED_POSITION = 0.8
+"""Robotiq 2F-85 knuckle joint position when closed (0.0 is open)."""
 """The Robotiq 2F-85 joint on ``/joint_states`` (0.0 open, 0.8 closed)."""
 
 
@@ -126,3 +128,18 @@ def joint_state_msg(
         velocity=dq,
         effort=np.zeros(0),
     )
+
+
+def gripper_closure(positions: Any) -> np.ndarray:
+    """Gripper closure 0 (open) .. 1 (closed) from knuckle joint positions (rad).
+
+    NaN entries (messages without the gripper joint) take the previous sample's value, or 0
+    before the first reading, so the signal has one finite value per joint state.
+    """
+    raw = np.asarray(positions, dtype=np.float64).reshape(-1) / GRIPPER_CLOSED_POSITION
+    filled = np.zeros_like(raw)
+    last = 0.0
+    for i, value in enumerate(raw):
+        last = value if np.isfinite(value) else last
+        filled[i] = last
+    return np.clip(filled, 0.0, 1.0)

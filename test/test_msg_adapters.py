@@ -389,3 +389,10 @@ def test_unvalidated_plan_is_refused():
     )
     with pytest.raises(TrajectoryRejected, match="time_strictly_increasing"):
         bad.validated()
+
+
+def test_gripper_closure_scales_fills_and_clips():
+    from msg_adapters.joint_state import gripper_closure
+
+    out = gripper_closure([np.nan, 0.0, 0.4, np.nan, 0.8, 0.9])
+    np.testing.assert_allclose(out, [0.0, 0.0, 0.5, 0.5, 1.0, 1.0])

@@ -7,7 +7,7 @@ import pytest
 from nav_msgs.msg import Path
 from ros_helpers import GraphClient, NodeProcess, make_demo_bag, status_of
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg, joint_state_to_arrays
 from msg_adapters.path import path_to_arrays
@@ -114,8 +114,12 @@ def test_stop_publishes_the_latched_path_and_snapshot(graph, replay, recorder):
     snap_js = graph.subscribe("/tref6/demo/snapshot/joint_states", JointState, LATCHED_QOS)
     snap_rgb = graph.subscribe("/tref6/demo/snapshot/color/image_raw", Image, LATCHED_QOS)
     snap_info = graph.subscribe("/tref6/demo/snapshot/color/camera_info", CameraInfo, LATCHED_QOS)
+    late_gripper = graph.subscribe("/tref6/demo/gripper", Float64MultiArray, LATCHED_QOS)
     path_msg = late_path.wait_for()
     assert path_msg is not None and len(path_msg.poses) >= 10
+    gripper = late_gripper.wait_for()
+    assert gripper is not None and len(gripper.data) == len(path_msg.poses)
+    assert np.all((np.asarray(gripper.data) >= 0.0) & (np.asarray(gripper.data) <= 1.0))
     js = snap_js.wait_for()
     assert js is not None
     q = joint_state_to_arrays(js).positions

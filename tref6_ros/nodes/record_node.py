@@ -27,10 +27,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays
+from msg_adapters.joint_state import ARM_JOINTS, gripper_closure, joint_state_to_arrays
 from msg_adapters.path import arrays_to_path
+from msg_adapters.skill_io import gripper_signal_msg
 from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
@@ -93,6 +95,12 @@ PARAMS = (
         read_only=True,
     ),
     ParamSpec(
+        "gripper_topic",
+        "/tref6/demo/gripper",
+        "topic of the gripper closure per path pose (0 open .. 1 closed), published on stop",
+        read_only=True,
+    ),
+    ParamSpec(
         "snapshot_prefix",
         "/tref6/demo/snapshot",
         "namespace of the start-state snapshot",
@@ -108,6 +116,7 @@ topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
               sensor_msgs/CompressedImage (sensor QoS)
   subscribes  /camera/color/camera_info, /camera/depth/camera_info  sensor_msgs/CameraInfo
   publishes   <path_topic>  nav_msgs/Path on stop (latched)
+  publishes   <gripper_topic>  std_msgs/Float64MultiArray on stop (latched; with a gripper joint)
   publishes   <snapshot_prefix>/{joint_states,color/image_raw,depth/image_raw,...} on stop (latched)
   publishes   ~/status  std_msgs/String, JSON status lines (latched)
 services:
@@ -126,6 +135,7 @@ class Recording:
         self.counts: dict[str, int] = {}
         self.joint_times: list[int] = []
         self.joint_positions: list[np.ndarray] = []
+        self.gripper: list[float] = []  # knuckle position per joint sample, NaN when absent
         self.bad_joint_states = 0
         self.snapshot = dict(snapshot)
         self.started = time.monotonic()
@@ -146,6 +156,9 @@ class RecordNode(Node):
         self._topics: dict[str, str] = {}
         self._snapshot_pubs: dict[str, Any] = {}
         self._path_pub = self.create_publisher(PathMsg, self.params["path_topic"], LATCHED_QOS)
+        self._gripper_pub = self.create_publisher(
+            Float64MultiArray, self.params["gripper_topic"], LATCHED_QOS
+        )
         keys = ["joint_states"] + (list(CAMERA_KEYS) if self.params["record_camera"] else [])
         for key in keys:
             topic, cls, _, _ = STREAMS[key]
@@ -217,6 +230,7 @@ class RecordNode(Node):
         stamp = to_nanoseconds(msg.header.stamp) or self.get_clock().now().nanoseconds
         rec.joint_times.append(stamp)
         rec.joint_positions.append(sample.positions)
+        rec.gripper.append(np.nan if sample.gripper is None else sample.gripper)
 
     # ------------------------------------------------------------------ services
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -252,6 +266,9 @@ class RecordNode(Node):
         if rec is None:
             return False, "not recording"
         path_msg, path_note = self._finish(rec)
+        gripper_msg = self._gripper_signal(rec) if path_msg is not None else None
+        if gripper_msg is not None:
+            self._gripper_pub.publish(gripper_msg)
         if path_msg is not None:
             self._path_pub.publish(path_msg)
         published = self._publish_snapshot(rec.snapshot)
@@ -261,6 +278,7 @@ class RecordNode(Node):
             "counts": rec.counts,
             "path_poses": len(path_msg.poses) if path_msg else 0,
             "path": path_note,
+            "gripper_signal": gripper_msg is not None,
             "snapshot": published,
             "bad_joint_states": rec.bad_joint_states,
         }
@@ -303,6 +321,13 @@ class RecordNode(Node):
             poses[:, :3, 3], quats, stamps_ns=times, frame_id=self.params["base_frame"]
         )
         return msg, f"end-effector path of {len(times)} poses ({self.params['ee_frame']})"
+
+    @staticmethod
+    def _gripper_signal(rec: Recording) -> Any:
+        """The gripper closure (0 open .. 1 closed) per path pose, or None without a gripper."""
+        if not np.any(np.isfinite(rec.gripper)):
+            return None
+        return gripper_signal_msg(gripper_closure(rec.gripper))
 
     def _publish_snapshot(self, snapshot: dict[str, bytes]) -> list[str]:
         prefix = self.params["snapshot_prefix"].rstrip("/")
