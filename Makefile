@@ -8,7 +8,7 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tref6-installed
-REQS := requirements.txt requirements-ros.txt requirements-dev.txt
+REQS := requirements.txt requirements-ros.txt requirements-dev.txt requirements-grounded-sam.txt
 export OPENCV_LOG_LEVEL ?= ERROR
 
 .PHONY: all setup demo test bench lint clean system-deps

@@ -7,6 +7,8 @@ and the interpreter prefix's share folder (``setup.py`` data_files put them ther
 
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import sys
 from pathlib import Path
@@ -46,15 +48,23 @@ def config_file(name: str) -> Path:
 def load_yaml(name_or_path: str | Path) -> dict:
     """Read a YAML mapping: a bare name is looked up with :func:`config_file`, a path is read.
 
+    Returns a fresh copy each call; the parsed file is cached until its modification time
+    changes, so per-frame callers do not re-parse it.
+
     Raises
     ------
     ValueError
         When the file does not hold a mapping at its top level.
     """
     path = Path(name_or_path)
-    if not path.is_absolute() and path.parent == Path("."):
-        path = config_file(str(path)) if not path.is_file() else path
-    with path.open(encoding="utf-8") as stream:
+    if not path.is_absolute() and path.parent == Path(".") and not path.is_file():
+        path = config_file(str(path))
+    return copy.deepcopy(_parsed(str(path.resolve()), path.stat().st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed(path: str, mtime_ns: int) -> dict:
+    with open(path, encoding="utf-8") as stream:
         data = yaml.safe_load(stream)
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a YAML mapping at the top level")

@@ -1,0 +1,261 @@
+"""The geometric half of grounding: anchor point, surface normal and interaction point.
+
+Rules (what :func:`~tref6_ros.perception.grounding.task_frame.extract_task_frame` applies):
+
+Refined point ("anchor"). The influence point moves to the segmented feature, onto a point
+chosen by the feature's shape class so that the demonstration (influence point known, with
+its inference error) and a new scene (``influence_point=None``) land on the same physical
+point; the influence point itself only picks the segment (the one nearest to it):
+
+- rod / pin (``rod``): its top centre, a single point: the axis is the principal direction
+  of the rod's points, shifted away from the camera by pi/4 times the radius (the visible
+  half-cylinder's mean lies that much in front of the axis; radius = sqrt(3) x the points'
+  spread across the view), and the top is the median axial position of the points within
+  ``rod_top_band_m`` of the top (the cap and the rim, robust to depth noise);
+- seam / strip (``strip``): the point of its centre line (principal axis through its
+  centroid, clamped to its extent) level with the interaction point, i.e. the foot of the
+  interaction point on that line: for the authors' taped seam, the hinge-axis point at
+  handle height (an along-the-seam error of the inferred point would otherwise carry over);
+- stain, object, handle: their centroid, a single point;
+- plane: the mask's 3D point nearest the influence point (nearest the interaction point in a
+  new scene): the plain "nearest 3D point of the mask".
+
+``anchor="nearest"`` uses that plain rule for every class.
+
+Normal. Rods: their axis, pointing to the camera's side (up for a camera looking down).
+Everything else: the normal of the visible surface at the refined point, estimated from the
+points within ``normal_radius_m`` (at most ``normal_max_nn``) by open3d's KD-tree and a PCA,
+oriented towards the camera. The points are, with ``normal_support="surface"`` (default),
+the inliers of an open3d RANSAC plane through the valid depth points around the feature
+(a 16 mm seam alone is too narrow for a 3-degree normal), else only the feature's own
+points (``"mask"``).
+
+Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
+moved along their principal axis to the middle of their extent there (2nd-98th percentile),
+because a part seen from above shows more of its upper end (a vertical handle's visible
+points centre ~1 cm above its middle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+from tref6_ros.perception.grounding.rgbd import RGBD
+from tref6_ros.perception.grounding.shapes import Segment, dominant_plane, pca
+from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
+
+#: The surface support keeps at most this many points (an even stride over the window).
+SUPPORT_POINTS = 2000
+
+
+@dataclass(frozen=True)
+class RefineParams:
+    """Parameters of the geometric half (section ``refine`` of grounding.yaml)."""
+
+    normal_radius_m: float = 0.04
+    normal_max_nn: int = 1000
+    normal_support: str = "surface"
+    plane_inlier_m: float = 0.006
+    min_points: int = 20
+    min_normal_points: int = 10
+    max_flatness: float = 0.3
+    min_width_px: float = 0.75
+    rod_top_band_m: float = 0.006
+    max_normal_deviation_deg: float = 25.0
+    anchor: str = "shape"
+
+    def __post_init__(self) -> None:
+        if self.normal_support not in ("surface", "mask"):
+            raise ValueError(
+                f"normal_support must be 'surface' or 'mask', got {self.normal_support!r}"
+            )
+        if self.anchor not in ("shape", "nearest"):
+            raise ValueError(f"anchor must be 'shape' or 'nearest', got {self.anchor!r}")
+        if self.normal_radius_m <= 0 or self.normal_max_nn < 3:
+            raise ValueError("normal_radius_m must be > 0 and normal_max_nn >= 3")
+
+
+def require_points(segment: Segment, what: str, params: RefineParams) -> None:
+    """Quality gate: the mask is not empty and has at least ``min_points`` valid depth points.
+
+    Raises
+    ------
+    ValueError
+        Naming the mask and the counts.
+    """
+    pixels = int(np.count_nonzero(segment.mask))
+    if pixels == 0:
+        raise ValueError(f"{what}: mask empty")
+    if segment.n_points < params.min_points:
+        raise ValueError(
+            f"{what}: too few valid depth points ({segment.n_points} of {pixels} "
+            f"mask pixels have depth; need {params.min_points})"
+        )
+
+
+def _towards(vector: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    return vector if vector @ direction >= 0 else -vector
+
+
+def rod_axis(segment: Segment, image: RGBD) -> tuple[np.ndarray, np.ndarray]:
+    """(point on the axis, unit direction towards the camera's side) of a rod's points."""
+    to_camera = image.camera.position - segment.centroid
+    direction = _towards(segment.axes[:, 0], to_camera)
+    view = -to_camera / np.linalg.norm(to_camera)
+    across_view = view - direction * (view @ direction)
+    norm = np.linalg.norm(across_view)
+    if norm < 1e-6:  # looking along the rod: no visible-side bias to correct
+        return segment.centroid, direction
+    across_view /= norm
+    lateral = np.cross(direction, across_view)
+    radius = np.sqrt(3.0) * np.std((segment.points - segment.centroid) @ lateral)
+    return segment.centroid + across_view * (np.pi / 4.0) * radius, direction
+
+
+def rod_top(segment: Segment, image: RGBD, params: RefineParams) -> np.ndarray:
+    """Top centre of a rod (see the module docstring)."""
+    point, direction = rod_axis(segment, image)
+    t = (segment.points - point) @ direction
+    ranked = np.sort(t)
+    high = ranked[-min(3, len(ranked))]
+    return point + float(np.median(t[t >= high - params.rod_top_band_m])) * direction
+
+
+def anchor_point(
+    segment: Segment,
+    shape: str,
+    influence_point: np.ndarray | None,
+    interaction_point: np.ndarray,
+    image: RGBD,
+    params: RefineParams,
+) -> np.ndarray:
+    """The refined point (rules in the module docstring)."""
+    if params.anchor == "nearest" or shape == PLANE:
+        reference = interaction_point if influence_point is None else influence_point
+        d = np.linalg.norm(segment.points - reference, axis=1)
+        return segment.points[int(np.argmin(d))]
+    if shape == ROD:
+        return rod_top(segment, image, params)
+    if shape == STRIP:
+        axis = segment.axes[:, 0]
+        t = (segment.points - segment.centroid) @ axis
+        along = float((interaction_point - segment.centroid) @ axis)
+        return segment.centroid + float(np.clip(along, t.min(), t.max())) * axis
+    return segment.centroid
+
+
+def image_width_px(image: RGBD, points: np.ndarray) -> float:
+    """Spread (std, pixels) of the points' image projections across their main image line.
+
+    Points seen along one pixel line span no surface the camera can measure (their 3D
+    spread across that line is depth noise), whatever their 3D eigenvalues say.
+    """
+    uv, _ = image.camera.project(points)
+    uv = uv[np.all(np.isfinite(uv), axis=1)]
+    if len(uv) < 3:
+        return 0.0
+    return float(np.sqrt(max(np.linalg.eigvalsh(np.cov(uv.T))[0], 0.0)))
+
+
+def _surface_support(
+    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
+) -> np.ndarray:
+    """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
+
+    A first plane from the feature's own nearby points selects the valid depth points around
+    it that lie within a slab about that plane; an open3d RANSAC plane through them keeps its
+    inliers, and of those only the points whose own open3d normal (estimated over a third of
+    the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
+    wall meeting the feature's surface at an edge stays out.
+    """
+    radius = params.normal_radius_m
+    u, v = image.pixel_of(anchor, "refined point")
+    z = max(float(image.camera.to_camera(anchor)[0, 2]), 1e-3)
+    inlier = params.plane_inlier_m * max(1.0, z * z)
+    half = int(np.ceil(radius * max(image.camera.fx, image.camera.fy) / z)) + 2
+    box = image.box_mask(round(u) - half, round(v) - half, round(u) + half + 1, round(v) + half + 1)
+    points, index = image.points_of(box)
+    close = np.linalg.norm(points - anchor, axis=1) <= radius
+    points, index = points[close], index[close]
+    step = -(-len(points) // SUPPORT_POINTS)  # a close camera sees thousands
+    points, own = points[::step], segment.mask.ravel()[index[::step]]
+    if own.sum() >= params.min_normal_points and image_width_px(image, points[own]) >= (
+        params.min_width_px
+    ):
+        first = pca(points[own])[1][:, 0]
+        points = points[np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier]
+    if len(points) < params.min_normal_points:
+        return points
+    keep = dominant_plane(points, inlier)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius / 3.0, 30))
+    aligned = np.abs(np.asarray(cloud.normals) @ pca(points[keep])[1][:, 0])
+    keep &= aligned >= np.cos(np.deg2rad(params.max_normal_deviation_deg))
+    return points[keep]
+
+
+def surface_normal(
+    image: RGBD, segment: Segment, shape: str, anchor: np.ndarray, params: RefineParams
+) -> np.ndarray:
+    """Unit normal at the refined point (module docstring), pointing towards the camera.
+
+    The normal is the smallest principal direction of the ``normal_max_nn`` support points
+    nearest the anchor within ``normal_radius_m`` (open3d KD-tree).
+
+    Raises
+    ------
+    ValueError
+        "normal undefined" when too few points lie near the anchor, or they are collinear,
+        or they do not lie on a surface.
+    """
+    to_camera = image.camera.position - anchor
+    if shape == ROD:
+        if segment.extents[0] < 3.0 * max(segment.extents[1], 1e-6):
+            raise ValueError(
+                "normal undefined: the rod's points show no clear axis "
+                f"(extents {np.round(segment.extents, 3).tolist()} m)"
+            )
+        return rod_axis(segment, image)[1]
+    if params.normal_support == "surface":
+        support = _surface_support(image, segment, anchor, params)
+    else:
+        support = segment.points
+    if len(support) < params.min_normal_points:
+        raise ValueError(
+            f"normal undefined: {len(support)} points within "
+            f"{params.normal_radius_m} m of the refined point (need "
+            f"{params.min_normal_points})"
+        )
+    tree = o3d.geometry.KDTreeFlann(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(support)))
+    count, idx, _ = tree.search_hybrid_vector_3d(
+        anchor, params.normal_radius_m, params.normal_max_nn
+    )
+    if count < params.min_normal_points:
+        raise ValueError(
+            f"normal undefined: {count} points within {params.normal_radius_m} m "
+            f"of the refined point (need {params.min_normal_points})"
+        )
+    idx = np.asarray(idx, dtype=np.int64)
+    width = image_width_px(image, support[idx])
+    if width < params.min_width_px:
+        raise ValueError(
+            "normal undefined: the points near the refined point are collinear "
+            f"(they span {width:.2f} px across one image line)"
+        )
+    values, vectors = pca(support[idx])
+    if values[0] > params.max_flatness * values[1]:
+        raise ValueError(
+            "normal undefined: the points near the refined point do not lie on "
+            f"a surface (eigenvalue ratio {values[0] / values[1]:.2f})"
+        )
+    return _towards(vectors[:, 0], to_camera)
+
+
+def interaction_centre(segment: Segment) -> np.ndarray:
+    """The interaction point: centre of the feature's visible points (module docstring)."""
+    axis = segment.axes[:, 0]
+    lo, hi = np.percentile((segment.points - segment.centroid) @ axis, [2.0, 98.0])
+    return segment.centroid + 0.5 * (lo + hi) * axis

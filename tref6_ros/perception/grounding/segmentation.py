@@ -1,0 +1,266 @@
+"""Segmentation of a described feature in an RGB-D frame, behind one small interface.
+
+Backends (``segmenter=`` parameter, default ``segmentation.backend`` in grounding.yaml):
+
+- ``"offline"``: :class:`OfflineSegmenter`, for descriptions made of colour and shape words
+  ("thin blue seam", "vertical thin red pin", "little metal door handle"...): HSV colour
+  segmentation (``cv2.inRange``) cut along depth discontinuities, connected components
+  (``cv2.connectedComponentsWithStats``), parts standing out of a same-coloured plane split
+  off it (open3d RANSAC plane), and the component whose 3D shape fits the shape word chosen;
+- ``"grounded_sam"``: :class:`~tref6_ros.perception.grounding.grounded_sam.GroundedSAMSegmenter`
+  (GroundingDINO + SAM through ``transformers``, an optional extra).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import cv2
+import numpy as np
+
+from tref6_ros.perception.grounding.config import build, section
+from tref6_ros.perception.grounding.rgbd import RGBD
+from tref6_ros.perception.grounding.shapes import (
+    Segment,
+    ShapeParams,
+    classify,
+    dominant_plane,
+    make_segment,
+    pca,
+)
+from tref6_ros.perception.grounding.vocabulary import (
+    HANDLE,
+    OBJECT,
+    PLANE,
+    ROD,
+    STAIN,
+    STRIP,
+    FeatureQuery,
+    colour_mask,
+    colour_of,
+    parse_description,
+)
+
+_LOG = logging.getLogger(__name__)
+
+#: How well a found shape class answers a queried one (1 = exact; missing pairs = 0).
+COMPATIBILITY: dict[tuple[str, str], float] = {
+    **{(s, s): 1.0 for s in (ROD, STRIP, OBJECT, HANDLE, STAIN, PLANE)},
+    (OBJECT, HANDLE): 0.8,
+    (HANDLE, OBJECT): 0.8,
+    (HANDLE, ROD): 0.6,
+    (OBJECT, ROD): 0.3,
+    (STRIP, ROD): 0.5,
+    (ROD, STRIP): 0.5,
+    (STAIN, OBJECT): 0.3,
+    (OBJECT, STAIN): 0.4,
+    (STRIP, STAIN): 0.3,
+    (STAIN, STRIP): 0.3,
+}
+
+
+#: Candidates keep at most this many 3D points for their shape class (a strided sample).
+SAMPLE_POINTS = 3000
+
+
+class Segmenter(Protocol):
+    """A segmentation backend: one description in, one (H, W) bool mask out."""
+
+    name: str
+
+    def segment(self, image: RGBD, description: str, hint: np.ndarray | None = None) -> np.ndarray:
+        """Mask of the described feature; ``hint`` (3,) base-frame point disambiguates."""
+        ...
+
+
+@dataclass
+class Candidate:
+    """A segment the offline segmenter found, with its shape class."""
+
+    segment: Segment
+    shape: str
+    score: float = 0.0
+    distance: float = field(default=np.inf)
+
+
+def depth_edges(depth: np.ndarray, jump_m: float) -> np.ndarray:
+    """Pixels on the far side of a depth step: a 3x3 neighbour nearer by ``jump_m * max(1, z^2)``.
+
+    The step grows with the square of range like the sensor's noise; missing depth is no edge.
+    """
+    valid = np.isfinite(depth)
+    filled = np.where(valid, depth, np.float32(1e6)).astype(np.float32)
+    nearest = cv2.erode(filled, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_REPLICATE)
+    limit = jump_m * np.maximum(1.0, np.where(valid, depth, 0.0) ** 2)
+    return valid & (filled - nearest > limit)
+
+
+def _kernel(radius: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+
+
+class OfflineSegmenter:
+    """Colour + shape-word segmentation with depth connectivity (no model needed).
+
+    Parameters
+    ----------
+    min_component_px : components with fewer pixels (or valid 3D points) are dropped.
+    depth_edge_m : depth step (at 1 m; scaled by range squared) that separates components.
+    open_px, close_px : radii of the morphological opening / closing of each colour mask.
+    plane_split_m : RANSAC inlier distance when splitting parts off a same-coloured plane.
+    shape : thresholds of :class:`~tref6_ros.perception.grounding.shapes.ShapeParams`.
+    """
+
+    name = "offline"
+
+    def __init__(
+        self,
+        min_component_px: int = 12,
+        depth_edge_m: float = 0.015,
+        open_px: int = 0,
+        close_px: int = 1,
+        plane_split_m: float = 0.008,
+        shape: dict[str, Any] | None = None,
+    ) -> None:
+        self.min_component_px = int(min_component_px)
+        self.depth_edge_m = float(depth_edge_m)
+        self.open_px, self.close_px = int(open_px), int(close_px)
+        self.plane_split_m = float(plane_split_m)
+        shape = dict(shape or {})
+        if "ring_px" in shape:
+            shape["ring_px"] = tuple(shape["ring_px"])
+        self.shape_params = ShapeParams(**shape)
+
+    # ------------------------------------------------------------------ candidates
+    def _components(self, image: RGBD, mask: np.ndarray) -> list[np.ndarray]:
+        m8 = mask.astype(np.uint8)
+        if self.close_px > 0:
+            m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, _kernel(self.close_px))
+        if self.open_px > 0:
+            m8 = cv2.morphologyEx(m8, cv2.MORPH_OPEN, _kernel(self.open_px))
+        edges = image.memo(
+            ("depth_edges", self.depth_edge_m), lambda: depth_edges(image.depth, self.depth_edge_m)
+        )
+        m8[~image.valid | edges] = 0
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=4)
+        keep = [i for i in range(1, count) if stats[i, cv2.CC_STAT_AREA] >= self.min_component_px]
+        return [labels == i for i in keep]
+
+    def _split_off_plane(self, image: RGBD, segment: Segment) -> list[np.ndarray]:
+        """Masks of the parts standing in front of the segment's dominant plane."""
+        points = segment.points[:: max(1, len(segment.points) // 4000)]
+        on_plane = dominant_plane(points, self.plane_split_m)
+        centre = points[on_plane].mean(axis=0)
+        normal = pca(points[on_plane])[1][:, 0]
+        if normal @ (image.camera.position - centre) < 0:
+            normal = -normal
+        height = (segment.points - centre) @ normal
+        front = np.zeros(image.shape, dtype=bool)
+        front.ravel()[segment.index[height > 2.0 * self.plane_split_m]] = True
+        return self._components(image, front)
+
+    def candidates(self, image: RGBD, colour: str) -> list[Candidate]:
+        """Every segment of ``colour`` (with depth readings), classified."""
+        masks = self._components(image, colour_mask(image.hsv, colour))
+        small = [m for m in masks if np.count_nonzero(m) <= SAMPLE_POINTS]
+        if small:  # one back-projection for all the small ones
+            image.points_of(np.logical_or.reduce(small))
+        out = []
+        for mask in masks:
+            seg = make_segment(mask, image, self.shape_params, colour, SAMPLE_POINTS)
+            if seg.n_points >= max(3, self.min_component_px):
+                out.append(Candidate(seg, classify(seg, self.shape_params)))
+        return out
+
+    def split_candidates(self, image: RGBD, planes: list[Candidate]) -> list[Candidate]:
+        """The parts standing out of same-coloured planes (a handle on a door of its colour)."""
+        out = []
+        for plane in planes:
+            whole = make_segment(plane.segment.mask, image, self.shape_params)
+            for sub in self._split_off_plane(image, whole):
+                part = make_segment(
+                    sub, image, self.shape_params, plane.segment.colour, SAMPLE_POINTS
+                )
+                if part.n_points >= max(3, self.min_component_px):
+                    out.append(Candidate(part, classify(part, self.shape_params)))
+        return out
+
+    # ------------------------------------------------------------------ selection
+    def find(
+        self, image: RGBD, description: str | FeatureQuery, hint: np.ndarray | None = None
+    ) -> Candidate:
+        """The candidate that best answers ``description``.
+
+        Best = highest shape compatibility; among equals the one nearest ``hint`` (3D distance
+        of its closest point), or without a hint the one with the most points.
+
+        Raises
+        ------
+        ValueError
+            If the description names no known colour (and there is no hint to read one
+            from), or no segment of that colour has depth readings (mask empty).
+        """
+        query = (
+            description if isinstance(description, FeatureQuery) else parse_description(description)
+        )
+        colour = query.colour
+        if colour is None:
+            if hint is None:
+                raise ValueError(
+                    f"offline segmenter: {query.text!r} names no colour it knows; "
+                    "use colour words (e.g. 'thin blue seam') or grounded_sam"
+                )
+            u, v = (round(c) for c in image.pixel_of(hint, "hint point"))
+            patch = image.hsv[max(0, v - 2) : v + 3, max(0, u - 2) : u + 3]
+            colour = colour_of(patch.reshape(-1, 3))
+        found = self._scored(self.candidates(image, colour), query, hint)
+        if query.shape in (OBJECT, HANDLE, ROD) and max((c.score for c in found), default=0) < 1:
+            planes = [c for c in found if c.shape == PLANE]
+            found += self._scored(self.split_candidates(image, planes), query, hint)
+        if not found:
+            raise ValueError(
+                f"mask empty: no {colour} segment with depth readings for {query.text!r}"
+            )
+        best_score = max(c.score for c in found)
+        if best_score == 0.0:
+            _LOG.warning(
+                "offline segmenter: no %s segment looks like a %s (%r); found %s",
+                colour,
+                query.shape,
+                query.text,
+                [c.shape for c in found],
+            )
+        pool = [c for c in found if c.score == best_score]
+        if hint is not None:
+            return min(pool, key=lambda c: c.distance)
+        return max(pool, key=lambda c: c.segment.n_points)
+
+    @staticmethod
+    def _scored(
+        found: list[Candidate], query: FeatureQuery, hint: np.ndarray | None
+    ) -> list[Candidate]:
+        for cand in found:
+            cand.score = COMPATIBILITY.get((query.shape, cand.shape), 0.0) if query.shape else 1.0
+            if hint is not None:
+                d = np.linalg.norm(cand.segment.points - np.asarray(hint, float), axis=1)
+                cand.distance = float(d.min())
+        return found
+
+    def segment(self, image: RGBD, description: str, hint: np.ndarray | None = None) -> np.ndarray:
+        """Mask (H, W bool) of the described feature (see :meth:`find`)."""
+        return self.find(image, description, hint).segment.mask
+
+
+def make_segmenter(name: str | None = None, **params: Any) -> Segmenter:
+    """Build the backend ``name`` (default from grounding.yaml); ``params`` override its config."""
+    cfg = section("segmentation")
+    name = name or cfg["backend"]
+    if name == "offline":
+        return build(OfflineSegmenter, {**cfg["offline"], **params}, "offline segmenter")
+    if name == "grounded_sam":
+        from tref6_ros.perception.grounding.grounded_sam import GroundedSAMSegmenter
+
+        return build(GroundedSAMSegmenter, {**cfg["grounded_sam"], **params}, "grounded_sam")
+    raise ValueError(f"unknown segmenter {name!r} (expected 'offline' or 'grounded_sam')")

@@ -1,0 +1,203 @@
+"""The public entry point: a 6-DoF task frame from one RGB-D frame and two descriptions.
+
+:func:`extract_task_frame` segments the influence feature and the interaction feature,
+refines the influence point onto the feature, estimates the surface normal there, takes the
+interaction point from the second mask and builds the frame with
+:meth:`tref6_ros.frames.TaskFrame.from_normal_and_interaction` (z = normal, yz-plane through
+the interaction point). The rules are in :mod:`~tref6_ros.perception.grounding.refine`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from tref6_ros.frames import TaskFrame
+from tref6_ros.perception.grounding import overlays
+from tref6_ros.perception.grounding.config import section
+from tref6_ros.perception.grounding.refine import (
+    RefineParams,
+    anchor_point,
+    interaction_centre,
+    require_points,
+    surface_normal,
+)
+from tref6_ros.perception.grounding.rgbd import RGBD, pixel_of
+from tref6_ros.perception.grounding.segmentation import (
+    OfflineSegmenter,
+    Segmenter,
+    make_segmenter,
+)
+from tref6_ros.perception.grounding.shapes import classify, make_segment
+from tref6_ros.perception.grounding.vocabulary import parse_description
+
+if TYPE_CHECKING:
+    from tref6_ros.perception.camera import PinholeCamera
+
+_LOG = logging.getLogger(__name__)
+
+
+@dataclass(eq=False)
+class TaskFrameResult:
+    """What :func:`extract_task_frame` found.
+
+    Attributes
+    ----------
+    frame : the task frame (origin = refined point, z = normal) in ``base_link``.
+    refined_point, normal, interaction_point : (3,) base frame, metres / unit.
+    feature_mask, interaction_mask : (H, W) bool masks of the two features.
+    influence_point : the point given (None for a new scene).
+    feature_shape : shape class the refinement rule was chosen by (``rod``, ``strip``...).
+    timings_s : seconds spent per step (``segment_feature``, ``segment_interaction``,
+        ``geometry``, ``total``).
+    """
+
+    frame: TaskFrame
+    refined_point: np.ndarray
+    normal: np.ndarray
+    interaction_point: np.ndarray
+    feature_mask: np.ndarray = field(repr=False)
+    interaction_mask: np.ndarray = field(repr=False)
+    influence_point: np.ndarray | None
+    feature_shape: str
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    def debug_image(
+        self,
+        rgb: np.ndarray,
+        camera: PinholeCamera,
+        trajectory: np.ndarray | None = None,
+        axis_length: float = 0.05,
+    ) -> np.ndarray:
+        """Debug overlay: masks, trajectory, influence and refined points, frame axes."""
+        return overlays.debug_image(
+            rgb,
+            camera,
+            trajectory=trajectory,
+            influence_point=self.influence_point,
+            refined_point=self.refined_point,
+            interaction_point=self.interaction_point,
+            frame=self.frame,
+            feature_mask=self.feature_mask,
+            interaction_mask=self.interaction_mask,
+            axis_length=axis_length,
+        )
+
+
+_REFINE_KEYS = {f.name for f in fields(RefineParams)}
+
+
+def refine_params(**overrides: Any) -> RefineParams:
+    """:class:`RefineParams` from grounding.yaml's ``refine`` section plus ``overrides``."""
+    cfg = section("refine", overrides)
+    unknown = set(cfg) - _REFINE_KEYS
+    if unknown:
+        raise ValueError(
+            f"unknown refine parameters {sorted(unknown)}; known: {sorted(_REFINE_KEYS)}"
+        )
+    return RefineParams(**cfg)
+
+
+def _shape_of(segmenter: Segmenter, description: str, segment) -> str:
+    """Shape class: the description's word if it names one, else measured from the points."""
+    query = parse_description(description)
+    if query.shape is not None:
+        return query.shape
+    params = getattr(segmenter, "shape_params", None) or OfflineSegmenter().shape_params
+    return classify(segment, params)
+
+
+def extract_task_frame(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    camera: PinholeCamera,
+    influence_point: np.ndarray | None,
+    feature: str,
+    interaction: str,
+    *,
+    segmenter: str | Segmenter = "offline",
+    **params: Any,
+) -> TaskFrameResult:
+    """Build the task frame of one RGB-D frame.
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) uint8 colour image.
+    depth : (H, W) depth aligned with ``rgb``: float32 metres with NaN for no reading, or
+        uint16 (16UC1) millimetres with 0 for no reading.
+    camera : the camera that took both (its pose in ``base_link``).
+    influence_point : (3,) inferred influence point in ``base_link``, or None in a new scene
+        (then the feature's own anchor point is taken, see
+        :mod:`~tref6_ros.perception.grounding.refine`).
+    feature, interaction : descriptions of the influence feature and of where the robot
+        interacts ("thin blue seam", "little metal door handle").
+    segmenter : ``"offline"``, ``"grounded_sam"`` or a :class:`Segmenter` instance.
+    **params : keys of :class:`~tref6_ros.perception.grounding.refine.RefineParams` override
+        grounding.yaml's ``refine`` section; any other key goes to the segmenter's constructor.
+
+    Raises
+    ------
+    ValueError
+        With the reason: bad images, influence point not finite / behind the camera /
+        outside the image, a mask empty or with too few valid depth points, the normal
+        undefined, the normal parallel to the direction to the interaction point.
+    """
+    start = time.perf_counter()
+    refine_overrides = {k: v for k, v in params.items() if k in _REFINE_KEYS}
+    rparams = refine_params(**refine_overrides)
+    if isinstance(segmenter, str):
+        seg_params = {k: v for k, v in params.items() if k not in _REFINE_KEYS}
+        segmenter = make_segmenter(segmenter, **seg_params)
+    image = RGBD.from_images(rgb, depth, camera)
+    point = None
+    if influence_point is not None:
+        point = np.asarray(influence_point, dtype=float).reshape(-1)
+        pixel_of(camera, point, "influence point")  # gate: finite, in front, inside the image
+
+    timings = {}
+    t0 = time.perf_counter()
+    feature_mask = np.asarray(segmenter.segment(image, feature, hint=point), dtype=bool)
+    timings["segment_feature"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    interaction_mask = np.asarray(segmenter.segment(image, interaction, hint=None), dtype=bool)
+    timings["segment_interaction"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    shape_params = getattr(segmenter, "shape_params", None) or OfflineSegmenter().shape_params
+    feature_seg = make_segment(feature_mask, image, shape_params)
+    interaction_seg = make_segment(interaction_mask, image, shape_params)
+    require_points(feature_seg, f"feature {feature!r}", rparams)
+    require_points(interaction_seg, f"interaction {interaction!r}", rparams)
+    shape = _shape_of(segmenter, feature, feature_seg)
+    interaction_point = interaction_centre(interaction_seg)
+    refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams)
+    pixel_of(camera, refined, "refined point")
+    normal = surface_normal(image, feature_seg, shape, refined, rparams)
+    try:
+        frame = TaskFrame.from_normal_and_interaction(refined, normal, interaction_point)
+    except ValueError as err:
+        raise ValueError(f"task frame undefined: {err}") from err
+    timings["geometry"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - start
+    _LOG.debug(
+        "task frame: %s %r at %s, normal %s",
+        shape,
+        feature,
+        np.round(refined, 4),
+        np.round(normal, 3),
+    )
+    return TaskFrameResult(
+        frame,
+        refined,
+        normal,
+        interaction_point,
+        feature_mask,
+        interaction_mask,
+        point,
+        shape,
+        timings,
+    )
