@@ -1,0 +1,46 @@
+"""The demonstrations' and bags' settings, ``config/demos.yaml``."""
+
+from __future__ import annotations
+
+import copy
+from functools import lru_cache
+from pathlib import Path
+
+import yaml
+
+from tref6_ros.perception.mounting import config_file
+
+__all__ = ["load_demo_config", "number"]
+
+_SECTIONS = ("rates", "timing", "tremor", "start", "peg", "door", "wiping", "bags", "gripper")
+
+
+@lru_cache(maxsize=4)
+def _load(path: str) -> dict:
+    with open(path) as f:
+        cfg = yaml.safe_load(f)
+    if not isinstance(cfg, dict):
+        raise ValueError(f"{path} does not hold a mapping")
+    missing = [s for s in _SECTIONS if s not in cfg]
+    if missing:
+        raise ValueError(f"{path} lacks section(s) {missing}")
+    return cfg
+
+
+def load_demo_config(path: str | Path | None = None) -> dict:
+    """A copy of the demos configuration (``config/demos.yaml`` unless ``path`` is given)."""
+    return copy.deepcopy(_load(str(Path(path) if path else config_file("demos.yaml"))))
+
+
+def number(section: dict, key: str, name: str, minimum: float = 0.0) -> float:
+    """``section[key]`` as a finite float >= ``minimum``, with a clear error otherwise."""
+    try:
+        value = float(section[key])
+    except KeyError:
+        raise ValueError(f"demos config {name!r} lacks {key!r}") from None
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"demos config {name}.{key} must be a number, got {section[key]!r}") from None
+    if not value >= minimum or value == float("inf"):
+        raise ValueError(f"demos config {name}.{key} must be finite and >= {minimum}, got {value}")
+    return value

@@ -1,0 +1,1 @@
+"""Command-line tools of tref6_ros that are not nodes (``tref6-make-bags``)."""
