@@ -13,10 +13,13 @@ NODES = [
     "frame_node",
     "arm_sim_node",
     "dmp_node",
+    "ground_node",
 ]
 
 TOOLS = {
     "tref6-bench": "tref6_ros.benchmarks.__main__:main",
+    "tref6-make-bags": "tref6_ros.tools.make_bags:main",
+    "tref6-demo": "tref6_ros.nodes.demo_pipeline:main",
 }
 
 setup(

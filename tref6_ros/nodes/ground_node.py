@@ -1,0 +1,921 @@
+"""ground_node: VLM + segmentation grounding of the demonstration and of new scenes.
+
+Thin wrapper over :mod:`tref6_ros.perception.grounding`:
+
+- Demonstration: once the influence point (``/tref6/influence_point``), the demonstration path
+  (``/tref6/demo/path``) and the start-state snapshot of record_node
+  (``<snapshot_prefix>/color/image_raw`` or ``.../compressed``, ``depth/image_raw`` or
+  ``.../compressedDepth``, ``color/camera_info``, and ``joint_states`` for a wrist camera) are
+  all there and none changed for ``settle_time`` s, ``describe()`` (two-phase VLM query) and
+  ``extract_task_frame()`` run in the work group; out go ``/tref6/features`` (JSON
+  ``{"task_label", "feature", "interaction"}``), ``/tref6/demo/refined_point``,
+  ``/tref6/demo_frame`` and the debug image. A change of any of those inputs (a new
+  demonstration) grounds again. With ``match_influence_stamp`` the influence point is used
+  only when its stamp equals the path's header stamp (infer_node stamps it so), so a new path
+  is never grounded with the previous demonstration's point. The path is drawn for the VLM as
+  the tool's path (``path_frame``; record_node records ``end_effector_link``, which gets the
+  tool offset of config/robot.yaml). The offline stand-in takes the interaction start from the
+  pose where the gripper signal (``/tref6/demo/gripper``, optional) first closes; without one,
+  from the path's first pose (grounding.yaml's ``interaction_index``).
+- New scenes: after the demonstration is grounded, the live camera stream is grounded with the
+  demonstration's descriptions (``influence_point=None``: the feature's own anchor point) and
+  ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared stamp (the
+  colour image's), plus the debug image. Only frames that ARRIVED AFTER the demonstration's
+  grounding finished count, so a demonstration frame still buffered is never taken for the
+  new scene. ``~/ground_scene`` grounds the newest such frame (waiting up to ``scene_wait`` s
+  for one). With ``auto_ground_scene``, the first such frame is grounded automatically, once
+  per demonstration grounding (a failed attempt is retried on newer frames); with
+  ``continuous`` every newer frame is, at most once per ``scene_period`` s.
+- Frames: colour, depth and colour CameraInfo are paired by header stamp (within
+  ``sync_tolerance``). The depth image must be aligned to the colour image (registered depth,
+  same size and optical frame; the colour CameraInfo is used for both). Camera pose:
+  ``camera_mount=fixed`` takes the static pose of ``config/cameras.yaml`` (``camera_name``),
+  ``wrist`` the forward kinematics of the joint state nearest the image's stamp (the
+  snapshot's joint state for the demonstration) and Kinova's mounting.
+- Bad input (sizes that disagree, depth missing or not depth, a NaN point, a one-pose path,
+  quality-gate failures, VLM errors) is logged with the reason and reported on ``~/status``;
+  nothing is published for it and the node keeps running.
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+import time
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from msg_adapters.camera_info import camera_info_to_camera
+from msg_adapters.frames import task_frame_to_pose_stamped
+from msg_adapters.image import numpy_to_image
+from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays
+from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_to_array
+from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
+from msg_adapters.skill_io import features_msg, gripper_signal_to_array
+from msg_adapters.time import to_nanoseconds
+from tref6_ros.nodes.node_support import (
+    DEFAULT_QOS,
+    LATCHED_QOS,
+    SENSOR_QOS,
+    ParamSpec,
+    StatusReporter,
+    declare_parameters,
+    help_parser,
+    publish_unless_shut_down,
+    run_node,
+)
+from tref6_ros.perception.grounding import (
+    describe,
+    extract_task_frame,
+    make_segmenter,
+    make_vlm,
+    overlays,
+)
+from tref6_ros.perception.mounting import fixed_camera, wrist_camera_pose
+
+NAME = "ground_node"
+WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
+GRIPPER_CLOSED = 0.5  # gripper signal (0 open .. 1 closed) at which the grasp counts as made
+PATH_FRAMES = ("end_effector_link", "tool_frame")
+ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+LIVE_TOPICS = {
+    "colour": ("/camera/color/image_raw", Image),
+    "colour_compressed": ("/camera/color/image_raw/compressed", CompressedImage),
+    "depth": ("/camera/depth/image_raw", Image),
+    "depth_compressed": ("/camera/depth/image_raw/compressedDepth", CompressedImage),
+    "info": ("/camera/color/camera_info", CameraInfo),
+}
+# snapshot key -> (topic suffix under snapshot_prefix, message class), as record_node names them
+SNAPSHOT_TOPICS = {
+    "colour": ("color/image_raw", Image),
+    "colour_compressed": ("color/image_raw/compressed", CompressedImage),
+    "depth": ("depth/image_raw", Image),
+    "depth_compressed": ("depth/image_raw/compressedDepth", CompressedImage),
+    "info": ("color/camera_info", CameraInfo),
+    "joints": ("joint_states", JointState),
+}
+
+
+def _topic_check(value: str) -> str | None:
+    return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
+
+
+PARAMS = (
+    ParamSpec("vlm_backend", "offline", "offline: a stand-in that names the segment under the "
+              "point by colour and shape (not a VLM); openai: an OpenAI-compatible "
+              "chat-completions endpoint with image input", choices=("offline", "openai")),
+    ParamSpec("vlm_base_url", "https://api.openai.com/v1", "openai backend: endpoint base URL "
+              "(e.g. http://localhost:11434/v1 for Ollama, :8000/v1 for vLLM)"),
+    ParamSpec("vlm_model", "gpt-4o", "openai backend: model name"),
+    ParamSpec("vlm_timeout", 60.0, "openai backend: timeout of each request (s)",
+              min_value=0.1, max_value=600.0),
+    ParamSpec("vlm_max_retries", 1, "openai backend: retries of a failed or timed-out request "
+              "(the one retry of a malformed answer is separate)", min_value=0, max_value=5),
+    ParamSpec("vlm_api_key_env", "TREF6_VLM_API_KEY,OPENAI_API_KEY", "openai backend: NAME(s) "
+              "of the environment variable(s) holding the API key, comma-separated, tried in "
+              "order; the key itself is never logged or stored"),
+    ParamSpec("task_label", "", "offline backend: the task label it answers ('' = "
+              "config/grounding.yaml's vlm.offline.task_label)"),
+    ParamSpec("segmenter", "offline", "offline: HSV colour + shape words + depth connectivity; "
+              "grounded_sam: GroundingDINO + SAM (optional extra, local weights)",
+              choices=("offline", "grounded_sam")),
+    ParamSpec("grounded_sam_dino_path", "", "grounded_sam: local directory of the GroundingDINO "
+              "checkpoint"),
+    ParamSpec("grounded_sam_sam_path", "", "grounded_sam: local directory of the SAM checkpoint"),
+    ParamSpec("camera_mount", "fixed", "fixed: static pose of config/cameras.yaml; wrist: "
+              "Kinova wrist camera posed by the forward kinematics of the arm's joint state",
+              choices=("fixed", "wrist"), read_only=True),
+    ParamSpec("camera_name", "", "fixed mount: camera entry of config/cameras.yaml ('' = its "
+              "default)"),
+    ParamSpec("base_frame", "base_link", "frame of the arm's base: the influence point, the "
+              "demo path and every output are in it (no tf lookup)", read_only=True),
+    ParamSpec("path_frame", "end_effector_link", "robot frame whose poses the demo path holds; "
+              "end_effector_link paths get the tool offset of config/robot.yaml applied",
+              choices=PATH_FRAMES),
+    ParamSpec("auto_ground_scene", True, "ground the first new camera frame that arrives after "
+              "each demonstration grounding without waiting for ~/ground_scene"),
+    ParamSpec("continuous", False, "with auto_ground_scene: keep grounding newer frames, at "
+              "most once per scene_period (false: once per demonstration grounding)"),
+    ParamSpec("scene_period", 1.0, "shortest interval between automatic scene groundings (s)",
+              min_value=0.0, max_value=3600.0),
+    ParamSpec("scene_wait", 5.0, "~/ground_scene waits this long for a complete RGB-D frame "
+              "(s)", min_value=0.0, max_value=120.0),
+    ParamSpec("sync_tolerance", 0.1, "colour, depth, camera_info (and, for the wrist camera, "
+              "the joint state) belong together when their stamps differ by at most this (s)",
+              min_value=0.0, max_value=10.0),
+    ParamSpec("settle_time", 0.5, "ground the demonstration once its inputs were unchanged "
+              "this long (s), so that a path and its snapshot are grounded together",
+              min_value=0.0, max_value=10.0),
+    ParamSpec("match_influence_stamp", True, "use the influence point only when its stamp "
+              "equals the demo path's header stamp (as infer_node stamps it); a path with a "
+              "zero stamp is not checked"),
+    ParamSpec("publish_vlm_images", False, "also publish the two images sent to the VLM on "
+              "/tref6/vlm/trajectory_image and /tref6/vlm/point_image (latched)"),
+    ParamSpec("save_dir", "", "directory for PNGs of the VLM images and the debug images ('' = "
+              "none)"),
+    ParamSpec("snapshot_prefix", "/tref6/demo/snapshot", "namespace of record_node's "
+              "start-state snapshot", read_only=True, check=_topic_check),
+)
+INTERFACES = """\
+topics (remap with -r, e.g. -r /camera/depth/image_raw:=/camera/depth_registered/image_rect):
+  subscribes  /tref6/influence_point  geometry_msgs/PointStamped (latched)
+  subscribes  /tref6/demo/path  nav_msgs/Path (latched)
+  subscribes  /tref6/demo/gripper  std_msgs/Float64MultiArray, optional, one value per path pose
+              (0 open .. 1 closed): the offline stand-in's interaction start (latched)
+  subscribes  <snapshot_prefix>/{color/image_raw[/compressed], depth/image_raw[/compressedDepth],
+              color/camera_info, joint_states}  the demonstration's start state (latched)
+  subscribes  /camera/color/image_raw (rgb8) or /camera/color/image_raw/compressed,
+              /camera/depth/image_raw (16UC1 mm or 32FC1 m, ALIGNED TO COLOUR) or
+              /camera/depth/image_raw/compressedDepth, /camera/color/camera_info (sensor QoS)
+  subscribes  /joint_states  sensor_msgs/JointState (camera_mount=wrist only)
+  publishes   /tref6/features  std_msgs/String JSON {task_label, feature, interaction} (latched)
+  publishes   /tref6/demo_frame  geometry_msgs/PoseStamped, the demonstration's task frame
+  publishes   /tref6/demo/refined_point  geometry_msgs/PointStamped (latched)
+  publishes   /tref6/task_frame  geometry_msgs/PoseStamped, the new scene's (latched)
+  publishes   /tref6/interaction_point  geometry_msgs/PointStamped, same stamp (latched)
+  publishes   /tref6/debug_image  sensor_msgs/Image rgb8: masks, points, frame axes (latched)
+  publishes   /tref6/vlm/{trajectory_image,point_image}  sensor_msgs/Image (publish_vlm_images)
+  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+services:
+  ~/ground_scene  std_srvs/Trigger: ground the newest camera frame received after the
+                  demonstration's grounding (waits up to scene_wait s for one)
+  ~/ground_demo   std_srvs/Trigger: ground the demonstration again with the current parameters"""
+
+
+# ---------------------------------------------------------------------- ROS-free helpers
+@dataclass(frozen=True)
+class Received:
+    """A message, when it arrived (monotonic s) and its header stamp (ns)."""
+
+    msg: Any
+    arrival: float
+    stamp_ns: int
+
+
+class Incomplete(ValueError):
+    """No complete RGB-D frame yet; ``missing`` names what is lacking."""
+
+    def __init__(self, missing: list[str], reason: str) -> None:
+        self.missing = missing
+        super().__init__(reason)
+
+
+class FrameBuffer:
+    """The last few live colour, depth and camera_info messages; picks a matching set.
+
+    A set is the newest colour image that arrived after ``colour_after`` with the depth image
+    and the camera_info closest to it in stamp (within ``tolerance_ns``) that arrived after
+    ``others_after``. When the newest colour image has no partners yet, an older one is taken
+    only if it arrived at most ``FRESH_S`` before the newest (depth may lag colour a little;
+    an older set is stale). A zero stamp matches any stamp (the stream is not stamped).
+    """
+
+    KINDS = ("colour", "depth", "info")
+    FRESH_S = 0.5
+
+    def __init__(self, size: int = 10) -> None:
+        self._streams = {k: deque(maxlen=size) for k in self.KINDS}
+        self._lock = threading.Lock()
+
+    def add(self, kind: str, item: Received) -> None:
+        """Keep ``item`` as the newest message of ``kind``."""
+        with self._lock:
+            self._streams[kind].append(item)
+
+    def pick(
+        self, colour_after: float, others_after: float, tolerance_ns: int
+    ) -> tuple[Received, Received, Received]:
+        """The newest complete (colour, depth, info) set; :class:`Incomplete` if there is none."""
+        with self._lock:
+            colours = [c for c in self._streams["colour"] if c.arrival > colour_after]
+            depths = [d for d in self._streams["depth"] if d.arrival > others_after]
+            infos = [i for i in self._streams["info"] if i.arrival > others_after]
+        missing = [
+            name
+            for name, items in (("colour image", colours), ("depth image", depths),
+                                ("camera_info", infos))
+            if not items
+        ]
+        if missing:
+            raise Incomplete(missing, f"no new {', '.join(missing)} received")
+        fresh = [c for c in colours if c.arrival >= colours[-1].arrival - self.FRESH_S]
+        for colour in reversed(fresh):
+            depth = _closest(depths, colour.stamp_ns, tolerance_ns)
+            info = _closest(infos, colour.stamp_ns, tolerance_ns)
+            if depth is not None and info is not None:
+                return colour, depth, info
+        newest = colours[-1]
+        lacking = [
+            name
+            for name, items in (("depth image", depths), ("camera_info", infos))
+            if _closest(items, newest.stamp_ns, tolerance_ns) is None
+        ]
+        raise Incomplete(
+            lacking,
+            f"no {' or '.join(lacking)} within {tolerance_ns * 1e-9:.3f} s of the newest colour "
+            f"image's stamp {newest.stamp_ns * 1e-9:.3f} s",
+        )
+
+
+def _closest(items: list[Received], stamp_ns: int, tolerance_ns: int) -> Received | None:
+    """The item nearest ``stamp_ns`` within ``tolerance_ns`` (zero stamps match anything)."""
+    best, best_gap = None, None
+    for item in items:
+        gap = 0 if (item.stamp_ns == 0 or stamp_ns == 0) else abs(item.stamp_ns - stamp_ns)
+        if gap <= tolerance_ns and (best_gap is None or gap <= best_gap):
+            best, best_gap = item, gap
+    return best
+
+
+def camera_from_info(
+    info: Any,
+    mount: str,
+    *,
+    camera_name: str = "",
+    joints: Any = None,
+    robot: Any = None,
+) -> tuple[Any, str]:
+    """The PinholeCamera of a colour CameraInfo at its pose in base_link, and a note.
+
+    Parameters
+    ----------
+    info : sensor_msgs/CameraInfo of the colour stream (intrinsics and size are taken from it).
+    mount : ``"fixed"`` (pose of ``camera_name`` in config/cameras.yaml) or ``"wrist"``
+        (forward kinematics of ``joints`` and Kinova's mounting, colour optical frame).
+    joints : sensor_msgs/JointState of the arm when the image was taken (wrist only).
+    robot : object with ``fk(q, frame)``; a ``tref6_ros.robot.Gen3`` by default.
+
+    Returns
+    -------
+    camera, note : ``note`` says when the CameraInfo's frame differs from the mounting's
+        (the mounting's pose is used all the same); empty otherwise.
+    """
+    if mount == "fixed":
+        configured = fixed_camera(camera_name or None)
+        T_base_camera, expected = configured.T_base_camera, configured.frame_id
+        source = f"config/cameras.yaml camera {camera_name or '(default)'!r}"
+    elif mount == "wrist":
+        if joints is None:
+            raise ValueError("wrist camera: no joint state for this image")
+        q = joint_state_to_arrays(joints, ARM_JOINTS).positions
+        if robot is None:
+            from tref6_ros.robot import Gen3
+
+            robot = Gen3()
+        T_base_camera = wrist_camera_pose(np.asarray(robot.fk(q, "end_effector_link")), "color")
+        expected, source = "camera_color_frame", "the wrist mounting"
+    else:
+        raise ValueError(f"camera_mount must be 'fixed' or 'wrist', got {mount!r}")
+    camera = camera_info_to_camera(info, T_base_camera)
+    note = ""
+    if camera.frame_id and camera.frame_id != expected:
+        note = (
+            f"camera_info frame {camera.frame_id!r} differs from {expected!r} of {source}: "
+            f"using the pose of {source} for these images"
+        )
+    return camera, note
+
+
+def key_env_names(value: str) -> list[str]:
+    """The environment variable names of ``vlm_api_key_env`` (comma-separated).
+
+    Raises
+    ------
+    ValueError
+        If an entry is not a variable name; the value is not repeated, since a key put into
+        the parameter by mistake must not reach the log.
+    """
+    names = [n.strip() for n in str(value).split(",") if n.strip()]
+    if not names or not all(ENV_NAME.fullmatch(n) for n in names):
+        raise ValueError(
+            "vlm_api_key_env must hold environment variable NAMES, comma-separated (value not "
+            "shown: it may be a key; the key belongs in the variable, never in a parameter)"
+        )
+    return names
+
+
+def _stamp_or_now(stamp_ns: int, node: Node) -> int:
+    return stamp_ns if stamp_ns else node.get_clock().now().nanoseconds
+
+
+def _z_axis(frame: Any) -> list[float]:
+    return np.asarray(frame.rotation)[:, 2].round(4).tolist()
+
+
+# ---------------------------------------------------------------------- the node
+class GroundNode(Node):
+    """Grounds the demonstration's influence point and the new scenes' task frames."""
+
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__(NAME, **node_options)
+        self._inputs = MutuallyExclusiveCallbackGroup()
+        self._work = MutuallyExclusiveCallbackGroup()
+        self._status = StatusReporter(self)
+        self.params = declare_parameters(self, PARAMS)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self._lock = threading.Lock()
+        # demonstration inputs: key -> Received (written by subscriptions)
+        self._demo: dict[str, Received] = {}
+        self._demo_changed = 0.0  # monotonic time of the last change; 0 = nothing new
+        self._waiting_note = ""
+        # what the last demonstration grounding gave (None: not grounded)
+        self._features: dict[str, str] | None = None
+        self._demo_summary: dict[str, Any] | None = None
+        self._grounded_at = 0.0  # monotonic end of the last demonstration grounding
+        # scene state
+        self._frames = FrameBuffer()
+        self._joints: deque[Received] = deque(maxlen=500)
+        self._scene_pending = False  # the automatic one-shot after a demo grounding is due
+        self._last_attempt = -np.inf
+        self._last_colour_arrival = 0.0  # arrival of the last colour image grounded
+        self._scene_note = ""
+        self._last_scene: dict[str, Any] | None = None
+        # status bookkeeping
+        self._errors = 0
+        self._last_error = ""
+        self._input_errors: dict[str, float] = {}
+        self._frame_notes: set[str] = set()
+        self._segmenter_cache: tuple[tuple, Any] | None = None
+        self._create_interfaces()
+        missing = self._missing_demo()
+        self._report("info", "waiting", "waiting for: " + ", ".join(missing), waiting_for=missing)
+        self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
+
+    def _create_interfaces(self) -> None:
+        pub = self.create_publisher
+        self._pub = {
+            "features": pub(String, "/tref6/features", LATCHED_QOS),
+            "demo_frame": pub(PoseStamped, "/tref6/demo_frame", LATCHED_QOS),
+            "refined_point": pub(PointStamped, "/tref6/demo/refined_point", LATCHED_QOS),
+            "task_frame": pub(PoseStamped, "/tref6/task_frame", LATCHED_QOS),
+            "interaction_point": pub(PointStamped, "/tref6/interaction_point", LATCHED_QOS),
+            "debug_image": pub(Image, "/tref6/debug_image", LATCHED_QOS),
+            "vlm_trajectory": pub(Image, "/tref6/vlm/trajectory_image", LATCHED_QOS),
+            "vlm_point": pub(Image, "/tref6/vlm/point_image", LATCHED_QOS),
+        }
+        sub = self.create_subscription
+        group = self._inputs
+        sub(PointStamped, "/tref6/influence_point", self._on_influence_point, LATCHED_QOS,
+            callback_group=group)
+        sub(PathMsg, "/tref6/demo/path", self._on_path, LATCHED_QOS, callback_group=group)
+        sub(Float64MultiArray, "/tref6/demo/gripper", self._on_gripper, LATCHED_QOS,
+            callback_group=group)
+        prefix = self.params["snapshot_prefix"].rstrip("/")
+        self._snapshot_topics = {}
+        for key, (suffix, cls) in SNAPSHOT_TOPICS.items():
+            if key == "joints" and self.params["camera_mount"] != "wrist":
+                continue
+            topic = f"{prefix}/{suffix}"
+            self._snapshot_topics[key] = topic
+            sub(cls, topic, self._snapshot_callback(key), LATCHED_QOS, callback_group=group)
+        self._live_topics = {}
+        for key, (topic, cls) in LIVE_TOPICS.items():
+            s = sub(cls, topic, self._live_callback(key), SENSOR_QOS, callback_group=group)
+            self._live_topics[key] = s.topic_name
+        if self.params["camera_mount"] == "wrist":
+            sub(JointState, "/joint_states", self._on_joint_state, DEFAULT_QOS,
+                callback_group=group)
+        self.create_service(Trigger, "~/ground_scene", self._on_ground_scene,
+                            callback_group=self._work)
+        self.create_service(Trigger, "~/ground_demo", self._on_ground_demo,
+                            callback_group=self._work)
+
+    # ------------------------------------------------------------------ status
+    def _report(self, level: str, state: str, message: str, **fields: Any) -> None:
+        if level == "error":
+            self._errors += 1
+            self._last_error = message
+        self._status.report(
+            level,
+            state,
+            message,
+            waiting_for=fields.pop("waiting_for", []),
+            demo_grounded=self._features is not None,
+            features=self._features,
+            demo=self._demo_summary,
+            last_scene=self._last_scene,
+            errors=self._errors,
+            last_error=self._last_error,
+            **fields,
+        )
+
+    def _input_error(self, key: str, message: str) -> None:
+        """Report a bad live message, at most once per 5 s per stream and text."""
+        now = time.monotonic()
+        if now - self._input_errors.get(key + message, -np.inf) >= 5.0:
+            self._input_errors[key + message] = now
+            self._report("error", "error", message)
+
+    def _on_parameters_set(self, params: list) -> None:
+        for p in params:
+            self.params[p.name] = p.value
+
+    # ------------------------------------------------------------------ demonstration inputs
+    def _set_demo(self, key: str, item: Received | None) -> None:
+        with self._lock:
+            if item is None:
+                self._demo.pop(key, None)
+            else:
+                self._demo[key] = item
+            self._demo_changed = time.monotonic()
+
+    def _on_influence_point(self, msg: PointStamped) -> None:
+        _, xyz, frame_id = point_stamped_to_array(msg)
+        base = self.params["base_frame"]
+        problem = None
+        if not np.all(np.isfinite(xyz)):
+            problem = f"influence point {xyz.tolist()} is not finite"
+        elif (frame_id or base) != base:
+            problem = f"influence point is in frame {frame_id!r}, not {base!r} (no tf lookup here)"
+        if problem:
+            self._set_demo("point", None)
+            self._invalidate_demo()
+            self._report("error", "error", f"{problem}: refused; the demonstration stays "
+                         "ungrounded until a valid influence point arrives")
+            return
+        self._set_demo("point", Received(msg, time.monotonic(), to_nanoseconds(msg.header.stamp)))
+
+    def _on_path(self, msg: PathMsg) -> None:
+        self._set_demo("path", Received(msg, time.monotonic(), to_nanoseconds(msg.header.stamp)))
+
+    def _on_gripper(self, msg: Float64MultiArray) -> None:
+        self._set_demo("gripper", Received(msg, time.monotonic(), 0))
+
+    def _snapshot_callback(self, key: str) -> Any:
+        def on_message(msg: Any) -> None:
+            self._on_snapshot(key, msg)
+
+        return on_message
+
+    def _on_snapshot(self, key: str, msg: Any) -> None:
+        kind = key.split("_")[0]  # colour_compressed -> colour: the newest of either form wins
+        check = {"colour": colour_problem, "depth": depth_problem}.get(kind)
+        problem = check(msg) if check else None
+        if problem:
+            self._set_demo(kind, None)
+            self._report("error", "error", f"demo snapshot {self._snapshot_topics[key]} refused: "
+                         f"{problem}")
+            return
+        self._set_demo(kind, Received(msg, time.monotonic(), to_nanoseconds(msg.header.stamp)))
+
+    def _invalidate_demo(self) -> None:
+        with self._lock:
+            self._features, self._demo_summary = None, None
+            self._scene_pending = False
+
+    def _missing_demo(self) -> list[str]:
+        """What the demonstration grounding still waits for (empty: ready)."""
+        demo = self._demo
+        prefix = self.params["snapshot_prefix"].rstrip("/")
+        needed = [
+            ("point", "influence point (/tref6/influence_point)"),
+            ("path", "demo path (/tref6/demo/path)"),
+            ("colour", f"demo snapshot colour image ({prefix}/color/image_raw[/compressed])"),
+            ("depth", f"demo snapshot depth image ({prefix}/depth/image_raw[/compressedDepth])"),
+            ("info", f"demo snapshot camera_info ({prefix}/color/camera_info)"),
+        ]
+        if self.params["camera_mount"] == "wrist":
+            needed.append(("joints", f"demo snapshot joint state ({prefix}/joint_states)"))
+        missing = [text for key, text in needed if key not in demo]
+        point, path = demo.get("point"), demo.get("path")
+        if (
+            self.params["match_influence_stamp"]
+            and point is not None
+            and path is not None
+            and path.stamp_ns != 0
+            and point.stamp_ns != path.stamp_ns
+        ):
+            missing.append(
+                f"the influence point of the current demo path (stamp {path.stamp_ns} ns; the "
+                f"point has {point.stamp_ns} ns)"
+            )
+        return missing
+
+    # ------------------------------------------------------------------ live inputs
+    def _live_callback(self, key: str) -> Any:
+        kind = key.split("_")[0]
+        check = {"colour": colour_problem, "depth": depth_problem}.get(kind)
+
+        def on_message(msg: Any) -> None:
+            problem = check(msg) if check else None
+            if problem:
+                self._input_error(key, f"{self._live_topics[key]} ignored: {problem}")
+                return
+            self._frames.add(kind, Received(msg, time.monotonic(),
+                                            to_nanoseconds(msg.header.stamp)))
+
+        return on_message
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        if any(name in ARM_JOINTS for name in msg.name):  # not a gripper-only message
+            with self._lock:
+                self._joints.append(Received(msg, time.monotonic(),
+                                             to_nanoseconds(msg.header.stamp)))
+
+    def _live_joints(self, stamp_ns: int) -> Any:
+        """The joint state nearest ``stamp_ns`` (the latest for an unstamped image)."""
+        with self._lock:
+            joints = list(self._joints)
+        if not joints:
+            raise ValueError("wrist camera: no /joint_states received, the camera pose is unknown")
+        if stamp_ns == 0:
+            return joints[-1].msg
+        tolerance = int(self.params["sync_tolerance"] * 1e9)
+        best = _closest(joints, stamp_ns, tolerance)
+        if best is None:
+            nearest = min(joints, key=lambda j: abs(j.stamp_ns - stamp_ns))
+            raise ValueError(
+                f"wrist camera: the nearest joint state is "
+                f"{abs(nearest.stamp_ns - stamp_ns) * 1e-9:.3f} s from the image (more than "
+                f"sync_tolerance {self.params['sync_tolerance']} s): the camera pose is unknown"
+            )
+        return best.msg
+
+    # ------------------------------------------------------------------ work group
+    def _tick(self) -> None:
+        with self._lock:
+            changed = self._demo_changed
+        if changed and time.monotonic() - changed >= self.params["settle_time"]:
+            with self._lock:
+                self._demo_changed = 0.0
+            missing = self._missing_demo()
+            if missing:
+                self._invalidate_demo()
+                note = "waiting for: " + ", ".join(missing)
+                if note != self._waiting_note:
+                    self._waiting_note = note
+                    self._report("info", "waiting", note, waiting_for=missing)
+                return
+            self._waiting_note = ""
+            self._ground_demo("new demonstration input")
+            return
+        if self._scene_due():
+            self._auto_scene()
+
+    def _scene_due(self) -> bool:
+        p = self.params
+        return (
+            self._features is not None
+            and p["auto_ground_scene"]
+            and (self._scene_pending or p["continuous"])
+            and time.monotonic() - self._last_attempt >= p["scene_period"]
+        )
+
+    def _auto_scene(self) -> None:
+        tolerance = int(self.params["sync_tolerance"] * 1e9)
+        after = max(self._grounded_at, self._last_colour_arrival)
+        try:
+            frame_set = self._frames.pick(after, self._grounded_at, tolerance)
+        except Incomplete as exc:
+            note = f"demonstration grounded; waiting for a new camera frame: {exc}"
+            if note != self._scene_note:
+                self._scene_note = note
+                self._report("info", "waiting", note, waiting_for=exc.missing)
+            return
+        self._scene_note = ""
+        ok, _ = self._ground_scene(frame_set, "automatic")
+        if ok:
+            self._scene_pending = False
+
+    def _on_ground_scene(self, request: Trigger.Request, response: Trigger.Response
+                         ) -> Trigger.Response:
+        response.success, response.message = self._requested_scene()
+        return response
+
+    def _requested_scene(self) -> tuple[bool, str]:
+        if self._features is None:
+            text = ("~/ground_scene refused: no demonstration grounded yet (waiting for: "
+                    + (", ".join(self._missing_demo()) or "its grounding") + ")")
+            self._report("error", "error", text)
+            return False, text
+        tolerance = int(self.params["sync_tolerance"] * 1e9)
+        deadline = time.monotonic() + self.params["scene_wait"]
+        while True:
+            try:
+                frame_set = self._frames.pick(self._grounded_at, self._grounded_at, tolerance)
+                break
+            except Incomplete as exc:
+                if time.monotonic() >= deadline:
+                    text = (f"~/ground_scene: no complete RGB-D frame received after the "
+                            f"demonstration's grounding within {self.params['scene_wait']} s: "
+                            f"{exc} (waiting for: {', '.join(exc.missing)})")
+                    self._report("error", "error", text, waiting_for=exc.missing)
+                    return False, text
+            time.sleep(0.05)
+        ok, text = self._ground_scene(frame_set, "~/ground_scene")
+        if ok:
+            self._scene_pending = False
+        return ok, text
+
+    def _on_ground_demo(self, request: Trigger.Request, response: Trigger.Response
+                        ) -> Trigger.Response:
+        missing = self._missing_demo()
+        if missing:
+            response.success = False
+            response.message = "~/ground_demo refused: waiting for: " + ", ".join(missing)
+            self._report("error", "error", response.message, waiting_for=missing)
+            return response
+        response.success, response.message = self._ground_demo("~/ground_demo")
+        return response
+
+    # ------------------------------------------------------------------ backends
+    def _vlm(self, interaction_index: int | None) -> Any:
+        p = self.params
+        if p["vlm_backend"] == "offline":
+            params = {"task_label": p["task_label"]} if p["task_label"] else {}
+            if interaction_index is not None:
+                params["interaction_index"] = interaction_index
+            return make_vlm("offline", **params)
+        return make_vlm(
+            "openai",
+            base_url=p["vlm_base_url"],
+            model=p["vlm_model"],
+            timeout_s=float(p["vlm_timeout"]),
+            max_retries=int(p["vlm_max_retries"]),
+            api_key_env=key_env_names(p["vlm_api_key_env"]),
+        )
+
+    def _segmenter(self) -> Any:
+        p = self.params
+        if p["segmenter"] == "offline":
+            key, params = ("offline",), {}
+        else:
+            key = ("grounded_sam", p["grounded_sam_dino_path"], p["grounded_sam_sam_path"])
+            params = {"dino_path": key[1], "sam_path": key[2]}
+        if self._segmenter_cache is None or self._segmenter_cache[0] != key:
+            try:
+                segmenter = make_segmenter(key[0], **params)
+            except ImportError as exc:
+                raise ValueError(f"segmenter {key[0]} needs the optional extra "
+                                 f"(pip install -r requirements-grounded-sam.txt): {exc}") from None
+            self._segmenter_cache = (key, segmenter)
+        return self._segmenter_cache[1]
+
+    def _camera(self, info: Any, joints: Any) -> Any:
+        camera, note = camera_from_info(
+            info, self.params["camera_mount"], camera_name=self.params["camera_name"],
+            joints=joints,
+        )
+        if note and note not in self._frame_notes:
+            self._frame_notes.add(note)
+            self._report("warn", "grounding", note)
+        return camera
+
+    # ------------------------------------------------------------------ demonstration
+    def _ground_demo(self, trigger: str) -> tuple[bool, str]:
+        with self._lock:
+            demo = dict(self._demo)
+        self._invalidate_demo()
+        self._report("info", "grounding_demo", f"{trigger}: grounding the demonstration")
+        started = time.perf_counter()
+        try:
+            outcome = self._demo_grounding(demo)
+        except ValueError as exc:
+            text = f"{trigger}: demonstration grounding failed: {exc}"
+            self._report("error", "error", text)
+            return False, text
+        except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
+            text = (f"{trigger}: demonstration grounding crashed: {type(exc).__name__}: {exc}")
+            self._report("error", "error", text)
+            return False, text
+        descriptions, result, camera, rgb, positions, stamp_ns, interaction_index = outcome
+        features = {
+            "task_label": descriptions.task_label,
+            "feature": descriptions.feature,
+            "interaction": descriptions.interaction,
+        }
+        base = self.params["base_frame"]
+        debug = result.debug_image(rgb, camera, positions)
+        publish = self._publish
+        publish("features", features_msg(features))
+        publish("refined_point", point_stamped_msg(result.refined_point, frame_id=base,
+                                                   stamp_ns=stamp_ns))
+        publish("demo_frame", task_frame_to_pose_stamped(result.frame, stamp_ns=stamp_ns))
+        publish("debug_image", numpy_to_image(debug, "rgb8", frame_id=camera.frame_id,
+                                              stamp_ns=stamp_ns))
+        if self.params["publish_vlm_images"]:
+            for key, image in (("vlm_trajectory", descriptions.trajectory_image),
+                               ("vlm_point", descriptions.point_image)):
+                publish(key, numpy_to_image(image, "rgb8", frame_id=camera.frame_id,
+                                            stamp_ns=stamp_ns))
+        self._save_png("debug_demo.png", debug)
+        summary = {
+            "origin": result.frame.origin.round(4).tolist(),
+            "z_axis": _z_axis(result.frame),
+            "refined_point": result.refined_point.round(4).tolist(),
+            "interaction_point": result.interaction_point.round(4).tolist(),
+            "feature_shape": result.feature_shape,
+            "stamp_ns": stamp_ns,
+            "vlm_backend": descriptions.backend,
+            "interaction_index": interaction_index,
+        }
+        with self._lock:
+            self._features, self._demo_summary = features, summary
+            self._grounded_at = time.monotonic()
+            self._scene_pending = True
+            self._last_colour_arrival = 0.0
+            self._last_attempt = -np.inf
+        text = (
+            f"{trigger}: demonstration grounded in {time.perf_counter() - started:.2f} s "
+            f"({descriptions.backend}): task {features['task_label']!r}, feature "
+            f"{features['feature']!r}, interaction {features['interaction']!r}; demo frame at "
+            f"{summary['origin']} z {summary['z_axis']}"
+        )
+        self._report("info", "demo_grounded", text)
+        return True, text
+
+    def _demo_grounding(self, demo: dict[str, Received]) -> tuple:
+        missing = self._missing_demo()
+        if missing:
+            raise ValueError("waiting for: " + ", ".join(missing))
+        base = self.params["base_frame"]
+        arrays = path_to_arrays(demo["path"].msg)
+        if len(arrays.positions) < 2:
+            raise ValueError(f"the demo path has {len(arrays.positions)} pose(s); the VLM needs "
+                             "a trajectory of at least 2")
+        if (arrays.frame_id or base) != base:
+            raise ValueError(f"the demo path is in frame {arrays.frame_id!r}, not {base!r}")
+        positions = self._tool_positions(arrays)
+        interaction_index = self._interaction_index(demo.get("gripper"), len(positions))
+        _, point, _ = point_stamped_to_array(demo["point"].msg)
+        if not np.all(np.isfinite(point)):
+            raise ValueError(f"influence point {point.tolist()} is not finite")
+        frame = rgbd_from_msgs(demo["colour"].msg, demo["depth"].msg, demo["info"].msg)
+        joints = demo["joints"].msg if "joints" in demo else None
+        camera = self._camera(demo["info"].msg, joints)
+        save_dir = self.params["save_dir"] or None
+        try:
+            descriptions = describe(frame.rgb, camera, positions, point, depth=frame.depth,
+                                    vlm=self._vlm(interaction_index), save_dir=save_dir)
+        except ValueError as exc:
+            raise ValueError(f"describing the demonstration ({self.params['vlm_backend']} "
+                             f"VLM backend): {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - transport errors, timeouts of the endpoint
+            raise ValueError(f"VLM ({self.params['vlm_backend']}) request failed: "
+                             f"{type(exc).__name__}: {exc}") from None
+        try:
+            result = extract_task_frame(frame.rgb, frame.depth, camera, point,
+                                        descriptions.feature, descriptions.interaction,
+                                        segmenter=self._segmenter())
+        except ValueError as exc:
+            raise ValueError(f"task frame of {descriptions.feature!r} / "
+                             f"{descriptions.interaction!r}: {exc}") from None
+        stamp_ns = _stamp_or_now(demo["colour"].stamp_ns, self)
+        return descriptions, result, camera, frame.rgb, positions, stamp_ns, interaction_index
+
+    def _tool_positions(self, arrays: Any) -> np.ndarray:
+        """The demo path's tool positions (N, 3): the tool offset applied to an EE path."""
+        if self.params["path_frame"] == "tool_frame":
+            return arrays.positions
+        from tref6_ros.robot.config import load_robot_config
+        from tref6_ros.skill.trajectory import pose_matrices
+
+        offset = load_robot_config().tool_offset
+        return (pose_matrices(arrays.positions, arrays.quaternions) @ offset)[:, :3, 3]
+
+    def _interaction_index(self, gripper: Received | None, n_poses: int) -> int | None:
+        """The path pose where the gripper first closes (None: no usable gripper signal)."""
+        if gripper is None:
+            return None
+        try:
+            values = gripper_signal_to_array(gripper.msg)
+        except ValueError as exc:
+            self._report("warn", "grounding_demo", f"/tref6/demo/gripper ignored: {exc}")
+            return None
+        if len(values) != n_poses:
+            self._report("warn", "grounding_demo", f"/tref6/demo/gripper has {len(values)} "
+                         f"values for {n_poses} path poses (another demonstration's?): ignored")
+            return None
+        closed = np.flatnonzero(values >= GRIPPER_CLOSED)
+        return int(closed[0]) if closed.size else None
+
+    # ------------------------------------------------------------------ new scene
+    def _ground_scene(self, frame_set: tuple[Received, Received, Received], trigger: str
+                      ) -> tuple[bool, str]:
+        colour, depth, info = frame_set
+        with self._lock:
+            features = self._features
+            self._last_attempt = time.monotonic()
+            self._last_colour_arrival = max(self._last_colour_arrival, colour.arrival)
+        started = time.perf_counter()
+        try:
+            frame = rgbd_from_msgs(colour.msg, depth.msg, info.msg)
+            joints = (self._live_joints(colour.stamp_ns)
+                      if self.params["camera_mount"] == "wrist" else None)
+            camera = self._camera(info.msg, joints)
+            result = extract_task_frame(frame.rgb, frame.depth, camera, None,
+                                        features["feature"], features["interaction"],
+                                        segmenter=self._segmenter())
+        except ValueError as exc:
+            text = f"{trigger}: scene grounding failed: {exc}"
+            self._report("error", "error", text)
+            return False, text
+        except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
+            text = f"{trigger}: scene grounding crashed: {type(exc).__name__}: {exc}"
+            self._report("error", "error", text)
+            return False, text
+        stamp_ns = _stamp_or_now(colour.stamp_ns, self)
+        base = self.params["base_frame"]
+        debug = result.debug_image(frame.rgb, camera)
+        # The point first: dmp_node plans when the frame arrives and pairs them by stamp.
+        self._publish("interaction_point", point_stamped_msg(
+            result.interaction_point, frame_id=base, stamp_ns=stamp_ns))
+        self._publish("task_frame", task_frame_to_pose_stamped(result.frame, stamp_ns=stamp_ns))
+        self._publish("debug_image", numpy_to_image(debug, "rgb8", frame_id=camera.frame_id,
+                                                    stamp_ns=stamp_ns))
+        self._save_png("debug_scene.png", debug)
+        self._last_scene = {
+            "origin": result.frame.origin.round(4).tolist(),
+            "z_axis": _z_axis(result.frame),
+            "interaction_point": result.interaction_point.round(4).tolist(),
+            "feature_shape": result.feature_shape,
+            "stamp_ns": stamp_ns,
+            "trigger": trigger,
+        }
+        text = (f"{trigger}: scene grounded in {time.perf_counter() - started:.2f} s (image "
+                f"stamp {stamp_ns} ns): task "
+                f"frame at {self._last_scene['origin']} z {self._last_scene['z_axis']}, "
+                f"interaction point {self._last_scene['interaction_point']}")
+        self._report("info", "scene_grounded", text)
+        return True, text
+
+    # ------------------------------------------------------------------ outputs
+    def _publish(self, key: str, msg: Any) -> None:
+        publish_unless_shut_down(self, self._pub[key], msg)
+
+    def _save_png(self, name: str, image: np.ndarray) -> None:
+        if not self.params["save_dir"]:
+            return
+        path = Path(self.params["save_dir"]).expanduser() / name
+        try:
+            overlays.save_png(path, image)
+        except (OSError, ValueError) as exc:
+            self._report("warn", "grounding", f"could not save {path}: {exc}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ros2 run tref6_ros ground_node``."""
+    parser = help_parser(
+        NAME,
+        "Ground the demonstration's influence point with a VLM and segmentation (TReF-6) and "
+        "find the same feature's task frame in new scenes.",
+        PARAMS,
+        INTERFACES,
+    )
+    return run_node(GroundNode, parser, argv, num_threads=3)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
