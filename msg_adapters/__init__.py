@@ -8,6 +8,8 @@ by default, ``types.rosbags_factory()`` for writing bags.
 Modules: ``types`` (message factories), ``time`` (Time/Duration), ``header``, ``image``
 (Image <-> numpy, depth in metres), ``compressed`` (CompressedImage, compressedDepth),
 ``camera_info`` (CameraInfo <-> PinholeCamera), ``path`` (Path, PoseStamped, PointStamped,
-Pose), ``joint_state`` (JointState mapped by joint name), ``trajectory`` (validated plan ->
-JointTrajectory).
+Pose), ``joint_state`` (JointState mapped by joint name, gripper closure), ``trajectory``
+(validated plan -> JointTrajectory), ``frames`` (TaskFrame <-> PoseStamped / TransformStamped),
+``markers`` (RViz frame axes), ``skill_io`` (demonstration, gripper signal, features, rollout),
+``rgbd`` (colour + depth + CameraInfo checked together).
 """
