@@ -8,3 +8,7 @@ infer_node:
     path_topic: /tref6/demo/path
     output_topic: /tref6/influence_point
     default_frame: base_link
+    gripper_topic: /tref6/demo/gripper
+    task_phase_only: true         # fit only the poses while the gripper is closed
+    grip_threshold: 0.5
+    settle_time: 0.3              # s, wait for path and gripper signal to be both there

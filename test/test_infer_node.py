@@ -8,7 +8,7 @@ import pytest
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of
-from std_msgs.msg import String
+from std_msgs.msg import Float64MultiArray, String
 
 from msg_adapters.path import arrays_to_path, point_stamped_to_array
 from msg_adapters.types import rosbags_factory
@@ -212,6 +212,33 @@ def test_invalid_start_up_parameter_stops_with_a_reason():
     out = proc.output()
     assert proc.proc.returncode == 2, out
     assert "must be one of" in out and "Traceback" not in out
+
+
+def test_only_the_task_phase_is_fitted_when_a_gripper_signal_comes(graph, node, io):
+    """A two-point run: the gripper closes at the switch, so the fit gets the second point."""
+    pub, points, status = io
+    run = simulate(21, 0.0, switch_fractions=(0.5,))
+    switch = run.switches[0]
+    gripper = np.zeros(len(run.positions))
+    gripper[switch + 1 :] = 1.0  # closes after the switch sample (its force is the first's)
+    grip_pub = graph.publisher("/tref6/demo/gripper", Float64MultiArray, LATCHED_QOS)
+    assert graph.wait_for_subscriber(grip_pub), node.output()
+    n_points = len(points.snapshot())
+    start = len(status.snapshot())
+    grip_pub.publish(Float64MultiArray(data=gripper.tolist()))
+    pub.publish(arrays_to_path(run.positions, stamps_ns=stamps(run.times), frame_id="base_link"))
+    assert points.wait_count(n_points + 1), node.output()
+    point = point_stamped_to_array(points.snapshot()[-1])[1]
+    assert np.linalg.norm(point - run.points[1]) < 1e-3
+    ok = wait_status(status, lambda s: s["state"] == "ok", start=start)
+    assert ok is not None and status_of(ok)["phase"].startswith("task phase, poses 51..")
+    # Switched off: the whole path is fitted and the estimate lands elsewhere.
+    (result,) = graph.set_parameters("/infer_node", {"task_phase_only": False})
+    assert result.successful, result.reason
+    response = graph.trigger("/infer_node/infer")
+    assert response is not None and response.success and "whole path" in response.message
+    whole = point_stamped_to_array(points.snapshot()[-1])[1]
+    assert np.linalg.norm(whole - run.points[1]) > 0.1
 
 
 def test_ctrl_c_shuts_down_cleanly(node, io):

@@ -90,6 +90,7 @@ def test_start_stop_writes_a_readable_bag_with_the_end_effector_path(graph, repl
         assert topics["/camera/color/image_raw"].count >= 1
         assert topics["/camera/depth/image_raw/compressedDepth"].count >= 1
         assert topics["/tref6/demo/path"].count == 1
+        assert topics["/tref6/demo/gripper"].count == 1
         joints = [m.msg for m in reader.messages(["/joint_states"])]
         (path_msg,) = [m.msg for m in reader.messages(["/tref6/demo/path"])]
     good = [joint_state_to_arrays(m).positions for m in joints if len(m.name) == 8]

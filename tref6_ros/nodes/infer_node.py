@@ -1,8 +1,14 @@
 """infer_node: influence-point inference on a demonstration path (over tref6_ros.influence).
 
 Input: ``/tref6/demo/path`` (nav_msgs/Path, reliable transient-local) or the last Path of a bag
-given by ``bag_path``. Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable
-transient-local), in the path's frame. Service ``~/infer`` (std_srvs/Trigger) re-runs the
+given by ``bag_path``, and the optional gripper signal ``/tref6/demo/gripper`` (one closure value
+per pose, 0 open .. 1 closed). As the authors do, only the task phase is fitted: the poses from
+the gripper's close to its reopening (``task_phase_only``); without a gripper signal, the whole
+path. Inference waits ``settle_time`` after the last input so a path and its gripper signal are
+used together, in whichever order they arrive.
+
+Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable transient-local), in
+the path's frame and with the path's stamp. Service ``~/infer`` (std_srvs/Trigger) re-runs the
 inference on the last path with the current parameters. Inference runs in its own
 mutually-exclusive callback group, so parameter and status traffic stays responsive.
 """
@@ -18,9 +24,11 @@ from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from msg_adapters.path import path_to_arrays, point_stamped_msg
+from msg_adapters.skill_io import gripper_signal_to_array
 from msg_adapters.time import to_nanoseconds
 from tref6_ros.influence import METHODS as INFLUENCE_METHODS
 from tref6_ros.influence import infer_influence_point
@@ -63,10 +71,37 @@ PARAMS = (
         "output_topic", "/tref6/influence_point", "topic of the inferred point", read_only=True
     ),
     ParamSpec("default_frame", "base_link", "frame used when the path's header has none"),
+    ParamSpec(
+        "gripper_topic",
+        "/tref6/demo/gripper",
+        "topic of the gripper closure per path pose (std_msgs/Float64MultiArray, optional)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "task_phase_only",
+        True,
+        "fit only the poses while the gripper is closed (the task phase), when a gripper "
+        "signal of the path's length is there",
+    ),
+    ParamSpec(
+        "grip_threshold",
+        0.5,
+        "gripper closure at and above which the gripper counts as closed",
+        min_value=0.01,
+        max_value=1.0,
+    ),
+    ParamSpec(
+        "settle_time",
+        0.3,
+        "infer once path and gripper signal were unchanged this long (s)",
+        min_value=0.0,
+        max_value=10.0,
+    ),
 )
 INTERFACES = """\
 topics:
   subscribes  <path_topic>  nav_msgs/Path (reliable, transient-local)
+  subscribes  <gripper_topic>  std_msgs/Float64MultiArray, optional (reliable, transient-local)
   publishes   <output_topic>  geometry_msgs/PointStamped (reliable, transient-local)
   publishes   ~/status  std_msgs/String, JSON status lines (latched)
 services:
@@ -83,11 +118,20 @@ class InferNode(Node):
         self.params = declare_parameters(self, PARAMS)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._last_path: Any = None
+        self._last_gripper: np.ndarray | None = None
         self._last_source = ""
         self._bag_timer = None
+        self._settle_timer = None
         self._pub = self.create_publisher(PointStamped, self.params["output_topic"], LATCHED_QOS)
         self.create_subscription(
             Path, self.params["path_topic"], self._on_path, LATCHED_QOS, callback_group=self._work
+        )
+        self.create_subscription(
+            Float64MultiArray,
+            self.params["gripper_topic"],
+            self._on_gripper,
+            LATCHED_QOS,
+            callback_group=self._work,
         )
         self.create_service(Trigger, "~/infer", self._on_infer, callback_group=self._work)
         self._status.report("info", "idle", f"waiting for a path on {self.params['path_topic']}")
@@ -118,6 +162,10 @@ class InferNode(Node):
             with BagReader(path) as reader:
                 reader.require([topic], {topic: "nav_msgs/msg/Path"})
                 messages = reader.read_topic(topic)
+                gripper_topic = self.params["gripper_topic"]
+                grippers = (
+                    reader.read_topic(gripper_topic) if gripper_topic in reader.topics else []
+                )
         except ValueError as exc:
             self._status.report("error", "error", f"cannot read a path from bag: {exc}")
             return
@@ -129,11 +177,40 @@ class InferNode(Node):
             self._status.report("error", "error", f"bag {path} has no message on {topic}")
             return
         self._last_path, self._last_source = messages[-1].msg, f"bag {path}"
+        self._last_gripper = None
+        if grippers:
+            try:
+                self._last_gripper = gripper_signal_to_array(grippers[-1].msg)
+            except ValueError as exc:
+                self._status.report("warn", "ok", f"gripper signal in bag {path} ignored: {exc}")
         self._infer()
 
     # ------------------------------------------------------------------ callbacks
     def _on_path(self, msg: Path) -> None:
         self._last_path, self._last_source = msg, f"topic {self.params['path_topic']}"
+        self._schedule_inference()
+
+    def _on_gripper(self, msg: Float64MultiArray) -> None:
+        try:
+            self._last_gripper = gripper_signal_to_array(msg)
+        except ValueError as exc:
+            self._last_gripper = None
+            self._status.report("error", "error", f"gripper signal ignored: {exc}")
+            return
+        if self._last_path is not None:
+            self._schedule_inference()
+
+    def _schedule_inference(self) -> None:
+        """(Re)start the settle timer: infer once no input changed for ``settle_time``."""
+        if self._settle_timer is not None:
+            self._settle_timer.cancel()
+            self.destroy_timer(self._settle_timer)
+        self._settle_timer = self.create_timer(
+            max(float(self.params["settle_time"]), 1e-3), self._settled, callback_group=self._work
+        )
+
+    def _settled(self) -> None:
+        self._settle_timer.cancel()
         self._infer()
 
     def _on_infer(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -151,7 +228,7 @@ class InferNode(Node):
         msg, source = self._last_path, self._last_source
         started = time.perf_counter()
         try:
-            point, frame_id, stamp_ns, est = self._estimate(msg)
+            point, frame_id, stamp_ns, est, phase = self._estimate(msg, self._last_gripper)
         except ValueError as exc:
             text = f"inference on the path from {source} failed: {exc}"
             self._status.report("error", "error", text)
@@ -165,7 +242,7 @@ class InferNode(Node):
         elapsed = time.perf_counter() - started
         text = (
             f"influence point ({point[0]:.4f}, {point[1]:.4f}, {point[2]:.4f}) m in "
-            f"{frame_id} from {est.n_samples} samples of {source} "
+            f"{frame_id} from {est.n_samples} samples ({phase}) of {source} "
             f"[{est.method}, {self.params['parameterization']}, {elapsed * 1e3:.1f} ms]"
         )
         self._status.report(
@@ -178,20 +255,44 @@ class InferNode(Node):
             method=est.method,
             n_samples=int(est.n_samples),
             converged=bool(est.converged),
+            phase=phase,
             seconds=elapsed,
         )
         return True, text
 
-    def _estimate(self, msg: Any) -> tuple[np.ndarray, str, int, Any]:
+    def _task_phase(self, n_poses: int, gripper: np.ndarray | None) -> tuple[slice, str]:
+        """The poses to fit: while the gripper is closed, or all of them (and why)."""
+        if not self.params["task_phase_only"] or gripper is None:
+            return slice(None), "whole path, no gripper signal" if gripper is None else "whole path"
+        if len(gripper) != n_poses:
+            self._status.report(
+                "warn",
+                "ok",
+                f"gripper signal has {len(gripper)} values for {n_poses} poses: "
+                "fitting the whole path",
+            )
+            return slice(None), "whole path, gripper signal of another length"
+        closed = gripper >= float(self.params["grip_threshold"])
+        if not closed.any():
+            return slice(None), "whole path, the gripper never closes"
+        start = int(np.argmax(closed))
+        reopened = np.flatnonzero(~closed[start:])
+        stop = start + int(reopened[0]) if reopened.size else n_poses
+        return slice(start, stop), f"task phase, poses {start}..{stop - 1}"
+
+    def _estimate(
+        self, msg: Any, gripper: np.ndarray | None
+    ) -> tuple[np.ndarray, str, int, Any, str]:
         arrays = path_to_arrays(msg)
         if len(arrays.positions) < 2:
             raise ValueError(f"the path has {len(arrays.positions)} pose(s); need a trajectory")
         times = arrays.times_from_start()
         if np.all(times == 0.0):
             times = None  # unstamped path: the estimator uses unit spacing / arc length
+        phase, phase_note = self._task_phase(len(arrays.positions), gripper)
         est = infer_influence_point(
-            arrays.positions,
-            times,
+            arrays.positions[phase],
+            None if times is None else times[phase],
             method=self.params["method"],
             parameterization=self.params["parameterization"],
             seed=int(self.params["seed"]),
@@ -203,7 +304,7 @@ class InferNode(Node):
         stamp_ns = to_nanoseconds(msg.header.stamp)
         if stamp_ns == 0:
             stamp_ns = self.get_clock().now().nanoseconds
-        return point, frame_id, stamp_ns, est
+        return point, frame_id, stamp_ns, est, phase_note
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -265,8 +265,9 @@ class RecordNode(Node):
             rec, self._recording = self._recording, None
         if rec is None:
             return False, "not recording"
-        path_msg, path_note = self._finish(rec)
-        gripper_msg = self._gripper_signal(rec) if path_msg is not None else None
+        gripper_msg = self._gripper_signal(rec)
+        path_msg, path_note = self._finish(rec, gripper_msg)
+        gripper_msg = gripper_msg if path_msg is not None else None
         if gripper_msg is not None:
             self._gripper_pub.publish(gripper_msg)
         if path_msg is not None:
@@ -287,16 +288,22 @@ class RecordNode(Node):
         return True, json.dumps(summary)
 
     # ------------------------------------------------------------------ outputs
-    def _finish(self, rec: Recording) -> tuple[Any, str]:
-        """Write the end-effector path into the bag and close it; return (path or None, note)."""
+    def _finish(self, rec: Recording, gripper_msg: Any = None) -> tuple[Any, str]:
+        """Write the end-effector path (and gripper signal) into the bag and close it.
+
+        Returns (path or None, note).
+        """
         try:
             path_msg, path_note = self._end_effector_path(rec)
+            now = self.get_clock().now().nanoseconds
             if path_msg is not None:
                 topic = self.params["path_topic"]
                 rec.writer.add_topic(topic, "nav_msgs/msg/Path", "latched")
-                rec.writer.write_raw(
-                    topic, self.get_clock().now().nanoseconds, serialize_message(path_msg)
-                )
+                rec.writer.write_raw(topic, now, serialize_message(path_msg))
+            if path_msg is not None and gripper_msg is not None:
+                topic = self.params["gripper_topic"]
+                rec.writer.add_topic(topic, "std_msgs/msg/Float64MultiArray", "latched")
+                rec.writer.write_raw(topic, now, serialize_message(gripper_msg))
         finally:
             rec.writer.close()
         return path_msg, path_note
@@ -346,7 +353,7 @@ class RecordNode(Node):
         with self._lock:
             rec, self._recording = self._recording, None
         if rec is not None:
-            self._finish(rec)
+            self._finish(rec, self._gripper_signal(rec))
         super().destroy_node()
 
 
