@@ -1,0 +1,526 @@
+"""``tref6``: the maximum-likelihood influence point from acceleration directions.
+
+Model. Sample t sits at x_t and carries acceleration a_t = m_t (mu_t + n_t) with an
+unknown magnitude m_t > 0 and n_t ~ N(0, sigma^2 I). Its direction y_t = a_t / |a_t|
+follows the projected normal PN(mu_t, sigma^2 I) (``projected_normal``), whose density
+does not involve m_t. The mean is the unit vector from x_t to the point, softened inside
+a small core radius delta:
+
+    mu_t = (p - x_t) / sqrt(|p - x_t|^2 + delta^2).
+
+Without the core the likelihood is singular at every sample position (a sample at p
+could point anywhere) and the optimum can snap onto a sample, stalling Newton; with
+delta = 1e-3 of the path's spread the protocol estimates are unchanged to 4 decimals.
+
+Magnitudes. The directional term ignores |a_t|; an optional ``magnitude`` term adds a
+profiled power law of |a_t| against distance (``magnitude`` module), which helps most at
+high noise when the force does scale with distance, as in the protocol. A weak Gaussian
+prior (``prior_scale`` times the path's spread, around its centroid) keeps p finite when
+the rays are nearly parallel and the likelihood is flat out to infinity.
+
+Estimator. p and kappa = 1 / sigma are estimated jointly by Newton's method on the exact
+log-likelihood with analytic gradient and Hessian (``_newton``); kappa is kept in
+[kappa_min, kappa_max] (kappa_max bounds a noise-free fit). The start is the
+least-squares ray triangulation re-weighted by 1 / r^2. When the first optimum looks
+suspect (``scan="auto"``: fitted noise scale above SCAN_SIGMA, where directions say little
+and local optima appear) or always (``scan=True``), a second start -- the most likely of
+a batch of candidates along the observed rays -- guards against a local optimum. The
+inverse observed information is returned as the estimate's covariance. The Cramer-Rao
+bound of the directional model is in ``crb``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from tref6_ros.influence.magnitude import MagnitudeTerm
+from tref6_ros.influence.projected_normal import LOG_SQRT_2PI, log_moment
+from tref6_ros.influence.triangulation import triangulate
+
+# Newton decrement below which the last step is taken unverified: in the quadratic basin
+# it lands within O(decrement^2) of the optimum (estimates unchanged to 1e-5).
+FINISH_TOL = 1e-3
+SCAN_SAMPLES = 12
+SCAN_REACH = (0.5, 1.0, 2.0)
+SCAN_GAP = 0.5
+# scan="auto" looks for a second optimum when the fitted sigma exceeds this.
+SCAN_SIGMA = 0.6
+MERGE_RADIUS = 0.02
+# Above this kappa^2 the across-ray term is computed from the perpendicular vector itself:
+# |d|^2 - (d.y)^2 cancels to rounding when sigma is tiny.
+SHARP_KAPPA_SQ = 1e6
+START_REWEIGHTS = 2
+
+
+@dataclass(frozen=True)
+class DirectionalFit:
+    """Result of :func:`fit_directional` (before it is wrapped in an InfluenceEstimate)."""
+
+    point: np.ndarray
+    kappa: float
+    mean_log_likelihood: float
+    converged: bool
+    iterations: int
+    weights: np.ndarray
+    covariance: np.ndarray
+    residuals: np.ndarray
+
+
+class _Likelihood:
+    """The log-likelihood of (p, eta = log kappa) on fixed samples.
+
+    The directional projected-normal term, plus a ``magnitude`` term and a Gaussian
+    prior on p if set. Positions are centred on their centroid (the prior's centre),
+    and the per-sample outer products x x^T, y y^T, y x^T are tabulated once, so that
+    every weighted sum the gradient and Hessian need comes out of one matrix product.
+    """
+
+    def __init__(
+        self,
+        positions: np.ndarray,
+        directions: np.ndarray,
+        core_radius: float,
+        magnitude: MagnitudeTerm | None = None,
+    ):
+        n, dim = positions.shape
+        self.n, self.dim = n, dim
+        self.centre = positions.sum(axis=0) / n
+        self.x = positions
+        self.xc = positions - self.centre
+        self.y = directions
+        self.core_sq = core_radius**2
+        self.magnitude = magnitude
+        self.prior_precision = 0.0
+        self.const = -n * dim * LOG_SQRT_2PI
+        self._stack = np.vstack([self.xc, directions])
+        self._xy = np.einsum("ij,ij->i", self.xc, directions)
+        self._xx = np.einsum("ij,ij->i", self.xc, self.xc)
+        outer = [
+            (a[:, :, None] * b[:, None, :]).reshape(n, dim * dim)
+            for a, b in ((self.xc, self.xc), (directions, directions), (directions, self.xc))
+        ]
+        self._table = np.hstack([np.ones((n, 1)), self.xc, directions, *outer])
+        self._weights = np.empty((10 if magnitude is not None else 7, n))
+        d2 = dim * dim
+        self._x = slice(1, 1 + dim)
+        self._y = slice(1 + dim, 1 + 2 * dim)
+        self._xx_block = slice(1 + 2 * dim, 1 + 2 * dim + d2)
+        self._yy_block = slice(1 + 2 * dim + d2, 1 + 2 * dim + 2 * d2)
+        self._yx_block = slice(1 + 2 * dim + 2 * d2, 1 + 2 * dim + 3 * d2)
+
+    def set_prior(self, scale: float | None) -> None:
+        """A Gaussian prior N(centroid, scale^2 I) on p (None or inf: no prior)."""
+        self.prior_precision = 0.0 if scale is None or not np.isfinite(scale) else scale**-2
+
+    def prior_value(self, points: np.ndarray) -> np.ndarray | float:
+        """Log prior density of p, up to a constant (0 without a prior)."""
+        off = points - self.centre
+        return -0.5 * self.prior_precision * np.einsum("...i,...i->...", off, off)
+
+    def subset(self, step: int) -> _Likelihood:
+        """The same likelihood on every ``step``-th sample (same prior centre)."""
+        mag = None if self.magnitude is None else self.magnitude.subset(step)
+        sub = _Likelihood(self.x[::step], self.y[::step], np.sqrt(self.core_sq), mag)
+        sub.centre, sub.prior_precision = self.centre, self.prior_precision
+        return sub
+
+    def _geometry(self, p: np.ndarray):
+        """Centred p, q_t = (p - x_t).y_t and |p - x_t|^2 from one matrix-vector product."""
+        pc = p - self.centre
+        proj = self._stack @ pc
+        q = proj[self.n :] - self._xy
+        dist_sq = self._xx - 2.0 * proj[: self.n] + pc @ pc
+        return pc, q, dist_sq
+
+    def _across(self, pc: np.ndarray, q: np.ndarray, dist_sq: np.ndarray, k2: float):
+        """|p - x_t|^2 - q_t^2, from the perpendicular vector itself when sigma is tiny."""
+        if k2 <= SHARP_KAPPA_SQ:
+            return dist_sq - q * q
+        perp = (pc - self.xc) - q[:, None] * self.y
+        return np.einsum("ij,ij->i", perp, perp)
+
+    def cosines(self, p: np.ndarray) -> np.ndarray:
+        """Cos of the angle between each observed direction and the direction to p."""
+        _, q, dist_sq = self._geometry(p)
+        return q / np.sqrt(np.maximum(dist_sq, 1e-300))
+
+    def value(self, p: np.ndarray, eta: float) -> float:
+        """Log-likelihood (plus log prior) at (p, eta).
+
+        Written as -kappa^2 |d_perp|^2 / (2 s^2) + [log I(t) - t^2 / 2], with d_perp the
+        part of p - x_t across the observed direction: the same number as
+        log I(t) - kappa^2 |mu|^2 / 2 without cancelling two terms of size kappa^2.
+        """
+        kappa = np.exp(eta)
+        k2 = kappa * kappa
+        pc, q, dist_sq = self._geometry(p)
+        s2 = dist_sq + self.core_sq
+        log_i = log_moment(kappa * q / np.sqrt(s2), self.dim - 1, derivatives=False, scaled=True)
+        value = self.const + log_i.sum() - 0.5 * k2 * (self._across(pc, q, dist_sq, k2) @ (1 / s2))
+        if self.magnitude is not None:
+            value += self.magnitude.value(s2)
+        return float(value - 0.5 * self.prior_precision * (pc @ pc))
+
+    def values(self, points: np.ndarray, eta: float) -> np.ndarray:
+        """Log-likelihood (plus log prior) at each of ``points`` (M, D), batched."""
+        kappa = np.exp(eta)
+        d = points[:, None, :] - self.x[None, :, :]
+        s2 = np.einsum("mij,mij->mi", d, d) + self.core_sq
+        q = np.einsum("mij,ij->mi", d, self.y)
+        perp = d - q[:, :, None] * self.y[None, :, :]
+        t = kappa * q / np.sqrt(s2)
+        log_i = log_moment(t, self.dim - 1, derivatives=False, scaled=True)
+        across = np.einsum("mij,mij->mi", perp, perp) / s2
+        values = self.const + log_i.sum(axis=1) - 0.5 * kappa * kappa * across.sum(axis=1)
+        if self.magnitude is not None:
+            values = values + self.magnitude.value(s2)
+        return values + self.prior_value(points)
+
+    def derivatives(self, p: np.ndarray, eta: float):
+        """Log-likelihood, gradient and Hessian in (p, eta), plus per-sample weights.
+
+        With d = p - x_t, s^2 = |d|^2 + delta^2, q = d.y_t, c = q / s and t = kappa c,
+        sample t contributes log I(t) - kappa^2 (1 - delta^2 / s^2) / 2. Its gradient in p
+        is kappa r1 grad(c) - kappa^2 delta^2 d / s^4 (r1 = I'/I), and its Hessian
+        kappa^2 var grad(c) grad(c)^T + kappa r1 hess(c) + the core term, with
+        grad(c) = y / s - q d / s^3 and hess(c) = -(y d^T + d y^T)/s^3 - q I/s^3 +
+        3 q d d^T / s^5. Every sum is sum_t w_t {y, d, y y^T, d d^T, y d^T}: one product
+        of the per-sample weights with the tabulated outer products, with d = p - x_t
+        expanded around the centred p. The weights kappa r1 are each sample's pull on
+        the estimate (small for outlying directions).
+        """
+        n, dim = self.n, self.dim
+        kappa = np.exp(eta)
+        k2 = kappa * kappa
+        pc, q, dist_sq = self._geometry(p)
+        inv_s2 = 1.0 / (dist_sq + self.core_sq)
+        inv_s = np.sqrt(inv_s2)
+        c = q * inv_s
+        log_i, r1, r2 = log_moment(kappa * c, dim - 1, scaled=True)
+        var = r2 - r1 * r1
+        value = self.const + log_i.sum() - 0.5 * k2 * (self._across(pc, q, dist_sq, k2) @ inv_s2)
+
+        core = self.core_sq
+        inv_s3 = inv_s2 * inv_s
+        w = kappa * r1
+        wq3 = w * q * inv_s3
+        core4 = core * inv_s2 * inv_s2
+        alpha = k2 * var
+        qs2 = q * inv_s2
+        b = r1 + kappa * c * var
+        om = self._weights
+        om[0] = w * inv_s  # gradient, on y
+        om[1] = -wq3 - k2 * core4  # gradient, on d
+        om[2] = alpha * inv_s2  # Hessian, on y y^T
+        om[3] = (alpha * qs2 * qs2 + 3.0 * wq3 + 4.0 * k2 * core4) * inv_s2  # on d d^T
+        om[4] = -(alpha * qs2 + w * inv_s) * inv_s2  # on y d^T + d y^T
+        om[5] = b * inv_s  # d2/dp dkappa, on y
+        om[6] = -(b * q * inv_s3 + 2.0 * kappa * core4)  # d2/dp dkappa, on d
+        diag = wq3.sum() + k2 * core4.sum()
+        mean_sq = n - core * inv_s2.sum()
+        grad_k = c @ r1 - kappa * mean_sq
+        h_kk = (c * c) @ var - mean_sq
+        mag = self.magnitude
+        if mag is not None:
+            prof = mag.profile(inv_s2)
+            value += prof.value
+            scale = prof.beta / prof.var
+            e_s2 = prof.resid * inv_s2
+            om[1] += scale * e_s2
+            om[3] -= scale * (2.0 * prof.resid + prof.beta) * inv_s2 * inv_s2
+            om[7] = e_s2
+            om[8] = prof.log_r_centred * inv_s2
+            om[9] = inv_s2
+            diag -= scale * e_s2.sum()
+
+        sums = om @ self._table
+
+        def on_d(row: int) -> np.ndarray:
+            # sum_t w_t d_t = p_c sum_t w_t - sum_t w_t x_t
+            return pc * sums[row, 0] - sums[row, self._x]
+
+        grad_p = sums[0, self._y] + on_d(1)
+        m_xx = sums[3, self._xx_block].reshape(dim, dim)
+        m_yx = sums[4, self._yx_block].reshape(dim, dim)
+        e = sums[4, self._y] - sums[3, self._x] + 0.5 * sums[3, 0] * pc
+        pe = np.outer(pc, e)
+        hess = sums[2, self._yy_block].reshape(dim, dim) + m_xx - m_yx - m_yx.T + pe + pe.T
+        hess.flat[:: dim + 1] -= diag
+        h_pk = sums[5, self._y] + on_d(6)
+        if mag is not None:
+            hess += mag.rank_one_hessian(prof, on_d(7), on_d(8), on_d(9))
+        if self.prior_precision:
+            value -= 0.5 * self.prior_precision * (pc @ pc)
+            grad_p = grad_p - self.prior_precision * pc
+            hess.flat[:: dim + 1] -= self.prior_precision
+
+        grad = np.empty(dim + 1)
+        grad[:dim] = grad_p
+        grad[dim] = kappa * grad_k
+        full = np.empty((dim + 1, dim + 1))
+        full[:dim, :dim] = hess
+        full[:dim, dim] = full[dim, :dim] = kappa * h_pk
+        full[dim, dim] = k2 * h_kk + kappa * grad_k
+        return float(value), grad, full, w
+
+
+class _Run(NamedTuple):
+    """The end of one Newton run."""
+
+    point: np.ndarray
+    eta: float
+    value: float
+    converged: bool
+    iterations: int
+    weights: np.ndarray
+    neg_hessian: np.ndarray  # at the last evaluated iterate, kappa row pinned if at a bound
+
+
+def _pin(grad: np.ndarray, hess: np.ndarray, eta: float, eta_bounds) -> tuple:
+    """Freeze log kappa when it sits on a bound and the gradient pushes it outwards."""
+    dim = grad.shape[0] - 1
+    lo, hi = eta_bounds
+    if (eta >= hi and grad[dim] > 0) or (eta <= lo and grad[dim] < 0):
+        grad = grad.copy()
+        grad[dim] = 0.0
+        hess = hess.copy()
+        hess[dim, :] = hess[:, dim] = 0.0
+        hess[dim, dim] = -1.0
+    return grad, hess
+
+
+def _newton(
+    lik: _Likelihood,
+    p0: np.ndarray,
+    eta0: float,
+    eta_bounds: tuple[float, float],
+    max_iter: int,
+    tol: float,
+    xtol: float,
+    merge: tuple[np.ndarray, float] | None = None,
+) -> _Run:
+    """Maximise the likelihood from (p0, eta0) by safeguarded Newton steps.
+
+    The Hessian is eigenvalue-modified (|lambda|) where it is not negative definite, and
+    a backtracking Armijo search guards each step. A trial point's derivatives are
+    computed once and reused as the next iterate's when the full step is accepted (the
+    common case), so a step costs one derivative evaluation; once the Newton decrement
+    g^T (-H)^-1 g is below FINISH_TOL the last step is taken without a confirming
+    evaluation. Converged when the decrement is below ``tol`` or a step moves p by less
+    than ``xtol`` (at kappa_max on noise-free data the decrement sits at rounding level).
+    ``merge = (point, radius)`` abandons the run (value -inf) once an iterate comes within
+    ``radius`` of ``point``: a second start falling into the basin already explored.
+    """
+    dim = lik.dim
+    eta_lo, eta_hi = eta_bounds
+    p, eta = p0.astype(float).copy(), float(np.clip(eta0, eta_lo, eta_hi))
+    value, grad, hess, w = lik.derivatives(p, eta)
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        grad, hess = _pin(grad, hess, eta, eta_bounds)
+        lam, vec = np.linalg.eigh(-hess)
+        lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
+        step = vec @ ((vec.T @ grad) / lam)
+        decrement = float(grad @ step)
+        if decrement <= FINISH_TOL:
+            if decrement > tol:
+                p = p + step[:dim]
+                eta = min(max(eta + step[dim], eta_lo), eta_hi)
+            converged = True
+            break
+        scale = 1.0
+        accepted = None
+        for _ in range(40):
+            p_new = p + scale * step[:dim]
+            eta_new = min(max(eta + scale * step[dim], eta_lo), eta_hi)
+            if scale == 1.0:
+                trial = lik.derivatives(p_new, eta_new)
+                new_value = trial[0]
+            else:
+                trial = None
+                new_value = lik.value(p_new, eta_new)
+            if new_value >= value + 1e-4 * scale * decrement:
+                accepted = trial
+                break
+            scale *= 0.5
+        else:
+            converged = bool(np.linalg.norm(step[:dim]) <= xtol)
+            break
+        small = np.linalg.norm(p_new - p) <= xtol and abs(eta_new - eta) <= 1e-10
+        p, eta = p_new, eta_new
+        if merge is not None and np.linalg.norm(p - merge[0]) <= merge[1]:
+            return _Run(p, eta, -np.inf, False, it, w, -hess)
+        value, grad, hess, w = accepted if accepted is not None else lik.derivatives(p, eta)
+        if small:
+            converged = True
+            break
+    grad, hess = _pin(grad, hess, eta, eta_bounds)
+    return _Run(p, eta, value, converged, it, w, -hess)
+
+
+def _covariance(neg_hessian: np.ndarray, dim: int) -> np.ndarray:
+    """The p-block of the inverse observed information (eigenvalues made positive)."""
+    lam, vec = np.linalg.eigh(neg_hessian)
+    lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
+    return ((vec / lam) @ vec.T)[:dim, :dim]
+
+
+def _initial_eta(lik: _Likelihood, p: np.ndarray, eta_bounds: tuple[float, float]) -> float:
+    """Small-noise moment estimate of log kappa from the residual angles at ``p``."""
+    c = lik.cosines(p)
+    mean_angle_sq = 2.0 * np.maximum(1.0 - c, 0.0).sum() / lik.n
+    if mean_angle_sq <= 0:
+        return eta_bounds[1]
+    return float(np.clip(0.5 * np.log((lik.dim - 1) / mean_angle_sq), *eta_bounds))
+
+
+def path_spread(positions: np.ndarray) -> float:
+    """RMS distance of the positions from their centroid: the path's length scale."""
+    off = positions - positions.sum(axis=0) / positions.shape[0]
+    return float(np.sqrt(np.einsum("ij,ij->", off, off) / positions.shape[0]))
+
+
+def _weighted_start(positions: np.ndarray, directions: np.ndarray, core_sq: float) -> np.ndarray:
+    """Triangulation re-weighted twice by 1 / r_t^2: the small-noise MLE's weights.
+
+    A ray from a sample at distance r misses p by about r times its angular error, so
+    weighting squared ray distances by 1 / r^2 approximates the likelihood; starting
+    Newton there saves one to two iterations at low and moderate noise (measured).
+    """
+    p = triangulate(positions, directions)
+    for _ in range(START_REWEIGHTS):
+        off = p - positions
+        p = triangulate(positions, directions, 1.0 / (np.einsum("ij,ij->i", off, off) + core_sq))
+    return p
+
+
+def _scan_start(
+    lik: _Likelihood,
+    found: np.ndarray,
+    eta: float,
+    spread: float,
+    extra: Callable[[], np.ndarray] | None,
+) -> np.ndarray | None:
+    """A second start for Newton, if a candidate away from the found optimum competes.
+
+    Candidates are points along the observed rays, x_t + y_t * {0.5, 1, 2} * spread, for
+    about a dozen samples spread along the path, plus ``extra()``; those within
+    0.1 * spread of ``found`` are dropped. Their likelihood, on every other sample and at
+    the kappa found, is compared with that of ``found``: the best candidate is returned
+    if it is within SCAN_GAP nats per sample of it, else None (a far worse candidate
+    does not lead to a better optimum in any measured case, and skipping it halves the
+    cost). A second Newton run from it recovers the global optimum where the
+    triangulation start fell into a local one (2-D, high noise: bench/results/influence).
+    """
+    every = max(1, lik.n // SCAN_SAMPLES)
+    x, y = lik.x[::every], lik.y[::every]
+    reach = spread * np.asarray(SCAN_REACH)
+    cands = (x[:, None, :] + y[:, None, :] * reach[None, :, None]).reshape(-1, lik.dim)
+    if extra is not None:
+        cands = np.vstack([cands, extra()])
+    cands = cands[np.linalg.norm(cands - found, axis=1) > 0.1 * spread]
+    if cands.shape[0] == 0:
+        return None
+    sub = lik.subset(2)
+    values = sub.values(np.vstack([found[None, :], cands]), eta)
+    best = int(np.argmax(values[1:]))
+    if values[1 + best] < values[0] - SCAN_GAP * sub.n:
+        return None
+    return cands[best]
+
+
+def fit_directional(
+    positions: np.ndarray,
+    directions: np.ndarray,
+    *,
+    core_radius: float | None = None,
+    core_radius_ratio: float = 1e-3,
+    kappa_bounds: tuple[float, float] = (1e-3, 1e6),
+    max_iter: int = 50,
+    tol: float = 1e-10,
+    xtol: float = 1e-10,
+    scan: bool | str = "auto",
+    extra_candidates: Callable[[], np.ndarray] | None = None,
+    magnitude: MagnitudeTerm | None = None,
+    prior_scale: float | None = None,
+) -> DirectionalFit:
+    """Maximum-likelihood influence point from unit acceleration directions.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (n, D)
+        Where each acceleration sample sits.
+    directions : ndarray, shape (n, D)
+        Unit acceleration directions (zero accelerations already removed).
+    core_radius : float, optional
+        delta of the softened mean direction (same units as positions); by default
+        ``core_radius_ratio`` times the spread of the positions.
+    core_radius_ratio : float
+        See ``core_radius``.
+    kappa_bounds : (float, float)
+        Range kept for kappa = 1 / sigma.
+    max_iter : int
+        Newton iterations per start.
+    tol : float
+        Stop when the Newton decrement g^T (-H)^-1 g falls below ``tol`` times n.
+    xtol : float
+        Or when a step moves p by less than ``xtol`` times the spread of the positions.
+    scan : bool or "auto"
+        Run a second Newton start from the best scanned candidate (:func:`_scan_start`):
+        always (True), never (False), or when the first fit's noise scale exceeds
+        SCAN_SIGMA or it did not converge ("auto").
+    extra_candidates : callable, optional
+        Returns more candidate starts (M, D) for the scan (e.g. the paper's top-|a| mean);
+        called only if the scan runs.
+    magnitude : MagnitudeTerm, optional
+        Adds what the acceleration magnitudes say about distance (``magnitude``).
+    prior_scale : float, optional
+        Standard deviation, in units of the path's spread, of a Gaussian prior on p
+        centred on the samples' centroid (None: none). It keeps p finite where the rays
+        do not pin it down (a nearly straight path), and is negligible elsewhere.
+
+    Returns
+    -------
+    DirectionalFit
+    """
+    spread = path_spread(positions)
+    if core_radius is None:
+        core_radius = core_radius_ratio * spread
+    lik = _Likelihood(positions, directions, core_radius, magnitude)
+    lik.set_prior(None if prior_scale is None else prior_scale * spread)
+    eta_bounds = (float(np.log(kappa_bounds[0])), float(np.log(kappa_bounds[1])))
+
+    def run(p0: np.ndarray, eta0: float | None = None, merge=None) -> _Run:
+        eta0 = _initial_eta(lik, p0, eta_bounds) if eta0 is None else eta0
+        return _newton(lik, p0, eta0, eta_bounds, max_iter, tol * lik.n, xtol * spread, merge)
+
+    best = run(_weighted_start(positions, directions, lik.core_sq))
+    # At kappa_max every direction agrees with the point: no other optimum can beat it.
+    suspect = not best.converged or np.exp(-best.eta) > SCAN_SIGMA
+    if scan == "auto":
+        scan = suspect
+    if scan and lik.n > lik.dim and best.eta < eta_bounds[1] - 1e-9:
+        start = _scan_start(lik, best.point, best.eta, spread, extra_candidates)
+        if start is not None:
+            second = run(start, best.eta, merge=(best.point, MERGE_RADIUS * spread))
+            if second.value > best.value:
+                best = second
+    peak = np.max(np.abs(best.weights))
+    weights = np.clip(best.weights / peak, 0.0, None) if peak > 0 else np.ones_like(best.weights)
+    log_likelihood = best.value - float(lik.prior_value(best.point))
+    cosines = lik.cosines(best.point)
+    return DirectionalFit(
+        point=best.point,
+        kappa=float(np.exp(best.eta)),
+        mean_log_likelihood=log_likelihood / lik.n,
+        converged=bool(best.converged),
+        iterations=int(best.iterations),
+        weights=weights,
+        covariance=_covariance(best.neg_hessian, lik.dim),
+        residuals=np.arccos(np.clip(cosines, -1.0, 1.0)),
+    )

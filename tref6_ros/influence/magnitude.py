@@ -1,0 +1,102 @@
+"""Optional magnitude term of the ``tref6`` likelihood: what |a_t| says about distance.
+
+The directional model ignores |a_t|, which is right when nothing links force magnitude
+to the point. If the force grows (or shrinks) as a power of the distance to it --
+the protocol's "diminishing attraction" is m = u r, a power of 1 -- then
+
+    log|a_t| = beta log r_t + b + e_t,   e_t i.i.d. N(0, V),
+
+and with b, beta and V profiled out (the least-squares line of log|a| on log r) the
+magnitudes add
+
+    -(n/2) log V(p) - sum_t log|a_t| - (n/2)(1 + log 2 pi)
+
+to the log-likelihood, where V(p) is the residual variance of that line: ratios of
+magnitudes then also tell distances along the rays, which directions alone pin down
+poorly at high noise. Fitting beta keeps the term honest when the law is not the
+protocol's: magnitudes unrelated to distance (beta ~ 0) leave the estimate essentially
+directional, and an inverse law (beta ~ -1) helps as much as a proportional one
+(measured on variants of the protocol: bench/results/influence). Distances are the
+softened s = sqrt(|p - x_t|^2 + delta^2) of the directional term.
+
+The derivatives in p are assembled by the likelihood (``directional``) from the per-sample
+weights :meth:`MagnitudeTerm.profile` returns; with h_t = d_t / s_t^2 = d log s_t / dp,
+r_t = log s_t - mean, e_t the line's residuals and s_rr = sum r_t^2:
+
+    dV/dp   = -(2/n) beta sum e_t h_t
+    d2V/dp2 = -(2/n) [s_rr g g^T + beta (sum e_t dh_t/dp - beta (sum h h^T - n hbar hbar^T))]
+
+with g = d beta / dp = (sum e_t h_t - beta sum r_t h_t) / s_rr.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+MAGNITUDE_MODELS = ("power_law", "none")
+# Floor of the residual variance (exactly power-law forces would give 0).
+VAR_FLOOR = 1e-12
+
+
+class MagnitudeProfile(NamedTuple):
+    """The profiled power-law fit at one p."""
+
+    value: float
+    beta: float
+    var: float
+    resid: np.ndarray
+    log_r_centred: np.ndarray
+    s_rr: float
+
+
+class MagnitudeTerm:
+    """-(n/2) log V(p) of the power-law magnitude model (plus its constant)."""
+
+    def __init__(self, log_magnitudes: np.ndarray):
+        self.la = log_magnitudes
+        self.n = log_magnitudes.shape[0]
+        self.centred = log_magnitudes - log_magnitudes.mean()
+        self.ss = float(self.centred @ self.centred)
+        self.const = -log_magnitudes.sum() - 0.5 * self.n * (1.0 + np.log(2.0 * np.pi))
+
+    def subset(self, step: int) -> MagnitudeTerm:
+        """The same term on every ``step``-th sample."""
+        return MagnitudeTerm(self.la[::step])
+
+    def value(self, s2: np.ndarray) -> np.ndarray:
+        """The term for squared distances s2 of shape (n,) or (M, n)."""
+        log_r = 0.5 * np.log(s2)
+        r_c = log_r - log_r.mean(axis=-1, keepdims=True)
+        s_ar = r_c @ self.centred
+        s_rr = np.einsum("...i,...i->...", r_c, r_c)
+        var = (self.ss - s_ar**2 / np.maximum(s_rr, 1e-300)) / self.n
+        return self.const - 0.5 * self.n * np.log(np.maximum(var, VAR_FLOOR))
+
+    def profile(self, inv_s2: np.ndarray) -> MagnitudeProfile:
+        """The fitted line at the distances 1 / sqrt(inv_s2), and the term's value."""
+        log_r = -0.5 * np.log(inv_s2)
+        r_c = log_r - log_r.sum() / self.n
+        s_rr = max(float(r_c @ r_c), 1e-300)
+        beta = float(r_c @ self.centred) / s_rr
+        resid = self.centred - beta * r_c
+        var = max(float(resid @ resid) / self.n, VAR_FLOOR)
+        value = self.const - 0.5 * self.n * np.log(var)
+        return MagnitudeProfile(value, beta, var, resid, r_c, s_rr)
+
+    def rank_one_hessian(
+        self, prof: MagnitudeProfile, g_resid: np.ndarray, g_r: np.ndarray, h_sum: np.ndarray
+    ) -> np.ndarray:
+        """The Hessian terms of -(n/2) log V that are outer products of summed vectors.
+
+        ``g_resid`` = sum e_t h_t, ``g_r`` = sum r_t h_t, ``h_sum`` = sum h_t; the
+        per-sample parts (sum e_t dh_t/dp and sum h h^T) are added by the caller with
+        weights -(beta / V) (2 e_t + beta) / s_t^4 on d d^T and (beta / V) e_t / s_t^2 on I.
+        """
+        n = self.n
+        grad_beta = (g_resid - prof.beta * g_r) / prof.s_rr
+        grad_v = -(2.0 / n) * prof.beta * g_resid
+        return (
+            prof.s_rr * np.outer(grad_beta, grad_beta) + (prof.beta**2 / n) * np.outer(h_sum, h_sum)
+        ) / prof.var + (0.5 * n / prof.var**2) * np.outer(grad_v, grad_v)

@@ -1,0 +1,155 @@
+"""The inference methods, each a function of prepared acceleration samples.
+
+Every method takes the sample positions ``x`` (n, D), their accelerations ``a`` (n, D),
+their indices into the (possibly resampled) path, a random source and its options, and
+returns an :class:`InfluenceEstimate`. Definitions: paper section "Influence Point
+Inference", Algorithm 1, Appendix "Definition of Baselines", influence-protocol.md.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tref6_ros.influence import adam
+from tref6_ros.influence.directional import fit_directional
+from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
+from tref6_ros.influence.magnitude import MAGNITUDE_MODELS, MagnitudeTerm
+from tref6_ros.influence.scores import SCORES
+from tref6_ros.influence.triangulation import ray_distances_sq, triangulate, unit_directions
+from tref6_ros.influence.validation import check_identifiable, check_min_samples
+
+TREF6_DEFAULTS = {
+    "core_radius": None,
+    "core_radius_ratio": 1e-3,
+    "kappa_min": 1e-3,
+    "kappa_max": 1e6,
+    "max_iter": 50,
+    "tol": 1e-10,
+    "min_accel_ratio": 1e-6,
+    "scan": "auto",
+    "magnitude": "power_law",
+    "prior_scale": 10.0,
+}
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method: its function, default differentiation, options, sample needs."""
+
+    run: Callable[..., InfluenceEstimate]
+    differentiation: str
+    options: dict
+    min_samples: int
+    uses_rng: bool = True
+
+
+def _uniform(n: int) -> np.ndarray:
+    return np.ones(n)
+
+
+def _adam_method(name: str, score_name: str, random_init: bool) -> Callable[..., InfluenceEstimate]:
+    score = SCORES[score_name]
+
+    def run(x, a, indices, rng, options) -> InfluenceEstimate:
+        if random_init:
+            start = adam.random_start(x.shape[1], rng, options["init_box"])
+        else:
+            start = adam.top_k_start(x, a, rng)
+        result = adam.adam_ascent(score, x, a, start, rng)
+        return InfluenceEstimate(
+            point=result.point,
+            score=result.score,
+            method=name,
+            n_samples=x.shape[0],
+            converged=result.stopped_early,
+            sample_indices=indices,
+            sample_positions=x,
+            residuals=direction_residuals(result.point, x, a),
+            weights=_uniform(x.shape[0]),
+            iterations=result.path.shape[0] - 1,
+            path=result.path,
+        )
+
+    return run
+
+
+def _triangulation(x, a, indices, rng, options) -> InfluenceEstimate:
+    directions, keep = unit_directions(a)
+    check_min_samples(int(keep.sum()), 2, "triangulation", "non-zero accelerations")
+    check_identifiable(directions, "triangulation")
+    point = triangulate(x[keep], directions)
+    return InfluenceEstimate(
+        point=point,
+        score=-float(np.mean(ray_distances_sq(point, x[keep], directions))),
+        method="triangulation",
+        n_samples=int(keep.sum()),
+        converged=True,
+        sample_indices=indices[keep],
+        sample_positions=x[keep],
+        residuals=direction_residuals(point, x[keep], a[keep]),
+        weights=_uniform(int(keep.sum())),
+    )
+
+
+def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
+    norms = np.linalg.norm(a, axis=1)
+    keep = norms > options["min_accel_ratio"] * norms.max()
+    check_min_samples(int(keep.sum()), 2, "tref6", "samples with a non-zero acceleration")
+    xs, accel = x[keep], a[keep]
+    directions = accel / norms[keep, None]
+    check_identifiable(directions, "tref6")
+    if options["magnitude"] not in MAGNITUDE_MODELS:
+        raise ValueError(
+            f"unknown magnitude model {options['magnitude']!r}; choose one of "
+            f"{', '.join(MAGNITUDE_MODELS)}"
+        )
+    magnitude = None
+    if options["magnitude"] == "power_law":
+        magnitude = MagnitudeTerm(np.log(norms[keep]))
+    if options["scan"] not in (True, False, "auto"):
+        raise ValueError(f"scan must be True, False or 'auto', got {options['scan']!r}")
+    fit = fit_directional(
+        xs,
+        directions,
+        core_radius=options["core_radius"],
+        core_radius_ratio=float(options["core_radius_ratio"]),
+        kappa_bounds=(options["kappa_min"], options["kappa_max"]),
+        max_iter=int(options["max_iter"]),
+        tol=float(options["tol"]),
+        scan=options["scan"],
+        extra_candidates=lambda: adam.top_k_mean(xs, accel)[None, :],
+        magnitude=magnitude,
+        prior_scale=options["prior_scale"],
+    )
+    return InfluenceEstimate(
+        point=fit.point,
+        score=fit.mean_log_likelihood,
+        method="tref6",
+        n_samples=xs.shape[0],
+        converged=fit.converged,
+        sample_indices=indices[keep],
+        sample_positions=xs,
+        residuals=fit.residuals,
+        weights=fit.weights,
+        noise_scale=1.0 / fit.kappa,
+        covariance=fit.covariance,
+        iterations=fit.iterations,
+    )
+
+
+METHODS: dict[str, Method] = {
+    "paper": Method(_adam_method("paper", "directional", False), "gradient", {}, 1),
+    "random_init": Method(
+        _adam_method("random_init", "directional", True),
+        "gradient",
+        {"init_box": adam.RANDOM_INIT_BOX},
+        1,
+    ),
+    "triangulation": Method(_triangulation, "gradient", {}, 2, uses_rng=False),
+    "cosine": Method(_adam_method("cosine", "cosine", False), "gradient", {}, 1),
+    "quadratic": Method(_adam_method("quadratic", "quadratic", False), "gradient", {}, 1),
+    "tref6": Method(_tref6, "auto", TREF6_DEFAULTS, 2, uses_rng=False),
+}
