@@ -19,7 +19,9 @@ def main(argv: list[str] | None = None) -> int:
     """Dispatch to ``tref6_ros.benchmarks.<name>.main`` with the remaining arguments."""
     argv = sys.argv[1:] if argv is None else argv
     names = available()
-    parser = argparse.ArgumentParser(prog="tref6-bench", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="tref6-bench", description=__doc__, add_help=not argv or argv[0].startswith("-")
+    )
     parser.add_argument("name", choices=names + ["all"], help="benchmark to run")
     args, rest = parser.parse_known_args(argv)
     status = 0
