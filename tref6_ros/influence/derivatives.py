@@ -39,17 +39,26 @@ def uniform_step(times: np.ndarray) -> float | None:
     if steps.size == 0:
         return None
     step = float(times[1] - times[0])
-    if np.all(np.abs(steps - step) <= _UNIFORM_RTOL * step):
+    tol = _UNIFORM_RTOL * step
+    if steps.max() - step <= tol and step - steps.min() <= tol:
         return step
     return None
 
 
-def second_difference(positions: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Three-point second differences at samples 1 ... T-2 (non-uniform formula if needed)."""
+_UNKNOWN = object()
+
+
+def second_difference(
+    positions: np.ndarray, times: np.ndarray, step: float | None | object = _UNKNOWN
+) -> tuple[np.ndarray, np.ndarray]:
+    """Three-point second differences at samples 1 ... T-2 (non-uniform formula if needed).
+
+    ``step`` is :func:`uniform_step` of ``times`` if the caller already has it.
+    """
     x = positions
     if x.shape[0] < 3:
         return np.zeros(0, dtype=int), np.zeros((0, x.shape[1]))
-    dt = uniform_step(times)
+    dt = uniform_step(times) if step is _UNKNOWN else step
     if dt is not None:
         acc = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / (dt * dt)
     else:
@@ -111,13 +120,16 @@ def savitzky_golay(
     return keep, back
 
 
-def auto_window(times: np.ndarray, window_time: float) -> int:
+def auto_window(
+    times: np.ndarray, window_time: float, step: float | None | object = _UNKNOWN
+) -> int:
     """Odd number of samples spanning ``window_time`` seconds at the median step (>= 3)."""
     if window_time <= 0:
         raise ValueError(f"window_time must be > 0 seconds, got {window_time}")
     if times.size < 2:
         return 3
-    step = uniform_step(times)
+    if step is _UNKNOWN:
+        step = uniform_step(times)
     if step is None:
         step = float(np.median(np.diff(times)))
     samples = int(round(window_time / step))
@@ -158,9 +170,10 @@ def accelerations(
         raise ValueError(f"smoothing must be >= 0 samples, got {smoothing}")
     x = gaussian_filter1d(positions, smoothing, axis=0, mode="nearest") if smoothing else positions
     if differentiation == "auto":
-        window = auto_window(times, window_time)
+        step = uniform_step(times)
+        window = auto_window(times, window_time, step)
         if window == 3:
-            return second_difference(x, times)
+            return second_difference(x, times, step)
         return savitzky_golay(x, times, window, int(savgol_order))
     if differentiation == "second_difference":
         return second_difference(x, times)

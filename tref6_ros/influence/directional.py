@@ -31,15 +31,17 @@ bound of the directional model is in ``crb``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 from tref6_ros.influence.magnitude import MagnitudeTerm
-from tref6_ros.influence.projected_normal import LOG_SQRT_2PI, log_moment
-from tref6_ros.influence.triangulation import triangulate
+from tref6_ros.influence.projected_normal import LOG_SQRT_2PI, log_moment, moment_terms
+from tref6_ros.influence.validation import check_gram
 
 # Newton decrement below which the last step is taken unverified: in the quadratic basin
 # it lands within O(decrement^2) of the optimum (estimates unchanged to 1e-5).
@@ -74,46 +76,58 @@ class _Likelihood:
     """The log-likelihood of (p, eta = log kappa) on fixed samples.
 
     The directional projected-normal term, plus a ``magnitude`` term and a Gaussian
-    prior on p if set. Positions are centred on their centroid (the prior's centre),
-    and the per-sample outer products x x^T, y y^T, y x^T are tabulated once, so that
-    every weighted sum the gradient and Hessian need comes out of one matrix product.
+    prior on p if set. Positions are centred on ``centre`` (the prior's centre, by
+    default the centroid). Every weighted sum the gradient and Hessian need is a block
+    of sum_t w_t u_t u_t^T with u_t = (1, x_c,t, y_t): the per-sample outer products are
+    tabulated once, so one matrix product gives all of them; |p - x_t|^2 and
+    (p - x_t).y_t come out of one matrix-vector product. The inner loop
+    (``derivatives``) is written in whole-array operations, because at protocol sizes
+    (100 samples) the cost of a call is the number of numpy operations, not their length.
     """
 
     def __init__(
         self,
         positions: np.ndarray,
         directions: np.ndarray,
-        core_radius: float,
+        core_radius: float | None = None,
         magnitude: MagnitudeTerm | None = None,
+        centre: np.ndarray | None = None,
+        core_radius_ratio: float = 1e-3,
     ):
         n, dim = positions.shape
         self.n, self.dim = n, dim
-        self.centre = positions.sum(axis=0) / n
+        self.centre = positions.sum(axis=0) / n if centre is None else centre
         self.x = positions
-        self.xc = positions - self.centre
         self.y = directions
-        self.core_sq = core_radius**2
+        self._ones = np.ones(n)
+        u = np.empty((n, 1 + 2 * dim))
+        u[:, 0] = 1.0
+        self.xc = xc = np.subtract(positions, self.centre, out=u[:, 1 : 1 + dim])
+        u[:, 1 + dim :] = directions
+        self._table = (u[:, :, None] * u[:, None, :]).reshape(n, -1)
+        self._width = 1 + 2 * dim
+        self._x = slice(1, 1 + dim)
+        self._y = slice(1 + dim, 1 + 2 * dim)
+        xy = np.einsum("ij,ij->i", xc, directions)
+        xx = np.einsum("ij,ij->i", xc, xc)
+        # RMS distance from the centre: the path's length scale
+        self.spread = math.sqrt(float(xx.dot(self._ones)) / n)
+        if core_radius is None:
+            core_radius = core_radius_ratio * self.spread
+        self.core_sq = float(core_radius) ** 2
         self.magnitude = magnitude
         self.prior_precision = 0.0
         self.const = -n * dim * LOG_SQRT_2PI
-        self._stack = np.vstack([self.xc, directions])
-        self._xy = np.einsum("ij,ij->i", self.xc, directions)
-        self._xx = np.einsum("ij,ij->i", self.xc, self.xc)
-        outer = [
-            (a[:, :, None] * b[:, None, :]).reshape(n, dim * dim)
-            for a, b in ((self.xc, self.xc), (directions, directions), (directions, self.xc))
-        ]
-        self._table = np.hstack([np.ones((n, 1)), self.xc, directions, *outer])
-        self._weights = np.empty((10 if magnitude is not None else 7, n))
-        d2 = dim * dim
-        self._x = slice(1, 1 + dim)
-        self._y = slice(1 + dim, 1 + 2 * dim)
-        self._xx_block = slice(1 + 2 * dim, 1 + 2 * dim + d2)
-        self._yy_block = slice(1 + 2 * dim + d2, 1 + 2 * dim + 2 * d2)
-        self._yx_block = slice(1 + 2 * dim + 2 * d2, 1 + 2 * dim + 3 * d2)
+        self._rows = 10 if magnitude is not None else 7
+        # stack @ pc + offset = (|p - x_t|^2 + delta^2 - |pc|^2, (p - x_t).y_t)
+        self._stack = np.concatenate([xc * -2.0, directions])
+        xx += self.core_sq
+        self._offset = np.concatenate([xx, -xy])
+        # (I - y y^T) x_c: the right-hand side of the triangulation's normal equations
+        self._ray_rhs = xc - xy[:, None] * directions
 
     def set_prior(self, scale: float | None) -> None:
-        """A Gaussian prior N(centroid, scale^2 I) on p (None or inf: no prior)."""
+        """A Gaussian prior N(centre, scale^2 I) on p (None or inf: no prior)."""
         self.prior_precision = 0.0 if scale is None or not np.isfinite(scale) else scale**-2
 
     def prior_value(self, points: np.ndarray) -> np.ndarray | float:
@@ -124,29 +138,54 @@ class _Likelihood:
     def subset(self, step: int) -> _Likelihood:
         """The same likelihood on every ``step``-th sample (same prior centre)."""
         mag = None if self.magnitude is None else self.magnitude.subset(step)
-        sub = _Likelihood(self.x[::step], self.y[::step], np.sqrt(self.core_sq), mag)
-        sub.centre, sub.prior_precision = self.centre, self.prior_precision
+        sub = _Likelihood(
+            self.x[::step], self.y[::step], np.sqrt(self.core_sq), mag, centre=self.centre
+        )
+        sub.prior_precision = self.prior_precision
         return sub
 
-    def _geometry(self, p: np.ndarray):
-        """Centred p, q_t = (p - x_t).y_t and |p - x_t|^2 from one matrix-vector product."""
-        pc = p - self.centre
-        proj = self._stack @ pc
-        q = proj[self.n :] - self._xy
-        dist_sq = self._xx - 2.0 * proj[: self.n] + pc @ pc
-        return pc, q, dist_sq
+    def ray_normal(self, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Normal equations of the (weighted) ray triangulation, in centred coordinates.
 
-    def _across(self, pc: np.ndarray, q: np.ndarray, dist_sq: np.ndarray, k2: float):
-        """|p - x_t|^2 - q_t^2, from the perpendicular vector itself when sigma is tiny."""
+        sum_t w_t (I - y_t y_t^T) p_c = sum_t w_t (I - y_t y_t^T) x_c,t: the least-squares
+        meeting point of the rays (``triangulation``) is their solution plus the centre.
+        """
+        w = self._ones if weights is None else weights
+        sums = (w @ self._table).reshape(self._width, self._width)
+        normal = -sums[self._y, self._y]
+        normal.flat[:: self.dim + 1] += sums[0, 0]
+        return normal, w @ self._ray_rhs
+
+    def ray_weights(self, p: np.ndarray) -> np.ndarray:
+        """1 / (|p - x_t|^2 + delta^2): the small-noise likelihood's weight of each ray."""
+        return 1.0 / self._geometry(p)[3]
+
+    def _geometry(self, p: np.ndarray):
+        """Centred p, |p_c|^2, q_t = (p - x_t).y_t and s_t^2 = |p - x_t|^2 + delta^2."""
+        pc = p - self.centre
+        pcpc = float(pc.dot(pc))
+        r = self._stack @ pc
+        r += self._offset
+        s2 = r[: self.n]
+        s2 += pcpc
+        return pc, pcpc, r[self.n :], s2
+
+    def _across(self, pc, q, inv_s2, c, mean_sq: float, k2: float) -> float:
+        """sum_t (|p - x_t|^2 - q_t^2) / s_t^2: the part of p - x_t across each direction.
+
+        Below SHARP_KAPPA_SQ it is ``mean_sq`` - sum c^2, with mean_sq = n - delta^2 sum
+        1/s^2; above, where sigma is tiny and that difference cancels to rounding, it is
+        computed from the perpendicular vectors.
+        """
         if k2 <= SHARP_KAPPA_SQ:
-            return dist_sq - q * q
+            return mean_sq - c.dot(c)
         perp = (pc - self.xc) - q[:, None] * self.y
-        return np.einsum("ij,ij->i", perp, perp)
+        return float(np.einsum("ij,ij->i", perp, perp).dot(inv_s2))
 
     def cosines(self, p: np.ndarray) -> np.ndarray:
         """Cos of the angle between each observed direction and the direction to p."""
-        _, q, dist_sq = self._geometry(p)
-        return q / np.sqrt(np.maximum(dist_sq, 1e-300))
+        _, _, q, s2 = self._geometry(p)
+        return q / np.sqrt(np.maximum(s2 - self.core_sq, 1e-300))
 
     def value(self, p: np.ndarray, eta: float) -> float:
         """Log-likelihood (plus log prior) at (p, eta).
@@ -155,15 +194,18 @@ class _Likelihood:
         part of p - x_t across the observed direction: the same number as
         log I(t) - kappa^2 |mu|^2 / 2 without cancelling two terms of size kappa^2.
         """
-        kappa = np.exp(eta)
+        kappa = math.exp(eta)
         k2 = kappa * kappa
-        pc, q, dist_sq = self._geometry(p)
-        s2 = dist_sq + self.core_sq
-        log_i = log_moment(kappa * q / np.sqrt(s2), self.dim - 1, derivatives=False, scaled=True)
-        value = self.const + log_i.sum() - 0.5 * k2 * (self._across(pc, q, dist_sq, k2) @ (1 / s2))
+        pc, pcpc, q, s2 = self._geometry(p)
+        inv_s2 = 1.0 / s2
+        c = q * np.sqrt(inv_s2)
+        log_i = log_moment(kappa * c, self.dim - 1, derivatives=False, scaled=True)
+        mean_sq = self.n - self.core_sq * inv_s2.dot(self._ones)
+        across = self._across(pc, q, inv_s2, c, mean_sq, k2)
+        value = self.const + log_i.dot(self._ones) - 0.5 * k2 * across
         if self.magnitude is not None:
             value += self.magnitude.value(s2)
-        return float(value - 0.5 * self.prior_precision * (pc @ pc))
+        return float(value - 0.5 * self.prior_precision * pcpc)
 
     def values(self, points: np.ndarray, eta: float) -> np.ndarray:
         """Log-likelihood (plus log prior) at each of ``points`` (M, D), batched."""
@@ -189,81 +231,97 @@ class _Likelihood:
         kappa^2 var grad(c) grad(c)^T + kappa r1 hess(c) + the core term, with
         grad(c) = y / s - q d / s^3 and hess(c) = -(y d^T + d y^T)/s^3 - q I/s^3 +
         3 q d d^T / s^5. Every sum is sum_t w_t {y, d, y y^T, d d^T, y d^T}: one product
-        of the per-sample weights with the tabulated outer products, with d = p - x_t
-        expanded around the centred p. The weights kappa r1 are each sample's pull on
-        the estimate (small for outlying directions).
+        of the per-sample weight rows ``om`` with the tabulated outer products, with
+        d = p - x_t expanded around the centred p. Rows (sign chosen so each is a plain
+        product): 0 gradient on y, 1 d2/dp dkappa on y, 2 minus gradient on d, 3 minus
+        d2/dp dkappa on d, 4 Hessian on y y^T, 5 on d d^T, 6 minus on y d^T + d y^T, then
+        the magnitude term's e_t / s^2, r_t / s^2 and 1 / s^2. The weights kappa r1 are
+        each sample's pull on the estimate (small for outlying directions).
         """
         n, dim = self.n, self.dim
-        kappa = np.exp(eta)
+        kappa = math.exp(eta)
         k2 = kappa * kappa
-        pc, q, dist_sq = self._geometry(p)
-        inv_s2 = 1.0 / (dist_sq + self.core_sq)
+        mag = self.magnitude
+        pc, pcpc, q, s2 = self._geometry(p)
+        om = np.empty((self._rows, n))
+        inv_s2 = np.divide(1.0, s2, out=om[9] if mag is not None else None)
         inv_s = np.sqrt(inv_s2)
         c = q * inv_s
-        log_i, r1, r2 = log_moment(kappa * c, dim - 1, scaled=True)
-        var = r2 - r1 * r1
-        value = self.const + log_i.sum() - 0.5 * k2 * (self._across(pc, q, dist_sq, k2) @ inv_s2)
-
-        core = self.core_sq
-        inv_s3 = inv_s2 * inv_s
-        w = kappa * r1
-        wq3 = w * q * inv_s3
-        core4 = core * inv_s2 * inv_s2
-        alpha = k2 * var
-        qs2 = q * inv_s2
-        b = r1 + kappa * c * var
-        om = self._weights
-        om[0] = w * inv_s  # gradient, on y
-        om[1] = -wq3 - k2 * core4  # gradient, on d
-        om[2] = alpha * inv_s2  # Hessian, on y y^T
-        om[3] = (alpha * qs2 * qs2 + 3.0 * wq3 + 4.0 * k2 * core4) * inv_s2  # on d d^T
-        om[4] = -(alpha * qs2 + w * inv_s) * inv_s2  # on y d^T + d y^T
-        om[5] = b * inv_s  # d2/dp dkappa, on y
-        om[6] = -(b * q * inv_s3 + 2.0 * kappa * core4)  # d2/dp dkappa, on d
-        diag = wq3.sum() + k2 * core4.sum()
-        mean_sq = n - core * inv_s2.sum()
-        grad_k = c @ r1 - kappa * mean_sq
-        h_kk = (c * c) @ var - mean_sq
-        mag = self.magnitude
+        t = c * kappa
+        log_i, r1, var = moment_terms(t, dim - 1)
+        w = r1 * kappa
+        b = t * var
+        b += r1
+        np.multiply(w, inv_s, out=om[0])
+        np.multiply(b, inv_s, out=om[1])
+        wc = w * c
+        core_k2 = inv_s2 * (self.core_sq * k2)
+        row = wc + core_k2
+        bc = b * c
+        bc += core_k2 * (2.0 / kappa)
+        np.multiply(bc, inv_s2, out=om[3])
+        a = var * k2
+        np.multiply(a, inv_s2, out=om[4])
+        ac = a * c
+        dd = ac * c
+        sum_ac2 = dd.dot(self._ones)
+        dd += wc * 3.0
+        dd += core_k2 * 4.0
+        value = self.const + log_i
         if mag is not None:
             prof = mag.profile(inv_s2)
             value += prof.value
             scale = prof.beta / prof.var
-            e_s2 = prof.resid * inv_s2
-            om[1] += scale * e_s2
-            om[3] -= scale * (2.0 * prof.resid + prof.beta) * inv_s2 * inv_s2
-            om[7] = e_s2
-            om[8] = prof.log_r_centred * inv_s2
-            om[9] = inv_s2
-            diag -= scale * e_s2.sum()
+            scaled_resid = prof.resid * scale
+            row -= scaled_resid
+            dd -= scaled_resid * 2.0
+            dd -= scale * prof.beta
+            np.multiply(prof.resid, inv_s2, out=om[7])
+            np.multiply(prof.log_r_centred, inv_s2, out=om[8])
+        np.multiply(row, inv_s2, out=om[2])
+        inv_s4 = inv_s2 * inv_s2
+        np.multiply(dd, inv_s4, out=om[5])
+        ac += w
+        inv_s *= inv_s2
+        np.multiply(ac, inv_s, out=om[6])
 
-        sums = om @ self._table
+        mean_sq = n - self.core_sq * inv_s2.dot(self._ones)  # sum_t (1 - delta^2 / s^2)
+        grad_k = wc.dot(self._ones) / kappa - kappa * mean_sq
+        h_kk = sum_ac2 / k2 - mean_sq
+        value -= 0.5 * k2 * self._across(pc, q, inv_s2, c, mean_sq, k2)
 
-        def on_d(row: int) -> np.ndarray:
-            # sum_t w_t d_t = p_c sum_t w_t - sum_t w_t x_t
-            return pc * sums[row, 0] - sums[row, self._x]
-
-        grad_p = sums[0, self._y] + on_d(1)
-        m_xx = sums[3, self._xx_block].reshape(dim, dim)
-        m_yx = sums[4, self._yx_block].reshape(dim, dim)
-        e = sums[4, self._y] - sums[3, self._x] + 0.5 * sums[3, 0] * pc
-        pe = np.outer(pc, e)
-        hess = sums[2, self._yy_block].reshape(dim, dim) + m_xx - m_yx - m_yx.T + pe + pe.T
-        hess.flat[:: dim + 1] -= diag
-        h_pk = sums[5, self._y] + on_d(6)
+        # sums[r] = sum_t om_r,t u_t u_t^T, u_t = (1, x_c,t, y_t)
+        sums = (om @ self._table).reshape(self._rows, self._width, self._width)
+        xs, ys = self._x, self._y
+        plain, on_x, on_y = sums[:, 0, 0], sums[:, 0, xs], sums[:, 0, ys]
+        on_d = pc * plain[:, None]  # row r: sum_t om_r (p - x_t) = p_c sum om_r - sum om_r x_c
+        on_d -= on_x
+        grad_p = on_y[0] - on_d[2]
+        h_pk = on_y[1] - on_d[3]
+        e = pc * (0.5 * plain[5])
+        e -= on_y[6]
+        e -= on_x[5]
+        cross = pc[:, None] * e
+        cross += sums[6, ys, xs]
+        hess = sums[4, ys, ys] + sums[5, xs, xs]
+        hess += cross
+        hess += cross.T
+        diag = plain[2] + self.prior_precision
         if mag is not None:
-            hess += mag.rank_one_hessian(prof, on_d(7), on_d(8), on_d(9))
+            hess += mag.rank_one_hessian(prof, on_d[7:10])
         if self.prior_precision:
-            value -= 0.5 * self.prior_precision * (pc @ pc)
-            grad_p = grad_p - self.prior_precision * pc
-            hess.flat[:: dim + 1] -= self.prior_precision
+            value -= 0.5 * self.prior_precision * pcpc
+            grad_p -= self.prior_precision * pc
+        hess.flat[:: dim + 1] -= diag
 
         grad = np.empty(dim + 1)
         grad[:dim] = grad_p
         grad[dim] = kappa * grad_k
         full = np.empty((dim + 1, dim + 1))
         full[:dim, :dim] = hess
-        full[:dim, dim] = full[dim, :dim] = kappa * h_pk
+        h_pk *= kappa
+        full[:dim, dim] = h_pk
+        full[dim, :dim] = h_pk
         full[dim, dim] = k2 * h_kk + kappa * grad_k
         return float(value), grad, full, w
 
@@ -293,6 +351,28 @@ def _pin(grad: np.ndarray, hess: np.ndarray, eta: float, eta_bounds) -> tuple:
     return grad, hess
 
 
+def _solve_spd(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve a symmetric positive-definite system by Cholesky (least squares if singular)."""
+    _, x, info = dposv(matrix, rhs)
+    if info == 0:
+        return x
+    return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+
+
+def _newton_step(grad: np.ndarray, neg_hessian: np.ndarray) -> np.ndarray:
+    """(-H)^-1 g, with -H's eigenvalues made positive (|lambda|) where it is not definite.
+
+    A Cholesky solve when -H is positive definite (the common case, and the same step);
+    the eigenvalue modification otherwise.
+    """
+    _, step, info = dposv(neg_hessian, grad)
+    if info == 0 and np.isfinite(step).all():
+        return step
+    lam, vec = np.linalg.eigh(neg_hessian)
+    lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
+    return vec @ ((vec.T @ grad) / lam)
+
+
 def _newton(
     lik: _Likelihood,
     p0: np.ndarray,
@@ -317,16 +397,14 @@ def _newton(
     """
     dim = lik.dim
     eta_lo, eta_hi = eta_bounds
-    p, eta = p0.astype(float).copy(), float(np.clip(eta0, eta_lo, eta_hi))
+    p, eta = p0.astype(float), min(max(float(eta0), eta_lo), eta_hi)
     value, grad, hess, w = lik.derivatives(p, eta)
     converged = False
     it = 0
     for it in range(1, max_iter + 1):
         grad, hess = _pin(grad, hess, eta, eta_bounds)
-        lam, vec = np.linalg.eigh(-hess)
-        lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
-        step = vec @ ((vec.T @ grad) / lam)
-        decrement = float(grad @ step)
+        step = _newton_step(grad, -hess)
+        decrement = float(grad.dot(step))
         if decrement <= FINISH_TOL:
             if decrement > tol:
                 p = p + step[:dim]
@@ -349,12 +427,16 @@ def _newton(
                 break
             scale *= 0.5
         else:
-            converged = bool(np.linalg.norm(step[:dim]) <= xtol)
+            move = step[:dim]
+            converged = bool(math.sqrt(move.dot(move)) <= xtol)
             break
-        small = np.linalg.norm(p_new - p) <= xtol and abs(eta_new - eta) <= 1e-10
+        move = p_new - p
+        small = math.sqrt(move.dot(move)) <= xtol and abs(eta_new - eta) <= 1e-10
         p, eta = p_new, eta_new
-        if merge is not None and np.linalg.norm(p - merge[0]) <= merge[1]:
-            return _Run(p, eta, -np.inf, False, it, w, -hess)
+        if merge is not None:
+            off = p - merge[0]
+            if math.sqrt(off.dot(off)) <= merge[1]:
+                return _Run(p, eta, -np.inf, False, it, w, -hess)
         value, grad, hess, w = accepted if accepted is not None else lik.derivatives(p, eta)
         if small:
             converged = True
@@ -365,6 +447,9 @@ def _newton(
 
 def _covariance(neg_hessian: np.ndarray, dim: int) -> np.ndarray:
     """The p-block of the inverse observed information (eigenvalues made positive)."""
+    _, inverse, info = dposv(neg_hessian, np.eye(dim + 1))
+    if info == 0 and np.isfinite(inverse).all():
+        return inverse[:dim, :dim]
     lam, vec = np.linalg.eigh(neg_hessian)
     lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
     return ((vec / lam) @ vec.T)[:dim, :dim]
@@ -373,10 +458,10 @@ def _covariance(neg_hessian: np.ndarray, dim: int) -> np.ndarray:
 def _initial_eta(lik: _Likelihood, p: np.ndarray, eta_bounds: tuple[float, float]) -> float:
     """Small-noise moment estimate of log kappa from the residual angles at ``p``."""
     c = lik.cosines(p)
-    mean_angle_sq = 2.0 * np.maximum(1.0 - c, 0.0).sum() / lik.n
+    mean_angle_sq = 2.0 * float(np.maximum(1.0 - c, 0.0).dot(lik._ones)) / lik.n
     if mean_angle_sq <= 0:
         return eta_bounds[1]
-    return float(np.clip(0.5 * np.log((lik.dim - 1) / mean_angle_sq), *eta_bounds))
+    return min(max(0.5 * math.log((lik.dim - 1) / mean_angle_sq), eta_bounds[0]), eta_bounds[1])
 
 
 def path_spread(positions: np.ndarray) -> float:
@@ -385,17 +470,21 @@ def path_spread(positions: np.ndarray) -> float:
     return float(np.sqrt(np.einsum("ij,ij->", off, off) / positions.shape[0]))
 
 
-def _weighted_start(positions: np.ndarray, directions: np.ndarray, core_sq: float) -> np.ndarray:
+def _weighted_start(lik: _Likelihood, method: str | None) -> np.ndarray:
     """Triangulation re-weighted twice by 1 / r_t^2: the small-noise MLE's weights.
 
     A ray from a sample at distance r misses p by about r times its angular error, so
     weighting squared ray distances by 1 / r^2 approximates the likelihood; starting
-    Newton there saves one to two iterations at low and moderate noise (measured).
+    Newton there saves one to two iterations at low and moderate noise (measured). With
+    ``method`` set, rays that do not single out a point (all parallel) raise a
+    ValueError naming it.
     """
-    p = triangulate(positions, directions)
+    normal, rhs = lik.ray_normal()
+    if method is not None:
+        check_gram(normal, method)
+    p = _solve_spd(normal, rhs) + lik.centre
     for _ in range(START_REWEIGHTS):
-        off = p - positions
-        p = triangulate(positions, directions, 1.0 / (np.einsum("ij,ij->i", off, off) + core_sq))
+        p = _solve_spd(*lik.ray_normal(lik.ray_weights(p))) + lik.centre
     return p
 
 
@@ -448,6 +537,7 @@ def fit_directional(
     extra_candidates: Callable[[], np.ndarray] | None = None,
     magnitude: MagnitudeTerm | None = None,
     prior_scale: float | None = None,
+    method: str | None = None,
 ) -> DirectionalFit:
     """Maximum-likelihood influence point from unit acceleration directions.
 
@@ -483,25 +573,33 @@ def fit_directional(
         Standard deviation, in units of the path's spread, of a Gaussian prior on p
         centred on the samples' centroid (None: none). It keeps p finite where the rays
         do not pin it down (a nearly straight path), and is negligible elsewhere.
+    method : str, optional
+        If given, directions that do not single out a point (all parallel) raise a
+        ValueError naming this method (checked on the triangulation's normal equations).
 
     Returns
     -------
     DirectionalFit
+
+    Raises
+    ------
+    ValueError
+        With ``method`` set, when all directions are parallel.
     """
-    spread = path_spread(positions)
-    if core_radius is None:
-        core_radius = core_radius_ratio * spread
-    lik = _Likelihood(positions, directions, core_radius, magnitude)
+    lik = _Likelihood(
+        positions, directions, core_radius, magnitude, core_radius_ratio=core_radius_ratio
+    )
+    spread = lik.spread
     lik.set_prior(None if prior_scale is None else prior_scale * spread)
-    eta_bounds = (float(np.log(kappa_bounds[0])), float(np.log(kappa_bounds[1])))
+    eta_bounds = (math.log(kappa_bounds[0]), math.log(kappa_bounds[1]))
 
     def run(p0: np.ndarray, eta0: float | None = None, merge=None) -> _Run:
         eta0 = _initial_eta(lik, p0, eta_bounds) if eta0 is None else eta0
         return _newton(lik, p0, eta0, eta_bounds, max_iter, tol * lik.n, xtol * spread, merge)
 
-    best = run(_weighted_start(positions, directions, lik.core_sq))
+    best = run(_weighted_start(lik, method))
     # At kappa_max every direction agrees with the point: no other optimum can beat it.
-    suspect = not best.converged or np.exp(-best.eta) > SCAN_SIGMA
+    suspect = not best.converged or math.exp(-best.eta) > SCAN_SIGMA
     if scan == "auto":
         scan = suspect
     if scan and lik.n > lik.dim and best.eta < eta_bounds[1] - 1e-9:
@@ -510,13 +608,14 @@ def fit_directional(
             second = run(start, best.eta, merge=(best.point, MERGE_RADIUS * spread))
             if second.value > best.value:
                 best = second
-    peak = np.max(np.abs(best.weights))
+    peak = float(np.abs(best.weights).max())
     weights = np.clip(best.weights / peak, 0.0, None) if peak > 0 else np.ones_like(best.weights)
-    log_likelihood = best.value - float(lik.prior_value(best.point))
+    off = best.point - lik.centre
+    log_likelihood = best.value + 0.5 * lik.prior_precision * float(off.dot(off))
     cosines = lik.cosines(best.point)
     return DirectionalFit(
         point=best.point,
-        kappa=float(np.exp(best.eta)),
+        kappa=math.exp(best.eta),
         mean_log_likelihood=log_likelihood / lik.n,
         converged=bool(best.converged),
         iterations=int(best.iterations),

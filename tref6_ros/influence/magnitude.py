@@ -31,6 +31,7 @@ with g = d beta / dp = (sum e_t h_t - beta sum r_t h_t) / s_rr.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -38,6 +39,7 @@ import numpy as np
 MAGNITUDE_MODELS = ("power_law", "none")
 # Floor of the residual variance (exactly power-law forces would give 0).
 VAR_FLOOR = 1e-12
+_LOG_2PI = math.log(2.0 * math.pi)
 
 
 class MagnitudeProfile(NamedTuple):
@@ -56,10 +58,12 @@ class MagnitudeTerm:
 
     def __init__(self, log_magnitudes: np.ndarray):
         self.la = log_magnitudes
-        self.n = log_magnitudes.shape[0]
-        self.centred = log_magnitudes - log_magnitudes.mean()
-        self.ss = float(self.centred @ self.centred)
-        self.const = -log_magnitudes.sum() - 0.5 * self.n * (1.0 + np.log(2.0 * np.pi))
+        self.n = n = log_magnitudes.shape[0]
+        self.ones = np.ones(n)
+        total = float(log_magnitudes.dot(self.ones))
+        self.centred = log_magnitudes - total / n
+        self.ss = float(self.centred.dot(self.centred))
+        self.const = -total - 0.5 * n * (1.0 + _LOG_2PI)
 
     def subset(self, step: int) -> MagnitudeTerm:
         """The same term on every ``step``-th sample."""
@@ -76,27 +80,34 @@ class MagnitudeTerm:
 
     def profile(self, inv_s2: np.ndarray) -> MagnitudeProfile:
         """The fitted line at the distances 1 / sqrt(inv_s2), and the term's value."""
-        log_r = -0.5 * np.log(inv_s2)
-        r_c = log_r - log_r.sum() / self.n
-        s_rr = max(float(r_c @ r_c), 1e-300)
-        beta = float(r_c @ self.centred) / s_rr
-        resid = self.centred - beta * r_c
-        var = max(float(resid @ resid) / self.n, VAR_FLOOR)
-        value = self.const - 0.5 * self.n * np.log(var)
+        r_c = np.log(inv_s2)
+        r_c *= -0.5
+        r_c -= r_c.dot(self.ones) / self.n
+        s_rr = max(float(r_c.dot(r_c)), 1e-300)
+        beta = float(r_c.dot(self.centred)) / s_rr
+        resid = r_c * -beta
+        resid += self.centred
+        var = max(float(resid.dot(resid)) / self.n, VAR_FLOOR)
+        value = self.const - 0.5 * self.n * math.log(var)
         return MagnitudeProfile(value, beta, var, resid, r_c, s_rr)
 
-    def rank_one_hessian(
-        self, prof: MagnitudeProfile, g_resid: np.ndarray, g_r: np.ndarray, h_sum: np.ndarray
-    ) -> np.ndarray:
+    def rank_one_hessian(self, prof: MagnitudeProfile, sums: np.ndarray) -> np.ndarray:
         """The Hessian terms of -(n/2) log V that are outer products of summed vectors.
 
-        ``g_resid`` = sum e_t h_t, ``g_r`` = sum r_t h_t, ``h_sum`` = sum h_t; the
-        per-sample parts (sum e_t dh_t/dp and sum h h^T) are added by the caller with
-        weights -(beta / V) (2 e_t + beta) / s_t^4 on d d^T and (beta / V) e_t / s_t^2 on I.
+        ``sums`` holds the rows sum e_t h_t, sum r_t h_t and sum h_t (shape (3, D)); the
+        terms s_rr g g^T / V + beta^2 hbar hbar^T n / V + (n / 2V^2) dV dV^T are the Gram
+        matrix U^T U of three combinations U = C sums of them. The per-sample parts (sum
+        e_t dh_t/dp and sum h h^T) are added by the caller with weights
+        -(beta / V) (2 e_t + beta) / s_t^4 on d d^T and (beta / V) e_t / s_t^2 on I.
         """
-        n = self.n
-        grad_beta = (g_resid - prof.beta * g_r) / prof.s_rr
-        grad_v = -(2.0 / n) * prof.beta * g_resid
-        return (
-            prof.s_rr * np.outer(grad_beta, grad_beta) + (prof.beta**2 / n) * np.outer(h_sum, h_sum)
-        ) / prof.var + (0.5 * n / prof.var**2) * np.outer(grad_v, grad_v)
+        n, beta, var = self.n, prof.beta, prof.var
+        a = 1.0 / math.sqrt(prof.s_rr * var)
+        coef = np.array(
+            [
+                [a, -beta * a, 0.0],
+                [0.0, 0.0, abs(beta) / math.sqrt(n * var)],
+                [beta * math.sqrt(2.0 / n) / var, 0.0, 0.0],
+            ]
+        )
+        u = coef @ sums
+        return u.T @ u

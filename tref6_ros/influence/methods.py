@@ -95,12 +95,14 @@ def _triangulation(x, a, indices, rng, options) -> InfluenceEstimate:
 
 
 def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
-    norms = np.linalg.norm(a, axis=1)
+    norms = np.sqrt(np.einsum("ij,ij->i", a, a))
     keep = norms > options["min_accel_ratio"] * norms.max()
-    check_min_samples(int(keep.sum()), 2, "tref6", "samples with a non-zero acceleration")
-    xs, accel = x[keep], a[keep]
-    directions = accel / norms[keep, None]
-    check_identifiable(directions, "tref6")
+    if keep.all():
+        xs, accel, kept = x, a, indices
+    else:
+        check_min_samples(int(keep.sum()), 2, "tref6", "samples with a non-zero acceleration")
+        xs, accel, kept, norms = x[keep], a[keep], indices[keep], norms[keep]
+    directions = accel / norms[:, None]
     if options["magnitude"] not in MAGNITUDE_MODELS:
         raise ValueError(
             f"unknown magnitude model {options['magnitude']!r}; choose one of "
@@ -108,7 +110,7 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
         )
     magnitude = None
     if options["magnitude"] == "power_law":
-        magnitude = MagnitudeTerm(np.log(norms[keep]))
+        magnitude = MagnitudeTerm(np.log(norms))
     if options["scan"] not in (True, False, "auto"):
         raise ValueError(f"scan must be True, False or 'auto', got {options['scan']!r}")
     fit = fit_directional(
@@ -123,6 +125,7 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
         extra_candidates=lambda: adam.top_k_mean(xs, accel)[None, :],
         magnitude=magnitude,
         prior_scale=options["prior_scale"],
+        method="tref6",
     )
     return InfluenceEstimate(
         point=fit.point,
@@ -130,7 +133,7 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
         method="tref6",
         n_samples=xs.shape[0],
         converged=fit.converged,
-        sample_indices=indices[keep],
+        sample_indices=kept,
         sample_positions=xs,
         residuals=fit.residuals,
         weights=fit.weights,

@@ -10,7 +10,10 @@ density of y on the unit sphere S^{D-1} is
 
 (D = 2: I_1(t) = 1 + t g(t); D = 3: I_2(t) = t + (1 + t^2) g(t); g = Phi / phi). The
 functions obey I_n' = I_{n+1} and I_{n+1} = t I_n + n I_{n-1}, which gives the log-density
-and its first two derivatives in t at the cost of one ``log_ndtr`` call.
+and its first two derivatives in t at the cost of one ``log_ndtr`` call. With
+rho = I_{n-1} / I_n the derivatives are r1 = I_{n+1} / I_n = t + n rho and
+(log I_n)'' = (n + 1) - n rho r1, which ``moment_terms`` evaluates in a dozen array
+operations for the likelihood's inner loop.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from scipy.integrate import quad
 from scipy.special import log_ndtr
 
 LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
+_INV_SQRT_2PI = 1.0 / np.sqrt(2.0 * np.pi)
 _SERIES_BELOW = -8.0
 _SERIES_TERMS = 12
 
@@ -79,6 +83,41 @@ def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = F
     if derivatives:
         return log_i, ratio1, ratio2
     return log_i
+
+
+def moment_terms(t: np.ndarray, n: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Sum of log I_n(t) - t^2 / 2, and d/dt, d^2/dt^2 of log I_n, for n = 1 or 2.
+
+    The same numbers as :func:`log_moment` (``scaled=True``; the second output minus the
+    first squared), from the ratio rho = I_{n-1} / I_n: r1 = t + n rho and
+    (log I_n)'' = (n + 1) - n rho r1, with J_1 = I_1 / I_0 = phi(t) / Phi(t) + t from one
+    ``log_ndtr`` call. Arguments below -8 (a direction far from its mean at small sigma)
+    go to the asymptotic series of :func:`log_moment`.
+    """
+    if n not in (1, 2) or t.min() < _SERIES_BELOW:
+        log_i, r1, r2 = log_moment(t, n, scaled=True)
+        return float(log_i.sum()), r1, r2 - r1 * r1
+    log_phi = log_ndtr(t)
+    j1 = t * t
+    j1 *= -0.5
+    j1 -= log_phi
+    np.exp(j1, out=j1)
+    j1 *= _INV_SQRT_2PI
+    j1 += t
+    if n == 1:
+        j_n, rho = j1, 1.0 / j1
+        r1 = rho + t
+    else:
+        j_n = t * j1
+        j_n += 1.0
+        rho = j1 / j_n
+        r1 = rho * 2.0
+        r1 += t
+    var = rho * r1
+    var *= -n
+    var += n + 1
+    total = t.shape[0] * LOG_SQRT_2PI + float(log_phi.sum()) + float(np.log(j_n).sum())
+    return total, r1, var
 
 
 def log_density(y_dot_mu: np.ndarray, mu_sq: np.ndarray, kappa: float, dim: int) -> np.ndarray:

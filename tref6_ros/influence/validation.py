@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -24,7 +26,7 @@ def check_positions(positions: object) -> np.ndarray:
         raise ValueError(f"positions must be 2-D or 3-D points (D = 2 or 3), got D = {x.shape[1]}")
     if x.shape[0] == 0:
         raise ValueError("positions is empty")
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         bad = int(np.argwhere(~np.isfinite(x))[0, 0])
         raise ValueError(f"positions contain NaN or inf (first at sample {bad})")
     return x
@@ -47,10 +49,10 @@ def check_times(times: object, n: int) -> np.ndarray:
         raise ValueError(f"times must be a numeric (T,) array: {err}") from None
     if t.ndim != 1 or t.shape[0] != n:
         raise ValueError(f"times must have shape ({n},) to match positions, got shape {t.shape}")
-    if not np.all(np.isfinite(t)):
+    if not np.isfinite(t).all():
         raise ValueError("times contain NaN or inf")
     steps = np.diff(t)
-    if np.any(steps <= 0):
+    if steps.size and steps.min() <= 0:
         bad = int(np.argmax(steps <= 0))
         raise ValueError(
             f"times must be strictly increasing (times[{bad + 1}] = {t[bad + 1]!r} "
@@ -88,14 +90,15 @@ def check_has_acceleration(accel: np.ndarray, positions: np.ndarray, times: np.n
     are rounding noise, not motion.
     """
     if positions.shape[0] > 1:
-        steps = np.linalg.norm(np.diff(positions, axis=0), axis=1) / np.diff(times) ** 2
-        scale = float(steps.max())
+        moves = np.diff(positions, axis=0)
+        steps_sq = np.einsum("ij,ij->i", moves, moves) / np.diff(times) ** 4
+        scale = math.sqrt(float(steps_sq.max()))
     else:
         scale = 0.0
-    norms = np.linalg.norm(accel, axis=1)
-    if scale == 0.0 and (positions.shape[0] > 1 or not np.any(norms > 0)):
+    largest = math.sqrt(float(np.einsum("ij,ij->i", accel, accel).max())) if accel.size else 0.0
+    if scale == 0.0 and (positions.shape[0] > 1 or largest == 0.0):
         raise ValueError("the path has no acceleration: it stands still")
-    if not np.any(norms > 1e-9 * scale):
+    if not largest > 1e-9 * scale:
         raise ValueError(
             "the path has no acceleration: it is a straight line at constant speed "
             "(or stands still), so it carries no direction to an influence point"
@@ -109,7 +112,18 @@ def check_identifiable(directions: np.ndarray, method: str) -> None:
     sum_t (I - a_t a_t^T) is invertible.
     """
     d = directions.shape[1]
-    gram = np.eye(d) * directions.shape[0] - directions.T @ directions
+    check_gram(np.eye(d) * directions.shape[0] - directions.T @ directions, method)
+
+
+def check_gram(gram: np.ndarray, method: str) -> None:
+    """Raise if the rays' normal matrix sum_t (I - a_t a_t^T) is (numerically) singular.
+
+    Its eigenvalues are needed only when a cheap bound cannot settle it: for a positive
+    semi-definite matrix lambda_min / lambda_max >= det / trace^D.
+    """
+    trace = float(np.trace(gram))
+    if trace > 0 and np.linalg.det(gram) > 1e-10 * trace ** gram.shape[0]:
+        return
     eig = np.linalg.eigvalsh(gram)
     if eig[0] <= 1e-10 * max(eig[-1], 1e-300):
         raise ValueError(
