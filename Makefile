@@ -36,7 +36,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q test
 
 demo: $(STAMP)
-	$(VENV)/bin/tref6-bench influence --quick
+	$(VENV)/bin/tref6-demo --out out
 
 bench: $(STAMP)
 	$(VENV)/bin/tref6-bench all

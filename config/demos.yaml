@@ -85,8 +85,8 @@ bags:
   new_scenes:
     fixed:
       peg: [red_cube-purple_rod, green_ring-yellow_rod]
-      door: [hinge_top-frontal, hinge_left-left_angled]
-      wiping: [black_stain-tilt_90, red_stain-tilt_30]
+      door: [hinge_right-left_angled, hinge_top-frontal, hinge_left-left_angled]
+      wiping: [blue_stain-tilt_45, black_stain-tilt_90, red_stain-tilt_30]
     wrist:
       peg: [red_cube-purple_rod]
       door: [hinge_top-frontal]

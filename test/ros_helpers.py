@@ -19,6 +19,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from tref6_ros.nodes.node_support import ros_param_args
+
 REPO = Path(__file__).resolve().parents[1]
 FASTDDS_PROFILE = REPO / "config" / "fastdds_profile.xml"
 TIMEOUT = 30.0
@@ -38,22 +40,6 @@ def node_env(extra: dict[str, str] | None = None) -> dict[str, str]:
         env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     env.update(extra or {})
     return env
-
-
-def ros_param_args(params: dict[str, Any]) -> list[str]:
-    """``-p name:=value`` arguments, typed the way ROS parses them (floats keep a dot)."""
-    out = []
-    for name, value in params.items():
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, float):
-            text = repr(value)
-        elif isinstance(value, list | tuple):
-            text = "[" + ",".join(json.dumps(v) for v in value) + "]"
-        else:
-            text = str(value)
-        out += ["-p", f"{name}:={text}"]
-    return out
 
 
 class NodeProcess:

@@ -289,3 +289,19 @@ def run_node(
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def ros_param_args(params: dict[str, Any]) -> list[str]:
+    """``-p name:=value`` arguments typed as ROS parses them (floats keep their dot)."""
+    out = []
+    for name, value in params.items():
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, float):
+            text = repr(value)
+        elif isinstance(value, list | tuple):
+            text = "[" + ",".join(json.dumps(v) for v in value) + "]"
+        else:
+            text = str(value)
+        out += ["-p", f"{name}:={text}"]
+    return out

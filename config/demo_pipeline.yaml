@@ -1,0 +1,60 @@
+# Defaults of tref6-demo (tref6_ros.nodes.demo_pipeline), the whole system on the shipped bags.
+# The nodes themselves take their defaults from config/<node>.yaml; the runner overrides only
+# what the run needs (bag paths, output folders, the camera mounting, the arm's start state).
+
+bags_dir: ""                # "" = bags/ of the source checkout (or ./bags)
+
+# New-scene bag per camera and task (bags/README.md lists them); the demonstration bag is
+# always <task>_demo_<camera>. door: hinge right, cabinet turned left (hinge_left-left_angled
+# and hinge_top-frontal are out of the arm's reach even with the true frames). peg: the green
+# ring / yellow rod (the purple rod is out of reach). wiping: the demo's blue stain on a board
+# tilted to 45 degrees (a stain of another colour is not found by the demo's description).
+scenes:
+  fixed:
+    door: door_hinge_right-left_angled_fixed
+    peg: peg_green_ring-yellow_rod_fixed
+    wiping: wiping_blue_stain-tilt_45_fixed
+  wrist:
+    door: door_hinge_top-frontal_wrist
+    peg: peg_red_cube-purple_rod_wrist
+    wiping: wiping_black_stain-tilt_90_wrist
+
+# What the offline VLM stand-in answers as the task label (it cannot infer a task); the
+# paper's task names.
+task_labels:
+  door: open the cabinet door
+  peg: drop the object onto the rod
+  wiping: wipe the stain off the whiteboard
+
+demo_rate: 1.0              # replay speed of the demonstration bag (1 = real time)
+timeout: 480.0              # s, the whole run
+settle: 0.5                 # s after the demo replay ends before record_node's ~/stop
+replay_start_delay: 2.0     # s from ~/play to the first message: replay_node creates its
+                            # publishers on ~/play, and every subscriber (not only the first,
+                            # which is all wait_for_subscribers waits for) must match first
+discovery_margin: 3.5       # s from the arm's first joint state to the new scene, so that
+                            # every pair of nodes matched (Fast DDS re-announces every 3 s)
+
+# Longest wait of each stage (s), cut to what is left of `timeout`. record and execute add
+# the bag's (resp. the trajectory's) own duration.
+stage_timeouts:
+  start: 90.0               # every node up (imports, DDS discovery)
+  record: 30.0
+  infer: 90.0
+  ground_demo: 90.0
+  learn: 90.0
+  arm: 60.0
+  ground_scene: 60.0
+  plan: 120.0
+  execute: 30.0
+
+# Success criteria of the executed motion against the new scene's truth (reported in
+# summary.json, the same as issue 6's benchmark criteria).
+criteria:
+  door_max_deviation_m: 0.02     # handle path within this of the true arc about the hinge
+  door_min_opening_deg: 60.0     # and the door opened at least this far
+  peg_axis_m: 0.01               # release point within this of the rod's axis
+  peg_height_m: [0.0, 0.03]      # and this far above the rod's top
+  peg_approach_deg: 30.0         # the last 3 cm of the approach within this of straight down
+  wiping_plane_m: 0.005          # the brush's felt within this of the board's plane
+  wiping_fraction: 0.9           # for at least this fraction of the stroke

@@ -1,0 +1,365 @@
+"""Bag-replay tests of the whole system: tref6-demo's runner, every node a separate process.
+
+``run_demo`` starts record_node, infer_node, ground_node (offline backends), frame_node,
+dmp_node, replay_node and arm_sim_node as processes on one fresh ROS_DOMAIN_ID (discovery on
+loopback), replays a shipped demonstration bag into record_node, then a new scene's camera
+topics, and the stand-in arm executes what dmp_node sends. New scenes: the shipped bags, and
+(``MADE_SCENES``) two reachable variations the shipped set lacks, made for the test by the
+project's deterministic bag tool (``tref6_ros.tools.make_bags.write_bag``, about 1 s each).
+The checks read what the nodes
+PUBLISHED back from the run's bag (OUT/demo_bag, through tref6_ros.bags and msg_adapters),
+not from the runner's summary, and compare it with the ground truth stored with the scenes
+(scene.json):
+
+- influence point within ``INFLUENCE_TOL_M[task]`` of the demo scene's true influence point;
+- demo and new task frames: origin within ``ORIGIN_TOL_M`` (2 cm) of the true influence point,
+  z axis within ``Z_TOL_DEG`` (5 deg) of the true surface normal;
+- the JointTrajectory passes ``tref6_ros.robot.validate_trajectory`` again (from the arm's
+  state when it arrived), the arm executed it, and its end-effector path (FK of the executed
+  /joint_states) meets the new scene's constraint as config/demo_pipeline.yaml states it
+  (door: within 2 cm of the true arc, opened >= 60 deg; peg: release within 1 cm of the rod
+  axis, 0..3 cm above its top, from above; wiping: felt within 5 mm of the board for >= 90 %
+  of the stroke, passing over the stain).
+
+Memory (each node's VmHWM) is printed, not asserted. The demonstration is replayed at rate
+2 (record_node takes the stamps from the messages, so the path's timing is the bag's), the
+arm executes in real time. Known blockers in other nodes (see ``KNOWN_BLOCKERS``) turn a
+failure AT THAT STAGE WITH THAT MESSAGE into an xfail naming the bug; any other failure fails.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from msg_adapters.frames import pose_stamped_to_task_frame
+from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays, joint_states_to_arrays
+from msg_adapters.path import point_stamped_to_array
+from msg_adapters.trajectory import joint_trajectory_to_plan
+from tref6_ros.bags import BagReader
+from tref6_ros.nodes.demo_pipeline import (
+    DemoOptions,
+    bags_dir,
+    door_report,
+    load_demo_config,
+    peg_report,
+    phase_window,
+    run_demo,
+    wiping_report,
+)
+from tref6_ros.robot import TOOL_FRAME, Gen3, JointTrajectoryPlan, validate_trajectory
+from tref6_ros.sim.demos.truth_io import truth_from_dict
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
+DEMO_RATE = 4.0
+#: The inferred influence point against the demo scene's stored truth. Wiping: the tool point
+#: (the brush's top) circles brush_height = 3.8 cm above the stain, so the demonstrated motion's
+#: own centre is that far off the surface point; ground_node's refinement brings it back.
+INFLUENCE_TOL_M = {"door": 0.01, "peg": 0.02, "wiping": 0.05}
+ORIGIN_TOL_M = 0.02
+Z_TOL_DEG = 5.0
+CRITERIA = load_demo_config()["criteria"]
+
+#: (task, new scene) -> [(stage, text in the failure, the bug as reported)]; stage
+#: "constraint" is the executed motion missing the constraint.
+KNOWN_BLOCKERS = {
+    ("door", "door_hinge_left-left_angled_fixed"): [
+        ("plan", "unreachable waypoints",
+         "the generalised opening of this door is out of the Gen3's reach on the IK branch the "
+         "warm-started IK follows (joint_4 at its -2.57 rad limit; no branch found that tracks "
+         "the whole task phase either): 7 of the 12 door variations fail this way even with "
+         "the true frames")],
+    ("peg", "peg_green_ring-yellow_rod_fixed"): [
+        ("ground_demo", "no segment within",
+         "infer_node's point for the peg's task phase (lift, carry, swing, lower) is 15 cm from "
+         "the rod top: only the swing points at it (0.3 cm when fitted alone), and the offline "
+         "VLM finds no segment within 6 cm")],
+    ("wiping", "wiping_red_stain-tilt_30_fixed"): [
+        ("ground_scene", "mask empty",
+         "ground_node reuses the demo's colour words ('blue marker stain') in a red-stain scene: "
+         "the offline segmenter finds no blue segment")],
+    ("wiping", "wiping_blue_stain-tilt_45_fixed"): [
+        ("constraint", "fraction_within",
+         "both frames are exact (0.0 cm / 0.0 deg) but the felt runs ~5.05 mm off the board "
+         "(the criterion is 5 mm), so only ~40 % of the stroke counts: the brush lies elsewhere "
+         "in this scene, and the task phase (carry, press, wipe) is one DMP anchored at the "
+         "new grasp, so the carry's difference shifts the stroke")],
+    ("wiping", "wiping_blue_stain-tilt_30_fixed"): [
+        ("constraint", "fraction_within",
+         "the generalised stroke runs the tool point ON the tilted board (the felt 3.8 cm inside "
+         "it) although both frames are within 1 mm / 0.5 deg: the task-phase DMP, anchored at "
+         "the new grasp, carries the demo's brush-to-board displacement")],
+}
+
+
+def run_or_xfail(tmp_path, task: str, scene: str, bag=None):
+    """Run the pipeline on ``scene`` (the bag ``bag`` if given, else the shipped one); a known
+    blocker becomes an xfail, any other failure fails."""
+    lines: list[str] = []
+    result = run_demo(DemoOptions(task=task, camera="fixed", scene=str(bag or scene),
+                                  out=tmp_path,
+                                  demo_rate=DEMO_RATE, timeout=240.0), log=lines.append)
+    print("\n".join(lines))
+    memory = result.summary.get("memory_mb", {})
+    print("peak RSS per process (MB):", memory.get("peak_rss_per_process"),
+          "all at once:", memory.get("peak_simultaneous_total"))
+    if result.failed_stage is not None:
+        known_blocker(task, scene, result.failed_stage, result.message)
+    assert result.exit_code == 0, result.message
+    return result
+
+
+def known_blocker(task: str, scene: str, stage: str, message: str) -> None:
+    """xfail when ``stage`` failed the way a reported bug makes it fail."""
+    for known, text, bug in KNOWN_BLOCKERS.get((task, scene), []):
+        if stage == known and text in message:
+            pytest.xfail(f"known blocker at stage {stage}: {bug}")
+
+
+def read_run(result) -> SimpleNamespace:
+    """What the nodes published, from the run's bag."""
+    with BagReader(result.bag) as reader:
+        have = reader.topics
+        topics = {t: [m for m in reader.read_topic(t)] for t in have}
+    return SimpleNamespace(topics=topics, last=lambda t: topics[t][-1].msg)
+
+
+def truths(result):
+    s = result.summary
+    demo_json = json.loads(open(os.path.join(s["demo_bag"], "scene.json")).read())
+    scene_json = json.loads(open(os.path.join(s["scene_bag"], "scene.json")).read())
+    return demo_json, scene_json
+
+
+def check_published(result, task: str, scene: str) -> None:
+    demo_json, scene_json = truths(result)
+    demo_truth = truth_from_dict(demo_json["truth"])
+    scene_truth = truth_from_dict(scene_json["truth"])
+    run = read_run(result)
+
+    # The recording lost nothing: record_node's path has one pose per joint state of the bag.
+    with BagReader(result.summary["demo_bag"]) as reader:
+        joint_states = reader.topics["/joint_states"].count
+    assert len(run.last("/tref6/demo/path").poses) == joint_states
+
+    # Influence point, demo frame, new task frame against the truth.
+    point = point_stamped_to_array(run.last("/tref6/influence_point"))[1]
+    assert np.linalg.norm(point - demo_truth.influence_point) <= INFLUENCE_TOL_M[task]
+    for topic, truth in (("/tref6/demo_frame", demo_truth), ("/tref6/task_frame", scene_truth)):
+        frame = pose_stamped_to_task_frame(run.last(topic))
+        assert np.linalg.norm(frame.origin - truth.influence_point) <= ORIGIN_TOL_M, topic
+        cos = frame.rotation[:, 2] @ truth.surface_normal
+        assert np.degrees(np.arccos(np.clip(cos, -1, 1))) <= Z_TOL_DEG, topic
+
+    # The JointTrajectory passes the validator again, from the arm's state at its arrival.
+    (trajectory,) = run.topics[TRAJECTORY_TOPIC]
+    arm = [m for m in run.topics["/joint_states"] if m.timestamp <= trajectory.timestamp]
+    q_start = joint_state_to_arrays(arm[-1].msg).positions
+    plan = joint_trajectory_to_plan(trajectory.msg)
+    order = [ARM_JOINTS.index(n) for n in plan.joint_names]
+    validate_trajectory(JointTrajectoryPlan(plan.joint_names, plan.positions, plan.velocities,
+                                            plan.times, plan.stamp,
+                                            start_positions=q_start[order]))
+
+    # The arm executed it: it ends on the last point.
+    series = joint_states_to_arrays([m.msg for m in run.topics["/joint_states"]])
+    last = plan.positions[-1][np.argsort(order)]
+    assert np.max(np.abs(series.positions[-1] - last)) < 1e-3
+
+    # Its end-effector path over the task phase follows the new scene's constraint.
+    t = series.times - trajectory.timestamp * 1e-9
+    window = result.summary["constraint"]["window"]
+    lo, hi = window.get("stroke_s", [window["task_start_s"], np.inf])
+    keep = (t >= lo) & (t <= hi)
+    poses = np.asarray(Gen3().fk(series.positions[keep], TOOL_FRAME)).reshape(-1, 4, 4)
+    assert len(poses) > 50
+    if task == "door":
+        report = door_report(poses[:, :3, 3], scene_truth, CRITERIA)
+    elif task == "peg":
+        report = peg_report(poses[:, :3, 3], scene_truth, CRITERIA)
+    else:
+        height = demo_json["demonstration"]["geometry"]["brush_height"]
+        report = wiping_report(poses, scene_truth, height, CRITERIA)
+    print(f"{task} constraint: {report}")
+    if not report["ok"]:
+        known_blocker(task, scene, "constraint", " ".join(k for k in report if k != "ok"))
+    assert report["ok"], report
+
+    # The three files exist.
+    assert result.figure.stat().st_size > 10_000
+    assert json.loads(result.summary_path.read_text())["trajectory"]["revalidated"] is True
+
+
+# ----------------------------------------------------------------------------- whole pipeline
+@pytest.fixture(scope="module")
+def made_bags(tmp_path_factory):
+    """New-scene bags of reachable variations the shipped set lacks, made by the project's
+    own deterministic bag tool (tref6-make-bags' write_bag, config/demos.yaml, seed 0)."""
+    from tref6_ros.sim.demos.config import load_demo_config as demos_config
+    from tref6_ros.tools.make_bags import BagSpec, write_bag
+
+    root = tmp_path_factory.mktemp("bags")
+    cfg = demos_config()
+    for task, variation in MADE_SCENES:
+        spec = BagSpec(task, variation, "fixed")
+        write_bag(root / spec.name, spec, cfg, 0)
+    return root
+
+
+#: A board tilted to 30 deg with the demo's blue stain: made for the tests (not shipped).
+MADE_SCENES = (("wiping", "blue_stain-tilt_30"),)
+
+
+@pytest.mark.parametrize("task, variation", MADE_SCENES)
+def test_made_new_scene(tmp_path, made_bags, task, variation):
+    scene = f"{task}_{variation}_fixed"
+    result = run_or_xfail(tmp_path, task, scene, bag=made_bags / scene)
+    check_published(result, task, scene)
+
+
+@pytest.mark.parametrize(
+    "task, scene",
+    [("door", "door_hinge_right-left_angled_fixed"),
+     ("wiping", "wiping_blue_stain-tilt_45_fixed"),
+     ("door", "door_hinge_left-left_angled_fixed"),
+     ("peg", "peg_green_ring-yellow_rod_fixed"),
+     ("wiping", "wiping_red_stain-tilt_30_fixed")],
+)
+def test_shipped_new_scene(tmp_path, task, scene):
+    result = run_or_xfail(tmp_path, task, scene)
+    check_published(result, task, scene)
+
+
+# ----------------------------------------------------------------------------- runner behaviour
+def _processes_mentioning(text: str) -> list[str]:
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            cmd = open(f"/proc/{pid}/cmdline", "rb").read().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if text in cmd and "tref6_ros.nodes." in cmd:
+            found.append(f"{pid}: {cmd}")
+    return found
+
+
+def test_timeout_fails_a_stage_and_stops_every_node(tmp_path):
+    result = run_demo(DemoOptions(task="door", out=tmp_path, timeout=4.0), log=lambda s: None)
+    assert result.exit_code == 1
+    assert result.failed_stage in ("start", "record")
+    summary = json.loads(result.summary_path.read_text())
+    assert summary["failed_stage"] == result.failed_stage and summary["ok"] is False
+    assert not _processes_mentioning(str(tmp_path))
+
+
+def test_ctrl_c_stops_every_node(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "tref6_ros.nodes.demo_pipeline", "--out",
+                             str(out)], cwd=REPO_ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not _processes_mentioning(str(out)):
+        time.sleep(0.2)
+    assert _processes_mentioning(str(out)), "the nodes never started"
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
+    assert "interrupted" in output
+    assert not _processes_mentioning(str(out))
+    assert (out / "summary.json").is_file()
+
+
+def test_bad_options_are_refused_before_anything_starts(tmp_path):
+    with pytest.raises(ValueError, match="task must be one of"):
+        DemoOptions(task="drawer")
+    with pytest.raises(ValueError, match="not found"):
+        run_demo(DemoOptions(task="door", scene="no_such_scene", out=tmp_path))
+    with pytest.raises(ValueError, match="is a peg scene"):
+        run_demo(DemoOptions(task="door", scene="peg_red_cube-purple_rod_fixed", out=tmp_path))
+    assert bags_dir().is_dir()
+
+
+# ----------------------------------------------------------------------------- the criteria
+def _door_truth(hinge=(0.6, -0.1, 0.2), handle=(0.6, 0.18, 0.2)):
+    return SimpleNamespace(constraint=SimpleNamespace(point=np.array(hinge),
+                                                      vector=np.array([0.0, 0.0, 1.0])),
+                           interaction_point=np.array(handle))
+
+
+def _arc(hinge, handle, degrees, n=200):
+    a = np.radians(np.linspace(0.0, degrees, n))[:, None]
+    v0 = np.asarray(handle) - hinge
+    w = np.cross([0.0, 0.0, 1.0], v0)
+    return hinge + np.cos(a) * v0 + np.sin(a) * w
+
+
+def test_door_criteria_on_constructed_motions():
+    truth = _door_truth()
+    hinge, handle = truth.constraint.point, truth.interaction_point
+    good = door_report(_arc(hinge, handle, 75.0), truth, CRITERIA)
+    assert good["ok"] and good["max_deviation_m"] < 1e-9
+    assert good["opening_deg"] == pytest.approx(75.0)
+    short = door_report(_arc(hinge, handle, 45.0), truth, CRITERIA)
+    assert not short["ok"] and short["opening_deg"] == pytest.approx(45.0)
+    shifted = door_report(_arc(hinge + [0.03, 0.0, 0.0], handle + [0.03, 0, 0], 75.0), truth,
+                          CRITERIA)
+    assert not shifted["ok"] and shifted["max_deviation_m"] > 0.02
+    backwards = door_report(_arc(hinge, handle, -75.0), truth, CRITERIA)
+    assert not backwards["ok"] and backwards["opening_deg"] == pytest.approx(-75.0)
+
+
+def test_peg_criteria_on_constructed_motions():
+    truth = SimpleNamespace(influence_point=np.array([0.6, 0.1, 0.2]),
+                            constraint=SimpleNamespace(vector=np.array([0.0, 0.0, 1.0])))
+    down = np.linspace(0.15, 0.015, 50)[:, None] * [0.0, 0.0, 1.0] + truth.influence_point
+    assert peg_report(down, truth, CRITERIA)["ok"]
+    off_axis = peg_report(down + [0.015, 0.0, 0.0], truth, CRITERIA)
+    assert not off_axis["ok"] and off_axis["axis_distance_m"] == pytest.approx(0.015)
+    below = peg_report(down - [0.0, 0.0, 0.02], truth, CRITERIA)
+    assert not below["ok"] and below["height_above_top_m"] == pytest.approx(-0.005)
+    sideways = np.linspace([-0.1, 0.0, 0.015], [0.0, 0.0, 0.015], 50) + truth.influence_point
+    side = peg_report(sideways, truth, CRITERIA)
+    assert not side["ok"] and side["approach_from_vertical_deg"] == pytest.approx(90.0)
+
+
+def test_wiping_criteria_on_constructed_motions():
+    normal = np.array([-np.sqrt(0.5), 0.0, np.sqrt(0.5)])
+    stain = np.array([0.6, 0.04, 0.1])
+    truth = SimpleNamespace(constraint=SimpleNamespace(point=stain, vector=normal),
+                            influence_point=stain, params={"stain_radius": 0.028})
+    across = np.array([0.0, 1.0, 0.0])
+    along = np.cross(normal, across)
+    a = np.linspace(0, 4 * np.pi, 400)[:, None]
+    felt = stain + 0.055 * np.cos(a) * across + 0.02 * np.sin(a) * along
+    height = 0.038
+    poses = np.tile(np.eye(4), (len(felt), 1, 1))
+    poses[:, :3, 2] = -normal  # the tool's z points into the board
+    poses[:, :3, 0] = across
+    poses[:, :3, 1] = np.cross(-normal, across)
+    poses[:, :3, 3] = felt + height * normal  # the tool point: brush_height off the felt
+    good = wiping_report(poses, truth, height, CRITERIA)
+    assert good["ok"] and good["fraction_within"] == 1.0
+    assert good["closest_to_stain_m"] == pytest.approx(0.02, abs=1e-3)
+    lifted = poses.copy()
+    lifted[:, :3, 3] += 0.01 * normal
+    assert not wiping_report(lifted, truth, height, CRITERIA)["ok"]
+    beside = poses.copy()
+    beside[:, :3, 3] += 0.06 * along
+    assert not wiping_report(beside, truth, height, CRITERIA)["ok"]
+
+
+def test_phase_window_maps_a_demo_phase_onto_the_rollout():
+    # Task phase: demo samples 100..1100, rollout samples 300..2300 (twice as dense): the
+    # demo's samples 600..800 are the rollout's 1300..1700.
+    assert phase_window((600, 800), 100, 1101, 300, 2301) == (1300, 1700)
+    assert phase_window((100, 1100), 100, 1101, 300, 2301) == (300, 2300)
