@@ -14,3 +14,5 @@ dmp_node:
     path_frame: end_effector_link  # frame the demo path's poses are of (record_node: end_effector_link)
     settle_time: 0.3        # s, learn once the demonstration inputs were unchanged this long
     switch_max_samples: 100 # without a gripper signal: detect_switches on at most this many poses
+    max_joint_state_age: 0.5    # s, plan only from a /joint_states received less than this ago (0.01 .. 60)
+    fresh_joint_state_wait: 2.0 # s, a pending frame waits this long for a fresh one, then dropped (0 .. 60)

@@ -8,8 +8,11 @@ door's true arc.
 """
 
 import dataclasses
+import re
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -57,17 +60,22 @@ def model():
 
 @pytest.fixture(scope="module")
 def graph():
+    """The test's graph client; it plays the arm: ``client.arm`` says whether /joint_states
+    is published (20 Hz) and at which positions (ARM_JOINTS order, HOME by default)."""
     client = GraphClient("dmp_test")
     pub = client.publisher("/joint_states", JointState, DEFAULT_QOS)
     names = [GRIPPER_JOINT, *reversed(ARM_JOINTS)]  # not model order: mapped by name
-    positions = np.r_[0.0, np.asarray(HOME)[::-1]]
+    client.arm = {"publish": True, "positions": np.asarray(HOME)}
 
-    def publish_home():
+    def publish_arm():
+        if not client.arm["publish"]:
+            return
+        positions = np.r_[0.0, client.arm["positions"][::-1]]
         pub.publish(
             joint_state_msg(names, positions, stamp_ns=client.node.get_clock().now().nanoseconds)
         )
 
-    client.node.create_timer(0.05, publish_home)
+    client.node.create_timer(0.05, publish_arm)
     yield client
     client.close()
 
@@ -368,6 +376,51 @@ def test_nan_in_the_demonstration_keeps_the_previous_skill(graph, node, io):
     assert wait_status(inbox, lambda s: s["state"] == "learned", start) is not None
 
 
+def test_stale_joint_state_is_never_planned_from(graph, node, io, model):
+    pubs, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    # Where the arm is when it publishes again: 0.04 .. 0.08 rad away from HOME.
+    moved = np.asarray(HOME) + np.array([0.08, -0.05, 0.06, 0.05, -0.04, -0.06, 0.04])
+    graph.arm["publish"] = False
+    try:
+        time.sleep(1.5)  # the last joint state is now 3 x max_joint_state_age (0.5 s) old
+        response = graph.trigger("/dmp_node/execute")
+        assert response is not None and not response.success
+        found = re.search(r"no fresh /joint_states \(last one ([0-9.]+) s old", response.message)
+        assert found is not None, response.message
+        assert 1.0 < float(found.group(1)) < 30.0
+
+        # A new frame while the state is stale: a warning, then after fresh_joint_state_wait
+        # (2 s) an error naming the stale state, and no trajectory.
+        start = len(inbox["status"].snapshot())
+        publish_frame(pubs, NEW_SCENE, T0_NS + 4 * 10**9)
+        waiting = wait_status(inbox, lambda s: s["state"] == "waiting", start, timeout=10.0)
+        assert waiting is not None and "no fresh /joint_states" in waiting["message"]
+        err = wait_status(inbox, lambda s: s["level"] == "error", start, timeout=20.0)
+        assert err is not None, node.output()
+        assert "no trajectory, no fresh /joint_states (last one" in err["message"]
+        assert not err["last_trajectory"]["validated"]
+        assert len(inbox["trajectory"].snapshot()) == n_traj
+
+        # The next frame waits; the arm publishes again, elsewhere: planned from there.
+        start = len(inbox["status"].snapshot())
+        publish_frame(pubs, NEW_SCENE, T0_NS + 5 * 10**9)
+        assert wait_status(inbox, lambda s: s["state"] == "waiting", start, timeout=10.0)
+        assert len(inbox["trajectory"].snapshot()) == n_traj
+        graph.arm.update(positions=moved, publish=True)
+        msg = inbox["trajectory"].wait_for(start=n_traj, timeout=60.0)
+        assert msg is not None, node.output()
+    finally:
+        graph.arm.update(positions=np.asarray(HOME), publish=True)
+    positions, plan, order = tool_path(model, msg)
+    first = plan.positions[0, order]
+    assert np.abs(first - moved).max() < 0.01  # from the fresh state ...
+    assert np.abs(first - np.asarray(HOME)).max() > 0.05  # ... not from the stale HOME
+    validate_trajectory(dataclasses.replace(plan, start_positions=moved[np.argsort(order)]))
+    assert np.linalg.norm(positions[0] - model.fk(moved, "tool_frame")[:3, 3]) < 1e-3
+    assert NEW_SCENE.arc_deviation(positions[-len(positions) // 3 :]).max() < ARC_TOLERANCE
+
+
 def test_bad_parameter_values_are_refused_with_a_reason(graph, io):
     (result,) = graph.set_parameters("/dmp_node", {"mode": "magic"})
     assert not result.successful and "must be one of tref6, baseline" in result.reason
@@ -379,6 +432,8 @@ def test_bad_parameter_values_are_refused_with_a_reason(graph, io):
     assert not result.successful and "type" in result.reason.lower()
     (result,) = graph.set_parameters("/dmp_node", {"trajectory_topic": "/elsewhere"})
     assert not result.successful and "read-only" in result.reason
+    (result,) = graph.set_parameters("/dmp_node", {"max_joint_state_age": 0.0})
+    assert not result.successful and "out of range" in result.reason
     values = graph.get_parameters("/dmp_node", ["mode", "dt", "velocity_fraction", "dry_run"])
     assert values == {"mode": "tref6", "dt": 0.01, "velocity_fraction": 0.8, "dry_run": False}
 
@@ -406,3 +461,27 @@ def test_ctrl_c_shuts_down_cleanly(node, io):
     assert node.alive()
     assert node.stop() == 0
     assert "Traceback" not in node.output()
+    assert "never retrieved" not in node.output()
+
+
+
+def test_ctrl_c_during_an_execute_call_exits_without_a_lost_exception(graph, io, skill_file):
+    """SIGINT while ~/execute plans: destroy_node waits for the call, so its response is not
+    sent on a destroyed service ("exception was never retrieved: cannot use Destroyable")."""
+    status = graph.subscribe("/dmp_busy/status", String, LATCHED_QOS)
+    proc = NodeProcess(
+        "dmp_node",
+        # dt 0.002 s: five times the waypoints, so the planning outlasts the SIGINT's delay
+        {"skill_file": str(skill_file), "dry_run": True, "auto_execute": False, "dt": 0.002},
+        ros_args=["-r", "__node:=dmp_busy"],
+    )
+    try:
+        ready = status.wait_for(lambda m: status_of(m)["state"] == "ready", timeout=60.0)
+        assert ready is not None, proc.output()  # skill loaded and the latched frame received
+        caller = threading.Thread(target=graph.trigger, args=("/dmp_busy/execute",), daemon=True)
+        caller.start()
+        time.sleep(0.3)
+    finally:
+        assert proc.stop() == 0
+    assert "Traceback" not in proc.output()
+    assert "never retrieved" not in proc.output(), proc.output()

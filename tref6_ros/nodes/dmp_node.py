@@ -19,6 +19,10 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   warning); it is kept pending and planned once the skill and a joint state are there. A bad
   task frame (NaN, another frame_id) is refused and clears the latest one, so ``~/execute``
   never falls back to an older scene.
+- Planning uses only a joint state that arrived (node's monotonic clock) less than
+  ``max_joint_state_age`` s ago: an older one (say the last of a replayed demonstration bag)
+  is not where the arm is. A pending frame waits up to ``fresh_joint_state_wait`` s for a
+  fresh one, then is dropped with an error; ``~/execute`` refuses at once.
 - The interaction point (``/tref6/interaction_point``) is the new scene's task start (the
   paper's goal scaling) only when its header stamp equals the task frame's: both come from one
   grounding of one scene, and a point of another scene must not be used. Without it, the
@@ -27,15 +31,18 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   passed IK (every waypoint reached, no branch jump), time parameterisation and the validator.
 
 All learning and planning runs in one mutually-exclusive "work" callback group, subscriptions
-in another, so the executor stays responsive while IK runs.
+in another, so the executor stays responsive while IK runs. ``destroy_node`` waits (bounded)
+for running callbacks, so none uses a destroyed publisher at shutdown.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -88,6 +95,8 @@ NAME = "dmp_node"
 MODES = ("tref6", "baseline")
 GOAL_SCALINGS = ("paper", "none")
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
+SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for running callbacks (IK, learning)
+RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
 
 
 def _topic_check(value: str) -> str | None:
@@ -127,6 +136,12 @@ PARAMS = (
               min_value=0.0, max_value=10.0),
     ParamSpec("switch_max_samples", 100, "without a gripper signal, the path is downsampled to "
               "at most this many poses for detect_switches", min_value=20, max_value=2000),
+    ParamSpec("max_joint_state_age", 0.5, "plan only from a /joint_states message received "
+              "less than this long ago (s): an older one may not be where the arm is",
+              min_value=0.01, max_value=60.0),
+    ParamSpec("fresh_joint_state_wait", 2.0, "a pending task frame waits this long (s) for a "
+              "fresh /joint_states, then it is dropped with an error", min_value=0.0,
+              max_value=60.0),
 )
 INTERFACES = """\
 topics (remap with -r):
@@ -238,6 +253,18 @@ def plan_motion(
     return Motion(trajectory, report, validated, scale)
 
 
+def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
+    """Run a DmpNode topic/timer callback unless the node is being destroyed."""
+
+    @functools.wraps(callback)
+    def wrapper(self: DmpNode, *args: Any) -> None:
+        with self._running() as running:
+            if running:
+                callback(self, *args)
+
+    return wrapper
+
+
 class DmpNode(Node):
     """Learns the skill and sends its generalised motion, validated, to the arm."""
 
@@ -250,6 +277,11 @@ class DmpNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._model = Gen3()
         self._lock = threading.Lock()
+        # callbacks running now; destroy_node waits for them (a publish after destruction
+        # raises InvalidHandle in an executor task nobody reads)
+        self._active_changed = threading.Condition()
+        self._active = 0
+        self._closing = False
         # demonstration inputs (written by subscriptions, read by the work group)
         self._path: Any = None
         self._gripper: np.ndarray | None = None
@@ -263,8 +295,9 @@ class DmpNode(Node):
         self._frame_error = ""
         self._pending = False  # a task frame waits to be planned
         self._point: tuple[int, str, np.ndarray] | None = None  # (stamp ns, frame_id, xyz)
-        self._joints: Any = None
+        self._joints: tuple[Any, float] | None = None  # (JointState, monotonic arrival time)
         self._waiting_note = ""
+        self._stale_since = 0.0  # monotonic time a pending frame began waiting; 0 = not waiting
         # outputs
         self._skill: Skill | None = None
         self._skill_source = ""
@@ -304,15 +337,45 @@ class DmpNode(Node):
             **fields,
         )
 
+    @contextlib.contextmanager
+    def _running(self) -> Iterator[bool]:
+        """Count a callback while it runs; yields False once destroy_node has begun."""
+        with self._active_changed:
+            running = not self._closing
+            self._active += running
+        if not running:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            with self._active_changed:
+                self._active -= 1
+                self._active_changed.notify_all()
+
+    def destroy_node(self) -> None:
+        """Refuse new callbacks, wait (at most SHUTDOWN_WAIT s) for running ones, destroy.
+
+        rclpy's executor sends a service response after the callback returned: the short
+        RESPONSE_GRACE lets it go out before the service is destroyed.
+        """
+        with self._active_changed:
+            self._closing = True
+            self._active_changed.wait_for(lambda: self._active == 0, SHUTDOWN_WAIT)
+        time.sleep(RESPONSE_GRACE)
+        super().destroy_node()
+
     def _on_parameters_set(self, params: list) -> None:
         for p in params:
             self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ inputs
+    @_guarded
     def _on_path(self, msg: PathMsg) -> None:
         with self._lock:
             self._path, self._demo_changed = msg, time.monotonic()
 
+    @_guarded
     def _on_gripper(self, msg: Float64MultiArray) -> None:
         try:
             values = gripper_signal_to_array(msg)
@@ -322,6 +385,7 @@ class DmpNode(Node):
         with self._lock:
             self._gripper, self._demo_changed = values, time.monotonic()
 
+    @_guarded
     def _on_demo_frame(self, msg: PoseStamped) -> None:
         try:
             frame = self._frame_in_base(msg, "demonstration task frame")
@@ -331,6 +395,7 @@ class DmpNode(Node):
         with self._lock:
             self._demo_frame, self._demo_changed = frame, time.monotonic()
 
+    @_guarded
     def _on_features(self, msg: String) -> None:
         try:
             features = features_to_dict(msg)
@@ -340,6 +405,7 @@ class DmpNode(Node):
         with self._lock:
             self._features, self._demo_changed = features, time.monotonic()
 
+    @_guarded
     def _on_task_frame(self, msg: PoseStamped) -> None:
         try:
             frame = self._frame_in_base(msg, "new task frame")
@@ -352,6 +418,7 @@ class DmpNode(Node):
         with self._lock:
             self._frame, self._frame_stamp = frame, to_nanoseconds(msg.header.stamp)
             self._frame_error, self._pending, self._waiting_note = "", auto, ""
+            self._stale_since = 0.0
             has_skill = self._skill is not None
         if not has_skill:
             self._report("error", "no_skill", "new task frame received before any skill exists "
@@ -361,6 +428,7 @@ class DmpNode(Node):
             self._report("info", "ready", "new task frame received: call ~/execute to plan and "
                          "send (auto_execute is false)")
 
+    @_guarded
     def _on_point(self, msg: PointStamped) -> None:
         _, xyz, frame_id = point_stamped_to_array(msg)
         frame_id = frame_id or self.params["base_frame"]
@@ -375,9 +443,18 @@ class DmpNode(Node):
         with self._lock:
             self._point = (to_nanoseconds(msg.header.stamp), frame_id, xyz)
 
+    @_guarded
     def _on_joint_state(self, msg: JointState) -> None:
         if any(name in self._model.joint_names for name in msg.name):  # not a gripper-only one
-            self._joints = msg
+            self._joints = (msg, time.monotonic())
+
+    def _stale_joint_state(self, joints: tuple[Any, float]) -> str:
+        """Why the joint state ``(msg, arrival)`` is too old to plan from; '' if fresh."""
+        age = time.monotonic() - joints[1]
+        limit = self.params["max_joint_state_age"]
+        if age <= limit:
+            return ""
+        return f"no fresh /joint_states (last one {age:.2f} s old, max_joint_state_age {limit} s)"
 
     def _frame_in_base(self, msg: PoseStamped, what: str) -> TaskFrame:
         base = self.params["base_frame"]
@@ -391,6 +468,7 @@ class DmpNode(Node):
         return frame
 
     # ------------------------------------------------------------------ work group
+    @_guarded
     def _tick(self) -> None:
         with self._lock:
             changed = self._demo_changed
@@ -408,16 +486,40 @@ class DmpNode(Node):
             self._plan_pending()
 
     def _plan_pending(self) -> None:
-        """Plan the pending frame once a skill and a joint state exist (one note otherwise)."""
+        """Plan the pending frame once a skill and a fresh joint state exist.
+
+        Without any joint state it waits (one note); with a stale one it waits at most
+        ``fresh_joint_state_wait`` s for a fresh one, then drops the frame with an error.
+        """
         if self._skill is None:
             return
-        if self._joints is None:
-            note = "a task frame is pending but no /joint_states arrived yet: waiting"
-            if note != self._waiting_note:
-                self._waiting_note = note
-                self._report("warn", "waiting", note)
+        joints = self._joints
+        if joints is None:
+            self._note_waiting("a task frame is pending but no /joint_states arrived yet: waiting")
             return
-        self._execute("new task frame")
+        stale = self._stale_joint_state(joints)
+        if not stale:
+            self._stale_since = 0.0
+            self._execute("new task frame")
+            return
+        now, wait = time.monotonic(), self.params["fresh_joint_state_wait"]
+        if not self._stale_since:
+            self._stale_since = now
+            self._note_waiting(f"a task frame is pending but there is {stale}: waiting up to "
+                               f"{wait} s for a fresh one")
+        if now - self._stale_since < wait:
+            return
+        with self._lock:
+            self._pending, self._stale_since = False, 0.0
+        self._last = {"validated": False, "published": False, "error": stale}
+        self._report("error", "error", f"new task frame: no trajectory, {stale} after waiting "
+                     f"{wait} s; call ~/execute or send the frame again once the arm publishes")
+
+    def _note_waiting(self, note: str) -> None:
+        """Report ``note`` as a warning once (until the note changes or a new frame arrives)."""
+        if note != self._waiting_note:
+            self._waiting_note = note
+            self._report("warn", "waiting", note)
 
     def _learn(self) -> None:
         with self._lock:
@@ -470,7 +572,9 @@ class DmpNode(Node):
 
     def _on_execute(self, request: Trigger.Request, response: Trigger.Response
                     ) -> Trigger.Response:
-        response.success, response.message = self._execute("~/execute")
+        with self._running() as running:
+            response.success, response.message = (
+                self._execute("~/execute") if running else (False, "dmp_node is shutting down"))
         return response
 
     def _execute(self, trigger: str) -> tuple[bool, str]:
@@ -486,6 +590,8 @@ class DmpNode(Node):
                        else "no task frame received on /tref6/task_frame")
         elif joints is None:
             refusal = "no joint state received on /joint_states"
+        else:
+            refusal = self._stale_joint_state(joints)
         if refusal:
             text = f"{trigger} refused: {refusal}"
             self._report("error", "refused", text)
@@ -493,7 +599,7 @@ class DmpNode(Node):
         with self._lock:  # this attempt serves the pending frame (it plans the latest one)
             self._pending = False
         try:
-            q_now = joint_state_to_arrays(joints, self._model.joint_names).positions
+            q_now = joint_state_to_arrays(joints[0], self._model.joint_names).positions
         except ValueError as exc:
             text = f"{trigger} refused: joint state unusable: {exc}"
             self._report("error", "refused", text)
