@@ -11,5 +11,8 @@ replay_node:
     start_delay: 1.0      # s between creating publishers and the first message (discovery)
     wait_for_subscribers: false  # also wait until every played topic has a subscriber
     subscriber_timeout: 30.0    # s, longest such wait
+    match_timeout: 5.0   # s, longest wait until each publisher matched every subscription the graph reports (0 = no wait)
+    match_settle: 0.5    # s the matched and graph counts must agree, unchanged, before playing
+    restamp: false       # true: header.stamp + (clock at pass start - bag time at pass start); equal stamps stay equal
     autostart: true       # play at start-up; otherwise call ~/play
     status_period: 1.0    # s between status reports

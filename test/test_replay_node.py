@@ -1,9 +1,23 @@
 """replay_node as a separate process: a test bag's messages arrive with their types and stamps."""
 
+import json
+import os
+import subprocess
+import sys
+import time
+
 import numpy as np
 import pytest
 from nav_msgs.msg import Path
-from ros_helpers import REPO, GraphClient, NodeProcess, make_demo_bag, status_of, wait_until
+from ros_helpers import (
+    REPO,
+    GraphClient,
+    NodeProcess,
+    make_demo_bag,
+    node_env,
+    status_of,
+    wait_until,
+)
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
 from std_msgs.msg import String
@@ -172,8 +186,17 @@ def test_params_file_loads(graph):
         "replay_node", ros_args=["--params-file", str(REPO / "config" / "replay_node.yaml")]
     )
     try:
-        values = graph.get_parameters("/replay_node", ["rate", "loop", "topics", "start_delay"])
-        assert values == {"rate": 1.0, "loop": False, "topics": "", "start_delay": 1.0}
+        values = graph.get_parameters(
+            "/replay_node", ["rate", "loop", "topics", "start_delay", "restamp", "match_timeout"]
+        )
+        assert values == {
+            "rate": 1.0,
+            "loop": False,
+            "topics": "",
+            "start_delay": 1.0,
+            "restamp": False,
+            "match_timeout": 5.0,
+        }
         assert wait_until(lambda: "no bag_path set" in node.output())
     finally:
         assert node.stop() == 0
@@ -200,3 +223,119 @@ def test_loop_plays_the_bag_again(graph, bag):
         assert report["messages"] == bag["joint_count"] + 3 * bag["frames"] + 1  # per pass
     finally:
         assert node.stop() == 0
+
+
+LISTENER = """
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+from ros_helpers import GraphClient
+from sensor_msgs.msg import JointState
+from msg_adapters.time import to_nanoseconds
+from tref6_ros.nodes.node_support import DEFAULT_QOS
+client = GraphClient("replay_listener")
+inbox = client.subscribe("/joint_states", JointState, DEFAULT_QOS)
+import os
+print("subscribed", os.environ.get("ROS_DOMAIN_ID"), flush=True)
+inbox.wait_count(int(sys.argv[2]), timeout=float(sys.argv[3]))
+time.sleep(0.5)
+print(json.dumps([to_nanoseconds(m.header.stamp) for m in inbox.snapshot()]), flush=True)
+client.close()
+"""
+
+
+def test_second_subscriber_gets_the_first_message(graph, bag):
+    # Two subscribers in two processes (as joint-state consumers and record_node are): both
+    # must be matched before the first message is published.
+    n = bag["joint_count"]
+    listener = subprocess.Popen(
+        [sys.executable, "-c", LISTENER, str(REPO / "test"), str(n), "40"],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=node_env(),
+    )
+    line = listener.stdout.readline().split()
+    assert line == ["subscribed", os.environ["ROS_DOMAIN_ID"]], line
+    first = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
+    status = graph.subscribe("/replay_match/status", String, LATCHED_QOS)
+    # As in the pipeline: the node is up (peers discovered) and ~/play creates the publishers.
+    node = NodeProcess(
+        "replay_node",
+        {
+            "bag_path": str(bag["path"]),
+            "topics": "/joint_states",
+            "rate": 1.0,
+            "start_delay": 0.0,
+            "autostart": False,
+        },
+        ros_args=["-r", "__node:=replay_match"],
+    )
+    try:
+        response = graph.trigger("/replay_match/play")
+        assert response is not None and response.success, node.output()
+        done = finished(status)
+        assert done is not None, node.output()
+        matched = status.wait_for(lambda m: "all subscriptions matched" in status_of(m)["message"])
+        assert matched is not None, node.output()
+        assert status_of(matched)["matched"]["/joint_states"] >= 2, node.output()
+        out, _ = listener.communicate(timeout=60)
+        for stamps in (json.loads(out), [to_nanoseconds(m.header.stamp) for m in first.snapshot()]):
+            # Both matched before the first message: it arrives, and (reliable, real time) all do.
+            assert stamps[0] == bag["t0_ns"], (stamps[:3], node.output())
+            assert len(stamps) == n and stamps == sorted(stamps), (len(stamps), node.output())
+    finally:
+        assert node.stop() == 0
+        if listener.poll() is None:
+            listener.kill()
+
+
+def test_restamp_moves_header_stamps_by_one_offset(graph, bag):
+    inboxes, status = subscribe_all(graph, "replay_restamp")
+    before = time.time_ns()
+    node = NodeProcess(
+        "replay_node",
+        {
+            "bag_path": str(bag["path"]),
+            "restamp": True,
+            "start_delay": 0.2,
+            "wait_for_subscribers": True,
+        },
+        ros_args=["-r", "__node:=replay_restamp"],
+    )
+    try:
+        done = finished(status)
+        assert done is not None, node.output()
+        after = time.time_ns()
+        assert inboxes["/joint_states"].wait_count(int(0.9 * bag["joint_count"]))
+        images = inboxes["/camera/color/image_raw"].snapshot()
+        assert images, node.output()
+        frame_ns = np.round(bag["times"][::10] * 1e9).astype(np.int64) + bag["t0_ns"]
+        # Colour frame k (pixel (0, 0) = k) was recorded at frame_ns[k]: that fixes the offset.
+        offsets = {
+            to_nanoseconds(m.header.stamp) - frame_ns[int(image_to_numpy(m)[0, 0, 0])]
+            for m in images
+        }
+        assert len(offsets) == 1
+        (offset,) = offsets
+        # The new stamps are the wall clock of this run, not 2023's recording.
+        assert before - bag["t0_ns"] < offset < after - bag["t0_ns"]
+        joint_ns = np.round(bag["times"] * 1e9).astype(np.int64) + bag["t0_ns"]
+        joints = [
+            to_nanoseconds(m.header.stamp) - offset for m in inboxes["/joint_states"].snapshot()
+        ]
+        assert set(joints) <= set(joint_ns.tolist())
+        # Equal recorded stamps stay equal: camera info and depth share the colour frames' stamps.
+        image_stamps = {to_nanoseconds(m.header.stamp) for m in images}
+        for topic in ("/camera/color/camera_info", "/camera/depth/image_raw/compressedDepth"):
+            assert inboxes[topic].wait_count(1)
+            stamps = {to_nanoseconds(m.header.stamp) for m in inboxes[topic].snapshot()}
+            assert stamps <= set((frame_ns + offset).tolist())
+            assert stamps & image_stamps
+        # Content is unchanged by the round trip through deserialisation.
+        q = np.array(
+            [joint_state_to_arrays(m).positions for m in inboxes["/joint_states"].snapshot()]
+        )
+        index = np.searchsorted(joint_ns, joints)
+        np.testing.assert_allclose(q, bag["joints"][index])
+    finally:
+        assert node.stop() == 0
+    assert "Traceback" not in node.output()

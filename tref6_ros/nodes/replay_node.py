@@ -4,8 +4,29 @@ Each topic is published with its recorded type (the rclpy class imported from th
 as the recorded CDR bytes, on the recorded timing scaled by ``rate`` (``rate`` > 1 is faster
 than real time, 0 publishes as fast as possible). QoS: sensor-data for camera streams,
 reliable transient-local for paths, points, poses and frames (and any topic recorded as
-transient-local), reliable volatile otherwise. Playback runs in its own thread; status
-(messages/s, lateness against the recorded schedule) goes to the log and ``~/status``.
+transient-local), reliable volatile otherwise; at ``rate`` 0 the reliable volatile
+publishers keep a history as deep as the topic's message count (bounded by
+``MAX_BURST_DEPTH``), so a burst does not overwrite samples a subscriber has not acknowledged
+(a subscriber's own KEEP_LAST history can still overflow if it takes messages too slowly).
+
+Before the first message, after ``start_delay`` (and ``wait_for_subscribers``), the node waits
+up to ``match_timeout`` until each publisher has matched as many subscriptions as the graph
+reports on its topic, the counts unchanged for ``match_settle`` s: graph discovery and
+endpoint matching finish at different times, and a subscriber seen but not yet matched would
+miss the first messages.
+
+``restamp``: messages whose first field is a ``std_msgs/Header`` are deserialised and
+published with ``header.stamp + offset``, where ``offset`` is constant over one pass: the
+node's clock when the pass starts minus the bag time it starts at (bag start +
+``start_offset``). A constant offset, not the per-message publication time, keeps the
+recorded stamp relations: colour, depth and camera info recorded with one stamp keep one
+(new) stamp, so consumers that pair them by stamp still can. At ``rate`` 1 the new stamps
+track the clock; at other rates they keep the recorded spacing. Zero (unset) stamps stay
+zero; only the top-level header is changed (not, e.g., a Path's pose headers); ``/clock``
+keeps bag time. Messages without a header are published as recorded.
+
+Playback runs in its own thread; status (messages/s, lateness against the recorded schedule)
+goes to the log and ``~/status``.
 """
 
 from __future__ import annotations
@@ -17,10 +38,12 @@ from typing import Any
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from msg_adapters.time import time_msg
+from msg_adapters.time import time_msg, to_nanoseconds
 from msg_adapters.types import rclpy_message_class
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
@@ -52,6 +75,8 @@ LATCHED_TYPES = frozenset(
         "visualization_msgs/msg/MarkerArray",
     }
 )
+MAX_BURST_DEPTH = 10_000
+"""Deepest publisher history used at rate 0 (messages per topic)."""
 PARAMS = (
     ParamSpec("bag_path", "", "rosbag2 bag (directory or .mcap) to play"),
     ParamSpec(
@@ -97,6 +122,29 @@ PARAMS = (
         min_value=0.0,
         max_value=3600.0,
     ),
+    ParamSpec(
+        "match_timeout",
+        5.0,
+        "longest wait (s, after start_delay and wait_for_subscribers) until every publisher "
+        "has matched all the subscriptions the graph reports on its topic; 0 = do not wait",
+        min_value=0.0,
+        max_value=3600.0,
+    ),
+    ParamSpec(
+        "match_settle",
+        0.5,
+        "matched and graph subscription counts must agree, unchanged, this long (s)",
+        min_value=0.0,
+        max_value=60.0,
+    ),
+    ParamSpec(
+        "restamp",
+        False,
+        "publish messages whose first field is a std_msgs/Header with header.stamp moved by "
+        "one constant offset per pass (the node's clock at the start of the pass minus the "
+        "bag time the pass starts at): equal recorded stamps stay equal, the recorded "
+        "spacing is kept, and at rate 1 the stamps track the clock; zero stamps stay zero",
+    ),
     ParamSpec("autostart", True, "start playing at start-up (else on ~/play)"),
     ParamSpec(
         "status_period", 1.0, "seconds between status reports", min_value=0.05, max_value=3600.0
@@ -119,6 +167,48 @@ def qos_for(topic: str, msgtype: str, latched_in_bag: bool) -> Any:
     if latched_in_bag or msgtype in LATCHED_TYPES or topic == "/tf_static":
         return LATCHED_QOS
     return DEFAULT_QOS
+
+
+def burst_qos(qos: Any, count: int) -> Any:
+    """``qos`` for publishing ``count`` messages as fast as possible (rate 0).
+
+    A reliable volatile KEEP_LAST 10 writer overwrites samples before slower subscribers have
+    acknowledged them; its history is deepened to ``count`` (at most ``MAX_BURST_DEPTH``).
+    Best-effort and transient-local profiles are returned unchanged (transient-local depth is
+    what a late joiner receives).
+    """
+    if (
+        qos.reliability != ReliabilityPolicy.RELIABLE
+        or qos is LATCHED_QOS
+        or qos.history != HistoryPolicy.KEEP_LAST
+        or count <= qos.depth
+    ):
+        return qos
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=min(int(count), MAX_BURST_DEPTH),
+        reliability=qos.reliability,
+        durability=qos.durability,
+    )
+
+
+def header_class(cls: type) -> type | None:
+    """``cls`` if its first field is a ``std_msgs/Header`` (so it can be restamped), else None."""
+    fields = iter(cls.get_fields_and_field_types().items())
+    first = next(fields, None)
+    return cls if first == ("header", "std_msgs/Header") else None
+
+
+def restamped(data: bytes, cls: type, offset_ns: int) -> Any:
+    """The message ``data`` (CDR of ``cls``) with ``header.stamp`` moved by ``offset_ns``.
+
+    A zero (unset) stamp, or one the offset would make negative, is kept as recorded.
+    """
+    msg = deserialize_message(bytes(data), cls)
+    ns = to_nanoseconds(msg.header.stamp)
+    if ns > 0 and ns + offset_ns >= 0:
+        msg.header.stamp = time_msg(nanoseconds=ns + offset_ns)
+    return msg
 
 
 class PlaybackStats:
@@ -168,6 +258,8 @@ class ReplayNode(Node):
         self.params = declare_parameters(self, PARAMS)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._topic_pubs: dict[str, Any] = {}
+        self._topic_depth: dict[str, int] = {}
+        self._header_cls: dict[str, type | None] = {}
         self._clock_pub = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -249,19 +341,24 @@ class ReplayNode(Node):
         from tref6_ros.bags import is_latched
 
         summary = reader.topics
+        burst = float(self.params["rate"]) == 0.0
         keep = []
         for topic in topics:
             info = summary[topic]
-            if topic in self._topic_pubs:
-                keep.append(topic)
-                continue
             try:
                 cls = rclpy_message_class(info.msgtype)
             except ValueError as exc:
                 self._status.report("error", "warn", f"skipping {topic}: {exc}")
                 continue
             qos = qos_for(topic, info.msgtype, is_latched(info.qos))
-            self._topic_pubs[topic] = self.create_publisher(cls, topic, qos)
+            if burst:
+                qos = burst_qos(qos, info.count)
+            if topic in self._topic_pubs and self._topic_depth[topic] != qos.depth:
+                self.destroy_publisher(self._topic_pubs.pop(topic))
+            if topic not in self._topic_pubs:
+                self._topic_pubs[topic] = self.create_publisher(cls, topic, qos)
+                self._topic_depth[topic] = qos.depth
+                self._header_cls[topic] = header_class(cls)
             keep.append(topic)
         topics[:] = keep
         if self.params["publish_clock"] and self._clock_pub is None:
@@ -270,7 +367,11 @@ class ReplayNode(Node):
     def _play(self, path: str, topics: list[str]) -> None:
         from tref6_ros.bags import BagReader
 
-        if self._stop.wait(self.params["start_delay"]) or not self._wait_for_subscribers(topics):
+        if (
+            self._stop.wait(self.params["start_delay"])
+            or not self._wait_for_subscribers(topics)
+            or not self._wait_for_matching(topics)
+        ):
             return
         passes = 0
         last_report = -np.inf
@@ -309,6 +410,55 @@ class ReplayNode(Node):
         )
         return True
 
+    def _match_counts(self, topics: list[str]) -> dict[str, tuple[int, int]]:
+        """Per topic: (subscriptions matched by our publisher, subscriptions in the graph)."""
+        return {
+            t: (self._topic_pubs[t].get_subscription_count(), self.count_subscribers(t))
+            for t in topics
+        }
+
+    def _wait_for_matching(self, topics: list[str]) -> bool:
+        """Wait until each publisher matched every subscription the graph reports on its topic.
+
+        The counts must agree and stay unchanged for ``match_settle`` s (a subscriber
+        discovered late changes them); bounded by ``match_timeout`` (0: no wait). Returns
+        False if stopped meanwhile.
+        """
+        timeout = float(self.params["match_timeout"])
+        if timeout <= 0.0:
+            return True
+        settle = float(self.params["match_settle"])
+        start = time.monotonic()
+        counts: dict[str, tuple[int, int]] = {}
+        since = start
+        while True:
+            now_counts, now = self._match_counts(topics), time.monotonic()
+            if now_counts != counts:
+                counts, since = now_counts, now
+            unmatched = {t: c for t, c in counts.items() if c[0] != c[1]}
+            if not unmatched and now - since >= settle:
+                listed = ", ".join(f"{t} {m}" for t, (m, _) in counts.items())
+                self._status.report(
+                    "info",
+                    "starting",
+                    f"all subscriptions matched after {now - start:.2f} s "
+                    f"(stable {settle:g} s): {listed}",
+                    matched={t: m for t, (m, _) in counts.items()},
+                )
+                return True
+            if now - start >= timeout:
+                listed = ", ".join(f"{t} {m} of {g}" for t, (m, g) in unmatched.items())
+                self._status.report(
+                    "warn",
+                    "starting",
+                    f"after {timeout:g} s, publishers matched fewer subscriptions than the "
+                    f"graph reports (QoS incompatible?): {listed or 'counts still changing'}; "
+                    "playing anyway",
+                )
+                return True
+            if self._stop.wait(0.02):
+                return False
+
     def _report_pass(self, path: str, passes: int, stats: PlaybackStats, looping: bool) -> None:
         s = stats.summary()
         timing = (
@@ -329,6 +479,7 @@ class ReplayNode(Node):
 
     def _play_once(self, reader_cls: type, path: str, topics: list[str]) -> PlaybackStats:
         rate = float(self.params["rate"])
+        restamp = bool(self.params["restamp"])
         period = float(self.params["status_period"])
         clock_period = 1.0 / float(self.params["clock_rate"])
         stats = PlaybackStats()
@@ -337,6 +488,7 @@ class ReplayNode(Node):
         with reader_cls(path) as reader:
             first_ns = reader.start_ns + int(self.params["start_offset"] * 1e9)
             wall0 = time.monotonic()
+            offset_ns = self.get_clock().now().nanoseconds - first_ns
             for m in reader.messages(topics, start_ns=first_ns, decode=False):
                 lateness = None
                 if rate > 0.0:
@@ -352,7 +504,9 @@ class ReplayNode(Node):
                         clock = Clock(clock=time_msg(nanoseconds=m.timestamp))
                         publish_unless_shut_down(self, self._clock_pub, clock)
                         last_clock = now
-                if not publish_unless_shut_down(self, self._topic_pubs[m.topic], m.data):
+                cls = self._header_cls[m.topic] if restamp else None
+                out = m.data if cls is None else restamped(m.data, cls, offset_ns)
+                if not publish_unless_shut_down(self, self._topic_pubs[m.topic], out):
                     self._stop.set()
                     break
                 stats.add(lateness)
