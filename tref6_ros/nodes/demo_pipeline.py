@@ -1037,9 +1037,11 @@ class DemoRun:
         self.observer.record_joint_states = True
         self.start_child("arm_sim_node", {"initial_pose": "custom", "initial_positions": q0,
                                           "gripper_position": gripper})
-        self.start_child("replay_scene", _replay_params(self.scene_bag,
-                                                        self.facts["topics"]["scene"], 1.0,
-                                                        float(self.cfg["replay_start_delay"])))
+        # The scene's camera frames meet the stand-in arm's live joint states: restamped.
+        self.start_child("replay_scene", {**_replay_params(self.scene_bag,
+                                                           self.facts["topics"]["scene"], 1.0,
+                                                           float(self.cfg["replay_start_delay"])),
+                                          "restamp": True})
 
         def holding() -> Any:
             states = self.observer.decoded("/joint_states", since)
