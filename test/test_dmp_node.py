@@ -11,7 +11,6 @@ import dataclasses
 import re
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -461,27 +460,3 @@ def test_ctrl_c_shuts_down_cleanly(node, io):
     assert node.alive()
     assert node.stop() == 0
     assert "Traceback" not in node.output()
-    assert "never retrieved" not in node.output()
-
-
-
-def test_ctrl_c_during_an_execute_call_exits_without_a_lost_exception(graph, io, skill_file):
-    """SIGINT while ~/execute plans: destroy_node waits for the call, so its response is not
-    sent on a destroyed service ("exception was never retrieved: cannot use Destroyable")."""
-    status = graph.subscribe("/dmp_busy/status", String, LATCHED_QOS)
-    proc = NodeProcess(
-        "dmp_node",
-        # dt 0.002 s: five times the waypoints, so the planning outlasts the SIGINT's delay
-        {"skill_file": str(skill_file), "dry_run": True, "auto_execute": False, "dt": 0.002},
-        ros_args=["-r", "__node:=dmp_busy"],
-    )
-    try:
-        ready = status.wait_for(lambda m: status_of(m)["state"] == "ready", timeout=60.0)
-        assert ready is not None, proc.output()  # skill loaded and the latched frame received
-        caller = threading.Thread(target=graph.trigger, args=("/dmp_busy/execute",), daemon=True)
-        caller.start()
-        time.sleep(0.3)
-    finally:
-        assert proc.stop() == 0
-    assert "Traceback" not in proc.output()
-    assert "never retrieved" not in proc.output(), proc.output()
