@@ -10,9 +10,10 @@ influence:
   smoothing: 0.0                 # Gaussian std in samples before differentiating (authors: 2 on real demos)
   savgol_window: 9               # samples, odd (differentiation: savgol)
   savgol_order: 3
-  window_time: 0.3               # seconds (differentiation: auto)
+  window_time: 0.3               # seconds (differentiation: auto, parameterization: time)
+  window_length: 0.005           # metres of path (differentiation: auto, parameterization: arc_length)
   tref6:
-    magnitude: power_law         # power_law | none (purely directional)
+    magnitude: auto              # power_law | none (purely directional) | auto (power_law in time, none in arc length)
     core_radius: null            # absolute; null -> core_radius_ratio * spread of the samples
     core_radius_ratio: 1.0e-3
     kappa_min: 1.0e-3            # kappa = 1 / sigma, sigma = direction-noise scale
@@ -22,6 +23,7 @@ influence:
     min_accel_ratio: 1.0e-6      # samples with |a| <= this * max |a| carry no direction
     scan: auto                   # second Newton start from a likelihood scan: true | false | auto (sigma > 0.6)
     prior_scale: 10.0            # Gaussian prior on the point, std in units of the path spread
+    noise: auto                  # proportional | additive (kappa_t ~ |a_t|) | curvature (tremor on curvature) | auto (time: proportional, refit if the residuals say additive; arc length: curvature)
   detect_switches:
     max_switches: 3
     min_segment: 10              # acceleration samples

@@ -22,7 +22,7 @@ def test_yaml_defaults_agree_with_the_code():
     for name, method in METHODS.items():
         if name != "tref6":
             assert method.differentiation == cfg["differentiation"]["baselines"], name
-    for key in ("smoothing", "savgol_window", "savgol_order", "window_time"):
+    for key in ("smoothing", "savgol_window", "savgol_order", "window_time", "window_length"):
         assert cfg[key] == _DERIVATIVE_OPTIONS[key], key
     assert cfg["tref6"] == TREF6_DEFAULTS
     detect = inspect.signature(detect_switches).parameters

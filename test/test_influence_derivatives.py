@@ -96,3 +96,33 @@ def test_tref6_default_is_robust_to_sensor_noise_and_jitter():
     raw = infer_influence_point(x, t, differentiation="second_difference")
     assert np.linalg.norm(robust.point - run.point) < 0.05
     assert np.linalg.norm(raw.point - run.point) > 0.2
+
+
+def test_arc_length_resampling_drops_near_duplicate_steps():
+    # a 1e-18 m step (a pose repeated with rounding noise) used to break the spline's
+    # strictly increasing arc-length axis
+    theta = np.linspace(0.0, 1.0, 50)
+    x = np.stack([np.cos(theta), np.sin(theta), 0 * theta], axis=1)
+    x = np.vstack([x[:10], x[9] + [0.0, 0.0, 1e-18], x[10:]])
+    resampled, arc = resample_arc_length(x)
+    assert resampled.shape == (51, 3) and np.all(np.diff(arc) > 0)
+    np.testing.assert_allclose(np.linalg.norm(resampled[:, :2], axis=1), 1.0, atol=1e-4)
+
+
+def test_auto_window_is_metres_of_path_under_arc_length():
+    # 2 m of unit circle, 1 mm apart, 20 um white position noise: window_length (m) sets
+    # the Savitzky-Golay span, window_time (s) does not apply to an arc-length axis
+    theta = np.linspace(0.0, 2.0, 2001)
+    x = np.stack([np.cos(theta), np.sin(theta)], axis=1) + 2e-5 * np.random.default_rng(0).normal(
+        size=(2001, 2)
+    )
+    base = infer_influence_point(x, parameterization="arc_length")
+    same = infer_influence_point(x, parameterization="arc_length", window_time=5.0)
+    np.testing.assert_array_equal(base.point, same.point)
+    wide = infer_influence_point(x, parameterization="arc_length", window_length=0.05)
+    assert wide.n_samples < base.n_samples  # a 5 cm window loses 2.5 cm at each end
+    narrow = infer_influence_point(x, parameterization="arc_length", window_length=0.003)
+    # the 5 mm default holds the centre to a few mm; 3 mm (the bare second difference)
+    # lets the noise through
+    assert np.linalg.norm(base.point) < 3e-3 < 1e-2 < np.linalg.norm(narrow.point)
+    assert np.linalg.norm(wide.point) < 1e-3

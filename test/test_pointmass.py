@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tref6_ros.influence import infer_influence_point
-from tref6_ros.sim.pointmass import observe, simulate, switch_indices
+from tref6_ros.sim.pointmass import observe, simulate, simulate_sequential_2d, switch_indices
 
 NOISE = (0.0, 0.1, 0.3, 0.5, 0.8)
 # Paper, Appendix tables: inverse dynamics triangulation, MEDE mean and std over seeds 0-49.
@@ -116,3 +116,35 @@ def test_observe_resamples_with_jitter_and_noise():
     np.testing.assert_allclose(x_on, run.positions[: len(t_on)], atol=1e-9)
     x_noisy, _ = observe(run, 200.0, jitter=0.3, position_noise=1e-3)
     assert 5e-4 < np.std(x_noisy - x) < 2e-3
+
+
+def _authors_sequential(seed, sigma, fraction, steps=100, dt=0.1):
+    """The authors' public sequential script, written out with the global generator."""
+    a, b = np.array([2.0, 3.0]), np.array([7.0, -2.0])
+    np.random.seed(seed)  # noqa: NPY002 - the reference uses the legacy global generator
+    x = np.zeros((steps, 2))
+    v = np.random.uniform(-0.5, 0.5, size=2)  # noqa: NPY002 - the reference uses the legacy global generator
+    for t in range(1, steps):
+        vec = (a if t < int(fraction * steps) else b) - x[t - 1]
+        force = np.random.uniform(0, 1) * vec / (np.linalg.norm(vec) + 1e-8)  # noqa: NPY002 - the reference uses the legacy global generator
+        force += np.random.normal(0, sigma, size=2)  # noqa: NPY002 - the reference uses the legacy global generator
+        v = v + force * dt
+        x[t] = x[t - 1] + v * dt
+    return x
+
+
+def test_authors_sequential_script_draw_for_draw():
+    for seed, sigma, fraction in [(0, 0.0, 0.5), (7, 0.1, 0.3), (47, 0.3, 0.7)]:
+        run = simulate_sequential_2d(seed, sigma, fraction)
+        np.testing.assert_array_equal(run.positions, _authors_sequential(seed, sigma, fraction))
+        k = run.switches[0]
+        assert k == int(fraction * 100) - 1
+        # noise-free part of each force aims at its point; the magnitudes are the u draws
+        to_p = run.points[[run.segment_of(i) for i in range(99)]] - run.positions[:-1]
+        unit = to_p / (np.linalg.norm(to_p, axis=1, keepdims=True) + 1e-8)
+        clean = run.magnitudes[:, None] * unit
+        assert np.all((run.magnitudes >= 0) & (run.magnitudes <= 1))
+        if sigma == 0:
+            np.testing.assert_allclose(run.forces, clean, atol=1e-15)
+    with pytest.raises(ValueError, match="switch_fraction"):
+        simulate_sequential_2d(0, 0.1, 0.005)

@@ -8,11 +8,14 @@ opening with the command that made it:
   Cramer-Rao bound, and ``noise_curves.png``;
 * ``partial.md`` / ``partial.png`` -- MEDE +- 1 std against the first T = 1 ... 100 samples;
 * ``sequential.md`` -- two points, switch at 30/70, 50/50, 70/30, with known switches and
-  with ``detect_switches``;
+  with ``detect_switches``: on the authors' public 2-D sequential script, then on the
+  project's 3-D variant;
 * ``timing.md`` -- median wall time per call of ``tref6`` and ``paper`` on the same paths
   in the same run, T = 100, 1000, 10000;
 * ``differentiation.md`` -- how positions are differentiated, on the protocol and on
   sensor-like recordings (40-1000 Hz, jitter, position noise), and the magnitude law;
+* ``demonstrations.md`` -- tref6 and paper on the task phase of the shipped
+  demonstrations (``tref6_ros.sim.demos``), both parameterisations;
 * ``summary.md`` -- the headline numbers against the targets.
 
 Every ``paper`` / ``random_init`` / ``cosine`` / ``quadratic`` fit draws from the
@@ -31,13 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
-from tref6_ros.influence import detect_switches, infer_influence_point, infer_segments
+from tref6_ros.influence import adam, detect_switches, infer_influence_point, infer_segments
 from tref6_ros.influence.crb import rmse_bound
-from tref6_ros.sim.pointmass import observe, simulate
+from tref6_ros.influence.scores import SCORES
+from tref6_ros.sim.pointmass import observe, simulate, simulate_sequential_2d
 
 NOISE = (0.0, 0.1, 0.3, 0.5, 0.8)
 SEQ_NOISE = (0.0, 0.1, 0.3)
 SEQ_FRACTIONS = (0.3, 0.5, 0.7)
+AUTHORS_SEQ_STEPS = 2000  # the authors' sequential fitter: steps=2000
 RESULTS = Path("bench/results/influence")
 
 # The paper's tables (Appendix "Simulation Experiment Details"): (mean, std) per noise level.
@@ -178,6 +183,7 @@ class Plan:
     recording_seeds: int
     timing: dict[int, int]
     quick: bool
+    demo_seeds: int = 10
 
 
 def make_plan(args: argparse.Namespace) -> Plan:
@@ -192,6 +198,7 @@ def make_plan(args: argparse.Namespace) -> Plan:
             0,
             {100: 10, 1000: 3},
             True,
+            1,
         )
     seeds = args.seeds or 50
     return Plan(
@@ -202,6 +209,7 @@ def make_plan(args: argparse.Namespace) -> Plan:
         min(seeds, 20),
         {100: 20, 1000: 10, 10000: 5},
         False,
+        10,
     )
 
 
@@ -256,27 +264,69 @@ def partial_task(task: tuple[float, int, tuple[int, ...]]) -> dict:
     return {"sigma": sigma, "seed": seed, "paper": paper, "tref6": tref6}
 
 
-def sequential_task(task: tuple[float, float, int]) -> dict:
-    """Two points: known switch (tref6, paper) and detected switches (tref6)."""
-    sigma, fraction, seed = task
-    run = simulate(seed, sigma, switch_fractions=(fraction,))
-    out = {"sigma": sigma, "fraction": fraction, "seed": seed}
-    for name, kwargs in (("tref6", {}), ("paper", {"method": "paper"})):
-        first, second = infer_segments(
-            run.positions, run.times, run.switches, seed=run.generator(), **kwargs
-        )
-        out[name] = (
-            float(np.linalg.norm(first.point - run.points[0])),
-            float(np.linalg.norm(second.point - run.points[1])),
-        )
+def authors_sequential_fit(run, fraction: float, rng) -> tuple[np.ndarray, np.ndarray]:
+    """The authors' sequential fitter, as their public script runs it.
+
+    ``np.gradient`` accelerations of the whole path, split at int(fraction T); both
+    starts (top-5 |a| mean + N(0, 0.1^2)) drawn first, then Algorithm 1's Adam on the first
+    segment and on the second, up to 2000 steps each (their ``steps`` default), all from
+    ``rng`` continuing the simulation's stream.
+    """
+    x, a = run.positions, run.protocol_accelerations()
+    split = int(x.shape[0] * fraction)
+    segments = ((x[:split], a[:split]), (x[split:], a[split:]))
+    starts = [adam.top_k_start(xs, acc, rng) for xs, acc in segments]
+    return tuple(
+        adam.adam_ascent(SCORES["directional"], xs, acc, start, rng, steps=AUTHORS_SEQ_STEPS).point
+        for (xs, acc), start in zip(segments, starts, strict=True)
+    )
+
+
+def _segment_bounds(run, fraction: float) -> list[float]:
+    """Directional Cramer-Rao bound of each point on the samples it drives."""
+    k = run.switches[0]
+    x, m = run.positions[:-1], run.magnitudes
+    if run.noise == 0:
+        return [0.0, 0.0]
+    return [
+        rmse_bound(x[sl], point, run.noise, magnitudes=m[sl])
+        for sl, point in zip((slice(1, k), slice(k, None)), run.points, strict=True)
+    ]
+
+
+def sequential_task(task: tuple[str, float, float, int]) -> dict:
+    """Two points: tref6 and paper with the switch known, tref6 with detected switches.
+
+    ``simulator`` "authors_2d" is the authors' public sequential script
+    (:func:`simulate_sequential_2d`), with their fitter for ``paper``; "protocol_3d" the
+    project's 3-D variant of the protocol, ``paper`` through ``infer_segments``.
+    """
+    simulator, sigma, fraction, seed = task
+    if simulator == "authors_2d":
+        run = simulate_sequential_2d(seed, sigma, fraction)
+        paper = authors_sequential_fit(run, fraction, run.generator())
+    else:
+        run = simulate(seed, sigma, switch_fractions=(fraction,))
+        paper = [
+            est.point
+            for est in infer_segments(
+                run.positions, run.times, run.switches, method="paper", seed=run.generator()
+            )
+        ]
+    out = {"simulator": simulator, "sigma": sigma, "fraction": fraction, "seed": seed}
+
+    def errors(points) -> tuple[float, float]:
+        return tuple(float(np.linalg.norm(p - q)) for p, q in zip(points, run.points, strict=True))
+
+    known = infer_segments(run.positions, run.times, run.switches)
+    out["tref6"] = errors([est.point for est in known])
+    out["paper"] = errors(paper)
     found = detect_switches(run.positions, run.times)
     segments = infer_segments(run.positions, run.times, found)
-    out["detected"] = (
-        float(np.linalg.norm(segments[0].point - run.points[0])),
-        float(np.linalg.norm(segments[-1].point - run.points[1])),
-    )
+    out["detected"] = errors([segments[0].point, segments[-1].point])
     out["n_found"] = len(found)
     out["offset"] = abs(found[0] - run.switches[0]) if len(found) == 1 else None
+    out["crb"] = _segment_bounds(run, fraction) if simulator == "authors_2d" else None
     return out
 
 
@@ -303,6 +353,53 @@ def force_law_task(task: tuple[str, float, int]) -> dict:
     return out
 
 
+DEMO_TASKS = ("door", "peg", "wiping")
+DEMO_VARIANTS = {
+    "tref6, arc_length (default for demonstrations)": {"parameterization": "arc_length"},
+    "tref6, time": {},
+    "paper, arc_length": {"method": "paper", "parameterization": "arc_length"},
+    "paper, time": {"method": "paper"},
+}
+GRIPPER_CLOSED = 0.5  # config/dmp.yaml gripper_closed_threshold: where the task phase starts
+
+
+def demo_task_phase(recording) -> slice:
+    """The samples while the gripper is closed: from its close to its reopening (if any)."""
+    gripper = recording.demonstration.gripper
+    start = recording.task_start_index
+    reopened = np.flatnonzero(gripper[start:] < GRIPPER_CLOSED)
+    return slice(start, start + int(reopened[0]) if reopened.size else gripper.size)
+
+
+def demo_truth(recording) -> np.ndarray:
+    """The true influence point of a demonstration.
+
+    The hinge axis at handle height (door) and the rod top (peg) from the scene's truth;
+    for wiping the loop centre on the brush's tool point (the stain centre 38 mm along the
+    board normal), from the demonstration's geometry.
+    """
+    if recording.task == "wiping":
+        return np.asarray(recording.geometry["loop_centre"], dtype=float)
+    return np.asarray(recording.truth.influence_point, dtype=float)
+
+
+def demo_task(task: tuple[str, int]) -> dict:
+    """Every DEMO_VARIANTS estimator on the task phase of one shipped demonstration."""
+    from tref6_ros.sim.demos import make_demo
+
+    name, seed = task
+    recording = make_demo(name, "demo", seed, camera="fixed")
+    phase = demo_task_phase(recording)
+    x = recording.demonstration.positions[phase]
+    t = recording.demonstration.times[phase]
+    truth = demo_truth(recording)
+    out = {"task": name, "seed": seed, "samples": int(x.shape[0])}
+    for label, kwargs in DEMO_VARIANTS.items():
+        est = infer_influence_point(x, t, seed=seed, **kwargs)
+        out[label] = float(np.linalg.norm(est.point - truth))
+    return out
+
+
 # ---------------------------------------------------------------- running
 
 
@@ -319,24 +416,34 @@ def run_tasks(worker: Callable, tasks: list, jobs: int, desc: str) -> list:
 
 
 def time_calls(lengths: dict[int, int]) -> dict[int, dict]:
-    """Median wall time per call of tref6 and paper on the same paths, in this process."""
+    """Median wall time per call of tref6 and paper on the same paths, in this process.
+
+    Per path, ``tref6`` is called 3 times in a row and then ``paper`` once (as since the
+    first version of this benchmark). The first ``tref6`` call of a path follows the
+    previous path's ``paper`` fit, which has pushed ``tref6``'s code and data out of the
+    processor's caches: its median is reported too, as the cold-call time.
+    """
     from tqdm import tqdm
 
     out = {}
     for length, count in lengths.items():
         runs = [simulate(seed, 0.3, steps=length, dt=10.0 / length) for seed in range(count)]
         infer_influence_point(runs[0].positions, runs[0].times)  # warm caches and imports
-        tref6, paper = [], []
+        tref6, first, paper = [], [], []
         for run in tqdm(runs, desc=f"timing T={length}", leave=False):
-            for _ in range(3):
+            for k in range(3):
                 start = time.perf_counter()
                 infer_influence_point(run.positions, run.times)
                 tref6.append(time.perf_counter() - start)
+                if k == 0:
+                    first.append(tref6[-1])
+            seed = run.generator()  # the fit continues the simulation's stream
             start = time.perf_counter()
-            infer_influence_point(run.positions, run.times, method="paper", seed=run.generator())
+            infer_influence_point(run.positions, run.times, method="paper", seed=seed)
             paper.append(time.perf_counter() - start)
         out[length] = {
             "tref6": float(np.median(tref6)),
+            "tref6_cold": float(np.median(first[1:] or first)),
             "paper": float(np.median(paper)),
             "calls": (len(tref6), len(paper)),
         }
@@ -453,25 +560,41 @@ def shown_lengths(plan: Plan) -> list[int]:
     return [t for t in wanted if t in plan.partial_lengths]
 
 
-def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
-    """The sequential table, known and detected switches, and the detection counts."""
-    lines = header(command, "Sequential influence: two points, MEDE ± std per point")
-    lines += [
-        f"Seeds 0-{plan.seq_seeds - 1}. The authors' sequential simulator is unpublished; this "
-        "one is the 3D protocol with two points drawn first (p1, then p2, each three "
-        "uniform(-5, 5)), the force aimed at p1 for samples k < switch and at p2 after, the "
-        "second segment inheriting the velocity (tref6_ros.sim.pointmass). On it `paper` is "
-        "measured too: compare cells of the same simulator first. `detected` uses "
-        "`detect_switches` (0-3 switches, no knowledge of the switch) and takes the first "
-        "and last segments' points. Published cells in parentheses; ✓ when the `tref6` "
-        "cell (known switch) is at or below the published one.",
-        "",
-        "| noise | split | method | MEDE p1 | MEDE p2 | overall |",
-        "|---|---|---|---|---|---|",
-    ]
+SEQ_SIMULATORS = {
+    "authors_2d": (
+        "The authors' sequential setup: their public script",
+        "Simulator: `tref6_ros.sim.pointmass.simulate_sequential_2d`, draw for draw the "
+        "authors' public `simulation/test_sequential.py` (github.com/iqr-lab/tref-6): 2-D, "
+        "the script's fixed points p1 = (2, 3) and p2 = (7, -2), v0 = uniform(-0.5, 0.5, 2), "
+        "each step a force of magnitude uniform(0, 1) along the unit direction to the point "
+        "plus additive noise normal(0, σ, 2) (σ = 0.1 for 10 %, not scaled by the force), "
+        "the velocity carried across the switch; the script switches at T // 2, here at "
+        "step int(f T) for each split f. `paper` is the authors' fitter as the script runs "
+        "it (np.gradient accelerations, split at int(f T), top-5 starts for both segments "
+        "drawn first, Adam up to 2000 steps). `tref6` gets the true switch (the first sample "
+        "pushed towards p2, one before the script's split).",
+    ),
+    "protocol_3d": (
+        "Extra: the project's 3-D variant of the protocol",
+        "Simulator: `tref6_ros.sim.pointmass.simulate(..., switch_fractions=(f,))`, not "
+        "the authors': the 3-D protocol of influence-protocol.md with two points drawn "
+        "first (p1, then p2, each three uniform(-5, 5)), the force (m = u r, noise "
+        "proportional to it) aimed at p1 for samples k < switch and at p2 after. `paper` "
+        "is Algorithm 1 per segment (`infer_segments(method='paper')`).",
+    ),
+}
+
+
+def _sequential_rows(results: list[dict], simulator: str) -> list[str]:
+    """Rows of one simulator's sequential table."""
+    lines = []
     for sigma in SEQ_NOISE:
         for fraction in SEQ_FRACTIONS:
-            rows = [r for r in results if r["sigma"] == sigma and r["fraction"] == fraction]
+            rows = [
+                r
+                for r in results
+                if r["simulator"] == simulator and r["sigma"] == sigma and r["fraction"] == fraction
+            ]
             pub = PUBLISHED_SEQ[(sigma, fraction)]
             split = f"{int(fraction * 100)} / {int(round((1 - fraction) * 100))}"
             for method in ("tref6", "paper", "detected"):
@@ -496,17 +619,28 @@ def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
                 lines.append(
                     f"| {int(sigma * 100)} % | {split} | {label} | " + " | ".join(cells) + " |"
                 )
-    lines += [
-        "",
-        "Switch detection (`detect_switches`, default penalty):",
-        "",
-        "| noise | split | found 0 / 1 / 2 / 3 switches | median offset of a single "
-        "switch (samples) |",
-        "|---|---|---|---|",
-    ]
+            if rows and rows[0]["crb"] is not None:
+                b1 = np.mean([r["crb"][0] for r in rows])
+                b2 = np.mean([r["crb"][1] for r in rows])
+                m1 = np.median([r["crb"][0] for r in rows])
+                m2 = np.median([r["crb"][1] for r in rows])
+                lines.append(
+                    f"| {int(sigma * 100)} % | {split} | *directional CRB, mean (median)* | "
+                    f"{b1:.4f} ({m1:.4f}) | {b2:.4f} ({m2:.4f}) | |"
+                )
+    return lines
+
+
+def _detection_rows(results: list[dict], simulator: str) -> list[str]:
+    """Counts of detected switches and the offset of a single one."""
+    lines = []
     for sigma in SEQ_NOISE:
         for fraction in SEQ_FRACTIONS:
-            rows = [r for r in results if r["sigma"] == sigma and r["fraction"] == fraction]
+            rows = [
+                r
+                for r in results
+                if r["simulator"] == simulator and r["sigma"] == sigma and r["fraction"] == fraction
+            ]
             counts = np.bincount([r["n_found"] for r in rows], minlength=4)
             offsets = [r["offset"] for r in rows if r["offset"] is not None]
             off = f"{np.median(offsets):.0f}" if offsets else "n/a"
@@ -516,6 +650,97 @@ def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
                 + " / ".join(str(c) for c in counts[:4])
                 + f" | {off} |"
             )
+    return lines
+
+
+def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
+    """The sequential tables (authors' setup, then the 3-D variant) and detection counts."""
+    lines = header(command, "Sequential influence: two points, MEDE ± std per point")
+    lines += [
+        f"Seeds 0-{plan.seq_seeds - 1} per cell. Published cells in parentheses; ✓ when the "
+        "`tref6` cell (known switch) is at or below the published one. `detected` uses "
+        "`detect_switches` (0-3 switches, no knowledge of the switch) and takes the first "
+        "and last segments' points.",
+        "",
+    ]
+    for simulator, (title, text) in SEQ_SIMULATORS.items():
+        lines += [
+            f"## {title}",
+            "",
+            text,
+            "",
+            "| noise | split | method | MEDE p1 | MEDE p2 | overall |",
+            "|---|---|---|---|---|---|",
+            *_sequential_rows(results, simulator),
+            "",
+        ]
+        if simulator == "authors_2d":
+            lines += [
+                "The CRB rows bound the RMSE of any unbiased estimator on each segment's "
+                "samples (F = Σ m_t²/σ² (I - u_t u_tᵀ)/r_t², m_t the drawn force magnitude, "
+                "since the noise is added to the force). Where the published cell lies far "
+                "below the bound, it cannot have come from this setup: the authors' own "
+                "fitter on it (the `paper` rows) lands near or above the bound, not at the "
+                "published numbers, so the published table came from an unpublished variant "
+                "of the script (the paper's text speaks of a 3-D initial velocity).",
+                "",
+            ]
+        lines += [
+            "Switch detection on this simulator (`detect_switches`, default penalty):",
+            "",
+            "| noise | split | found 0 / 1 / 2 / 3 switches | median offset of a single "
+            "switch (samples) |",
+            "|---|---|---|---|",
+            *_detection_rows(results, simulator),
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def demonstrations_markdown(results: list[dict], plan: Plan, command: str) -> str:
+    """Errors (mm) on the task phase of the shipped demonstrations, per task and estimator."""
+    lines = header(command, "Influence point of the shipped demonstrations (task phase)")
+    lines += [
+        f"`tref6_ros.sim.demos.make_demo(task, 'demo', seed, camera='fixed')`, seeds "
+        f"0-{plan.demo_seeds - 1}: kinesthetic demonstrations on the Gen3 model, sampled at "
+        "100 Hz with sub-mm tremor. Fitted on the task phase only (gripper closed: from its "
+        "close, `task_start_index`, to its reopening), as the authors and infer_node do. "
+        "Truth: the hinge axis point at handle height (door), the rod top (peg), the loop "
+        "centre on the brush tool point (wiping: stain centre + 38 mm along the board "
+        "normal). Error |p_hat - p| in mm: median / mean / max over the seeds.",
+        "",
+        "| task | samples | " + " | ".join(DEMO_VARIANTS) + " |",
+        "|---|---" + "|---" * len(DEMO_VARIANTS) + "|",
+    ]
+    for task in DEMO_TASKS:
+        rows = [r for r in results if r["task"] == task]
+        if not rows:
+            continue
+        cells = []
+        for label in DEMO_VARIANTS:
+            mm = 1e3 * np.asarray([r[label] for r in rows])
+            cells.append(f"{np.median(mm):.1f} / {mm.mean():.1f} / {mm.max():.1f}")
+        n = int(np.median([r["samples"] for r in rows]))
+        lines.append(f"| {task} | {n} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "With `parameterization='arc_length'` (the authors' choice for human "
+        "demonstrations) the accelerations are curvature vectors of the path resampled to "
+        "equal arc length; `tref6`'s defaults there (chosen on these demonstrations): "
+        "`differentiation='auto'` over `window_length` = 5 mm of path (Savitzky-Golay over "
+        "5 samples at the demonstrations' 1 mm spacing; 3 mm, the bare second difference, "
+        "does as well here but lets white sensor noise through: "
+        "test_influence_derivatives.py), `noise='curvature'` (each direction's concentration "
+        "|a| / sqrt(|a|² + median²): a straight stretch, whose curvature is tremor, counts "
+        "little; relative to the median, so that one spike cannot set the scale), and "
+        "`magnitude='none'` (a curvature does not tell the distance).",
+        "",
+        "Peg: the rod-top estimate sits about 2 cm above the rod top on every seed. The "
+        "swing around the rod alone gives 1-2 mm; the bias comes from the last samples of "
+        "the straight descent onto the rod, 15-30 mm above it, where the tool slows to a "
+        "stop and tremor gives large curvatures in random horizontal directions, with the "
+        "leverage of samples that close to the point.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -524,18 +749,22 @@ def timing_markdown(timing: dict[int, dict], command: str) -> str:
     lines = header(command, "Timing: median wall time per call, same paths, same run")
     lines += [
         "3D protocol paths at 30 % noise, 10 s long, T samples (dt = 10/T), timed in one "
-        "process after the parallel sections finished; `tref6` called 3 times per path, "
-        "`paper` once. Wall time on the shared 2-core machine (other jobs running), so "
-        "absolute numbers are pessimistic; the ratio compares like with like.",
+        "process after the parallel sections finished; per path `tref6` is called 3 times "
+        "in a row, then `paper` once. `tref6 cold` is the median of each path's first call, "
+        "which follows the previous path's `paper` fit (caches filled by other work, as in "
+        "a node that fits one demonstration now and then). Wall time on the shared 2-core "
+        "machine (other jobs running), so absolute numbers are pessimistic; the ratio "
+        "compares like with like.",
         "",
-        "| T | tref6 median (ms) | paper median (ms) | paper / tref6 "
-        "| tref6 per 1000 samples (ms) |",
-        "|---|---|---|---|---|",
+        "| T | tref6 median (ms) | paper median (ms) | paper / tref6 | tref6 cold (ms) "
+        "| paper / tref6 cold | tref6 per 1000 samples (ms) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for length, row in timing.items():
         lines.append(
             f"| {length} | {row['tref6'] * 1e3:.3f} | {row['paper'] * 1e3:.2f} | "
-            f"{row['paper'] / row['tref6']:.1f}x | {row['tref6'] * 1e6 / length:.3f} |"
+            f"{row['paper'] / row['tref6']:.1f}x | {row['tref6_cold'] * 1e3:.3f} | "
+            f"{row['paper'] / row['tref6_cold']:.1f}x | {row['tref6'] * 1e6 / length:.3f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -708,6 +937,19 @@ def summary_lines(tables: list[dict], timing: dict[int, dict]) -> list[str]:
     return lines
 
 
+def demo_summary_lines(demos: list[dict]) -> list[str]:
+    """Median error (mm) of tref6 (arc length) per shipped demonstration task."""
+    label = next(iter(DEMO_VARIANTS))
+    cells = []
+    for task in DEMO_TASKS:
+        mm = [1e3 * r[label] for r in demos if r["task"] == task]
+        if mm:
+            cells.append(f"{task} {np.median(mm):.1f} (max {np.max(mm):.1f})")
+    if not cells:
+        return []
+    return ["", f"Demonstrations, {label}, median error in mm: " + ", ".join(cells)]
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """Command-line options."""
     parser = argparse.ArgumentParser(
@@ -753,7 +995,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     sequential = run_tasks(
         sequential_task,
-        [(s, f, seed) for s in SEQ_NOISE for f in SEQ_FRACTIONS for seed in range(plan.seq_seeds)],
+        [
+            (sim, s, f, seed)
+            for sim in SEQ_SIMULATORS
+            for s in SEQ_NOISE
+            for f in SEQ_FRACTIONS
+            for seed in range(plan.seq_seeds)
+        ],
         args.jobs,
         "sequential",
     )
@@ -776,6 +1024,12 @@ def main(argv: list[str] | None = None) -> int:
             args.jobs,
             "force laws",
         )
+    demos = run_tasks(
+        demo_task,
+        [(task, seed) for task in DEMO_TASKS for seed in range(plan.demo_seeds)],
+        args.jobs,
+        "demonstrations",
+    )
     timing = time_calls(plan.timing)
 
     files = {
@@ -785,8 +1039,9 @@ def main(argv: list[str] | None = None) -> int:
         "sequential.md": sequential_markdown(sequential, plan, command),
         "timing.md": timing_markdown(timing, command),
         "differentiation.md": differentiation_markdown(tables, recordings, laws, plan, command),
+        "demonstrations.md": demonstrations_markdown(demos, plan, command),
     }
-    summary = summary_lines(tables, timing)
+    summary = summary_lines(tables, timing) + demo_summary_lines(demos)
     files["summary.md"] = (
         "\n".join(
             header(command, "Influence benchmark: summary")

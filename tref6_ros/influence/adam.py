@@ -59,15 +59,20 @@ def random_start(dim: int, rng, box: tuple[float, float] = RANDOM_INIT_BOX) -> n
 
 
 def adam_ascent(
-    score: BatchScore, x: np.ndarray, a: np.ndarray, start: np.ndarray, rng
+    score: BatchScore,
+    x: np.ndarray,
+    a: np.ndarray,
+    start: np.ndarray,
+    rng,
+    steps: int = STEPS,
 ) -> AdamResult:
     """Maximise ``score`` from ``start`` as Algorithm 1 does.
 
     Central finite-difference gradient (step 1e-4), Adam (lr 0.05, betas 0.9 / 0.999,
-    eps 1e-8) for 200 steps, a kick p += N(0, 0.05^2) per axis every 40 steps, stop once
-    the score has not improved by more than 1e-5 for 30 consecutive steps; the last
-    iterate is returned. The score at p and at its 2D finite-difference neighbours are
-    evaluated in one batched call.
+    eps 1e-8) for 200 steps (``steps``: the authors' sequential script allows 2000), a
+    kick p += N(0, 0.05^2) per axis every 40 steps, stop once the score has not improved
+    by more than 1e-5 for 30 consecutive steps; the last iterate is returned. The score at
+    p and at its 2D finite-difference neighbours are evaluated in one batched call.
     """
     dim = start.shape[0]
     offsets = FD_STEP * np.eye(dim)
@@ -80,7 +85,7 @@ def adam_ascent(
     values = score(np.concatenate([p + offsets, p - offsets]), x, a)
     current = None
     stopped = False
-    for t in range(1, STEPS + 1):
+    for t in range(1, steps + 1):
         grad = (values[:dim] - values[dim:]) / (2 * FD_STEP)
         m = BETA1 * m + (1 - BETA1) * grad
         v = BETA2 * v + (1 - BETA2) * (grad**2)

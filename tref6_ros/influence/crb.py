@@ -26,7 +26,12 @@ def _information_factor(sigma: float, dim: int) -> float:
 
 
 def fisher_information(
-    positions: np.ndarray, point: np.ndarray, sigma: float, *, exact: bool = True
+    positions: np.ndarray,
+    point: np.ndarray,
+    sigma: float,
+    *,
+    exact: bool = True,
+    magnitudes: np.ndarray | None = None,
 ) -> np.ndarray:
     """Fisher information (D, D) about ``point`` from the directions at ``positions``.
 
@@ -41,20 +46,33 @@ def fisher_information(
     exact : bool
         Use the exact projected-normal factor J(sigma); False gives the small-noise
         1 / sigma^2 of influence-protocol.md.
+    magnitudes : ndarray, shape (n,), optional
+        For noise *added* to the force (the authors' sequential script): the noise-free
+        force magnitude m_t of each sample, so that its direction noise is sigma / m_t and
+        it carries m_t^2 / sigma^2 times the information (small-noise factor; ``exact``
+        is then ignored).
     """
     if sigma <= 0:
         raise ValueError(f"sigma must be > 0 for a finite bound, got {sigma}")
     dim = positions.shape[1]
     d = point - positions
     r2 = np.einsum("ij,ij->i", d, d)
+    if magnitudes is not None:
+        w = np.asarray(magnitudes, dtype=float) ** 2 / sigma**2 / r2
+        return np.eye(dim) * w.sum() - (d * (w / r2)[:, None]).T @ d
     geometry = np.eye(dim) * np.sum(1.0 / r2) - (d * (1.0 / r2**2)[:, None]).T @ d
     factor = _information_factor(float(sigma), dim) if exact else 1.0 / sigma**2
     return factor * geometry
 
 
 def rmse_bound(
-    positions: np.ndarray, point: np.ndarray, sigma: float, *, exact: bool = True
+    positions: np.ndarray,
+    point: np.ndarray,
+    sigma: float,
+    *,
+    exact: bool = True,
+    magnitudes: np.ndarray | None = None,
 ) -> float:
     """sqrt(trace F^-1): the smallest RMSE a magnitude-free unbiased estimator can reach."""
-    info = fisher_information(positions, point, sigma, exact=exact)
+    info = fisher_information(positions, point, sigma, exact=exact, magnitudes=magnitudes)
     return float(np.sqrt(np.trace(np.linalg.inv(info))))

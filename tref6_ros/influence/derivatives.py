@@ -23,6 +23,8 @@ acceleration, and its value there.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
@@ -31,16 +33,23 @@ from scipy.signal import savgol_filter
 DIFFERENTIATIONS = ("auto", "second_difference", "gradient", "savgol")
 
 _UNIFORM_RTOL = 1e-9
+# Relative to the path's size, steps below this are rounding, not motion (arc length).
+_STILL_RTOL = 1e-12
 
 
 def uniform_step(times: np.ndarray) -> float | None:
     """The sample step if ``times`` are uniformly spaced (to 1e-9 relative), else None."""
-    steps = np.diff(times)
+    steps = times[1:] - times[:-1]
     if steps.size == 0:
         return None
-    step = float(times[1] - times[0])
+    step = float(steps[0])
     tol = _UNIFORM_RTOL * step
-    if steps.max() - step <= tol and step - steps.min() <= tol:
+    steps -= step
+    # the root-sum-square of the deviations bounds the largest: one product decides
+    # the common (uniform) case
+    if math.sqrt(float(steps.dot(steps))) <= tol or (
+        steps.max() <= tol and -steps.min() <= tol
+    ):
         return step
     return None
 
@@ -60,7 +69,10 @@ def second_difference(
         return np.zeros(0, dtype=int), np.zeros((0, x.shape[1]))
     dt = uniform_step(times) if step is _UNKNOWN else step
     if dt is not None:
-        acc = (x[2:] - 2.0 * x[1:-1] + x[:-2]) / (dt * dt)
+        acc = x[2:] - x[1:-1]
+        acc -= x[1:-1]
+        acc += x[:-2]
+        acc *= 1.0 / (dt * dt)
     else:
         h = np.diff(times)[:, None]
         vel = np.diff(x, axis=0) / h
@@ -158,7 +170,8 @@ def accelerations(
     savgol_window, savgol_order
         Window (odd, samples) and order of the Savitzky-Golay fit.
     window_time : float
-        Window of ``"auto"``, in seconds (in arc length with that parameterisation).
+        Window of ``"auto"``, in units of ``times``: seconds, or metres of path once
+        resampled to arc length (the caller passes its ``window_length`` then).
 
     Returns
     -------
@@ -192,9 +205,10 @@ def resample_arc_length(
     """Resample a path to ``n`` points equally spaced in arc length.
 
     The path is interpolated by a cubic spline in cumulative chord length (repeated
-    points, where the path stands still, are dropped first), so the resampled path keeps
-    its curvature. Timing is discarded: only the shape remains, as the authors do for
-    real demonstrations, whose timing is not reliable.
+    points, where the path stands still -- steps below 1e-12 of the path's size -- are
+    dropped first), so the resampled path keeps its curvature. Timing is discarded: only
+    the shape remains, as the authors do for real demonstrations, whose timing is not
+    reliable.
 
     Returns
     -------
@@ -205,8 +219,12 @@ def resample_arc_length(
     x = positions
     n = x.shape[0] if n is None else int(n)
     step = np.linalg.norm(np.diff(x, axis=0), axis=1)
-    keep = np.concatenate([[True], step > 0])
-    x, step = x[keep], step[step > 0]
+    # steps shorter than rounding of the path's own scale are standing still: drop them
+    # (a 1e-18 m step would make the arc-length axis not strictly increasing)
+    tol = _STILL_RTOL * max(float(np.abs(x).max()), float(step.sum()), 1e-300)
+    moving = step > tol
+    keep = np.concatenate([[True], moving])
+    x, step = x[keep], step[moving]
     if x.shape[0] < 2:
         raise ValueError("the path has no length (it stands still): nothing to resample")
     s = np.concatenate([[0.0], np.cumsum(step)])

@@ -33,12 +33,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg.lapack import dposv
 
+from tref6_ros.influence import arrays
 from tref6_ros.influence.magnitude import MagnitudeTerm
 from tref6_ros.influence.projected_normal import LOG_SQRT_2PI, log_moment, moment_terms
 from tref6_ros.influence.validation import check_gram
@@ -46,6 +47,12 @@ from tref6_ros.influence.validation import check_gram
 # Newton decrement below which the last step is taken unverified: in the quadratic basin
 # it lands within O(decrement^2) of the optimum (estimates unchanged to 1e-5).
 FINISH_TOL = 1e-3
+# ... and also once Newton is visibly quadratic: the decrement d after a full step from
+# d_prev predicts about d^3 / d_prev^2 after the next, the squared remaining error in
+# standard deviations of the estimate (the decrement is Delta^T (-H) Delta, -H^-1 its
+# covariance). Measured on the protocol (2-D and 3-D, 30-80 % noise, seeds 0-49): the
+# point stays within 0.005 standard deviations of the fully converged one.
+FINISH_PREDICTED = 1e-6
 SCAN_SAMPLES = 12
 SCAN_REACH = (0.5, 1.0, 2.0)
 SCAN_GAP = 0.5
@@ -56,10 +63,45 @@ MERGE_RADIUS = 0.02
 # |d|^2 - (d.y)^2 cancels to rounding when sigma is tiny.
 SHARP_KAPPA_SQ = 1e6
 START_REWEIGHTS = 2
+# Rows of ``_Likelihood.derivatives``'s per-sample weights ``om``, each a combination of
+# basis rows (r1, c var, c^2 var, c r1, delta^2/s^2, magnitude residual, 1, var, centred
+# log distance) times a power 1/s^e. Only some products occur: e = 1 and 3 with the first
+# two rows, e = 2 and 4 with the other seven, which ``derivatives`` forms as two
+# broadcast products into the 18 columns of ``_column``.
+_A, _CV, _C2V, _CA, _K, _RES, _ONE, _V, _RC = range(9)
 
 
-@dataclass(frozen=True)
-class DirectionalFit:
+def _column(power: int, row: int) -> int:
+    """Column of the product (basis row) / s^power among the 18."""
+    if power in (1, 3):
+        return (power - 1) + row  # 0, 1 (1/s), 2, 3 (1/s^3)
+    return 4 + 7 * (power // 2 - 1) + row - _C2V  # 4 ... 10 (1/s^2), 11 ... 17 (1/s^4)
+
+
+# (om row, power, basis row) of the fixed entries 1 (the last three with the magnitude)
+_COEF_ONES = ((1, 1, _A), (3, 2, _CA), (7, 2, _RES), (8, 2, _RC), (9, 2, _ONE))
+# set per call, in this order: kappa, kappa, kappa, k2, kappa, 2 kappa, k2, k2, 3 kappa,
+# 4 k2, k2, kappa, then (magnitude) -s, -2 s, -s beta with s = beta / V
+_COEF_SET = (
+    (0, 1, _A),
+    (1, 1, _CV),
+    (2, 2, _CA),
+    (2, 2, _K),
+    (3, 2, _C2V),
+    (3, 2, _K),
+    (4, 2, _V),
+    (5, 4, _C2V),
+    (5, 4, _CA),
+    (5, 4, _K),
+    (6, 3, _CV),
+    (6, 3, _A),
+    (2, 2, _RES),
+    (5, 4, _RES),
+    (5, 4, _ONE),
+)
+
+
+class DirectionalFit(NamedTuple):
     """Result of :func:`fit_directional` (before it is wrapped in an InfluenceEstimate)."""
 
     point: np.ndarray
@@ -70,6 +112,25 @@ class DirectionalFit:
     weights: np.ndarray
     covariance: np.ndarray
     residuals: np.ndarray
+
+
+@lru_cache(maxsize=8)
+def _coef_template(rows: int) -> tuple[np.ndarray, np.ndarray]:
+    """The fixed entries of ``_Likelihood``'s coefficient matrix, and where the rest go."""
+    coef = np.zeros((rows, 18))
+    magnitude = rows > 7
+    for row, power, basis in _COEF_ONES if magnitude else _COEF_ONES[:2]:
+        coef[row, _column(power, basis)] = 1.0
+    index = [row * 18 + _column(power, basis) for row, power, basis in _COEF_SET]
+    return coef, np.array(index if magnitude else index[:12])
+
+
+@lru_cache(maxsize=4)
+def _q_template(dim: int) -> np.ndarray:
+    """[0 | -I | 0]: the map from u_t = (1, x_c,t, y_t) to -x_c,t (column 0 takes p_c)."""
+    q = np.zeros((dim, 1 + 2 * dim))
+    q[:, 1 : 1 + dim] = -np.eye(dim)
+    return q
 
 
 class _Likelihood:
@@ -93,38 +154,59 @@ class _Likelihood:
         magnitude: MagnitudeTerm | None = None,
         centre: np.ndarray | None = None,
         core_radius_ratio: float = 1e-3,
+        concentration: np.ndarray | None = None,
     ):
         n, dim = positions.shape
         self.n, self.dim = n, dim
-        self.centre = positions.sum(axis=0) / n if centre is None else centre
+        width = self._width = 1 + 2 * dim
+        self._x = slice(1, 1 + dim)
+        self._y = slice(1 + dim, width)
+        self._ones = ones = arrays.ones(n)
+        self.centre = ones.dot(positions) / n if centre is None else centre
         self.x = positions
         self.y = directions
-        self._ones = np.ones(n)
-        u = np.empty((n, 1 + 2 * dim))
-        u[:, 0] = 1.0
-        self.xc = xc = np.subtract(positions, self.centre, out=u[:, 1 : 1 + dim])
-        u[:, 1 + dim :] = directions
-        self._table = (u[:, :, None] * u[:, None, :]).reshape(n, -1)
-        self._width = 1 + 2 * dim
-        self._x = slice(1, 1 + dim)
-        self._y = slice(1 + dim, 1 + 2 * dim)
-        xy = np.einsum("ij,ij->i", xc, directions)
-        xx = np.einsum("ij,ij->i", xc, xc)
+        # rows u_t = (1, x_c,t, y_t), then |x_c,t|^2 + delta^2 and -x_c,t.y_t
+        rows = np.empty((width + 2, n))
+        rows[0] = 1.0
+        xc_t = np.subtract(positions.T, self.centre[:, None], out=rows[self._x])
+        rows[self._y] = directions.T
+        self.xc = xc_t.T
+        # |x_c|^2 and x_c.y at once, into the last two rows
+        np.einsum("in,kin->kn", xc_t, rows[1:width].reshape(2, dim, n), out=rows[width:])
+        xx, xy = rows[width], rows[width + 1]
         # RMS distance from the centre: the path's length scale
-        self.spread = math.sqrt(float(xx.dot(self._ones)) / n)
+        self.spread = math.sqrt(float(xx.dot(ones)) / n)
         if core_radius is None:
             core_radius = core_radius_ratio * self.spread
         self.core_sq = float(core_radius) ** 2
+        xx += self.core_sq
+        self._rays = rows[self._y] * xy  # (I - y y^T) x_c, as (D, n): triangulation
+        np.subtract(xc_t, self._rays, out=self._rays)
+        np.negative(xy, out=xy)
+        self._rows_u = rows
+        # sum_t w_t u_t u_t^T = w @ table, the outer products tabulated once
+        self._table = np.einsum("in,jn->nij", rows[:width], rows[:width]).reshape(n, -1)
         self.magnitude = magnitude
         self.prior_precision = 0.0
         self.const = -n * dim * LOG_SQRT_2PI
         self._rows = 10 if magnitude is not None else 7
-        # stack @ pc + offset = (|p - x_t|^2 + delta^2 - |pc|^2, (p - x_t).y_t)
-        self._stack = np.concatenate([xc * -2.0, directions])
-        xx += self.core_sq
-        self._offset = np.concatenate([xx, -xy])
-        # (I - y y^T) x_c: the right-hand side of the triangulation's normal equations
-        self._ray_rhs = xc - xy[:, None] * directions
+        # om = coef @ (basis rows times 1/s ... 1/s^4): fixed entries, where the rest go
+        coef, self._coef_index = _coef_template(self._rows)
+        self._coef = coef.copy()
+        # Q u_t = p_c - x_c,t = p - x_t for u_t = (1, x_c,t, y_t); column 0 is set to p_c
+        self._q = _q_template(dim).copy()
+        # geo @ rows = (|p - x_t|^2 + delta^2, (p - x_t).y_t); p-dependent entries set per call
+        self._geo = np.zeros((2, width + 2))
+        self._geo[0, width] = self._geo[1, width + 1] = 1.0
+        # per-sample concentration factors w_t (kappa_t = kappa w_t), None for all 1
+        self.concentration = concentration
+        if concentration is not None:
+            self._w2 = concentration * concentration
+            self._w2_core = self._w2 * self.core_sq
+            self._sum_w2 = float(self._w2.dot(ones))
+            self._w_max = float(concentration.max())
+        else:
+            self._sum_w2 = float(n)
 
     def set_prior(self, scale: float | None) -> None:
         """A Gaussian prior N(centre, scale^2 I) on p (None or inf: no prior)."""
@@ -138,8 +220,14 @@ class _Likelihood:
     def subset(self, step: int) -> _Likelihood:
         """The same likelihood on every ``step``-th sample (same prior centre)."""
         mag = None if self.magnitude is None else self.magnitude.subset(step)
+        w = None if self.concentration is None else self.concentration[::step]
         sub = _Likelihood(
-            self.x[::step], self.y[::step], np.sqrt(self.core_sq), mag, centre=self.centre
+            self.x[::step],
+            self.y[::step],
+            np.sqrt(self.core_sq),
+            mag,
+            centre=self.centre,
+            concentration=w,
         )
         sub.prior_precision = self.prior_precision
         return sub
@@ -151,41 +239,50 @@ class _Likelihood:
         meeting point of the rays (``triangulation``) is their solution plus the centre.
         """
         w = self._ones if weights is None else weights
-        sums = (w @ self._table).reshape(self._width, self._width)
+        sums = w.dot(self._table).reshape(self._width, self._width)
         normal = -sums[self._y, self._y]
         normal.flat[:: self.dim + 1] += sums[0, 0]
-        return normal, w @ self._ray_rhs
+        return normal, self._rays.dot(w)
 
     def ray_weights(self, p: np.ndarray) -> np.ndarray:
-        """1 / (|p - x_t|^2 + delta^2): the small-noise likelihood's weight of each ray."""
-        return 1.0 / self._geometry(p)[3]
+        """w_t^2 / (|p - x_t|^2 + delta^2): the small-noise likelihood's weight of each ray."""
+        s2 = self._geometry(p)[3]
+        if self.concentration is not None:
+            return np.divide(self._w2, s2, out=s2)
+        return np.divide(1.0, s2, out=s2)
 
     def _geometry(self, p: np.ndarray):
         """Centred p, |p_c|^2, q_t = (p - x_t).y_t and s_t^2 = |p - x_t|^2 + delta^2."""
         pc = p - self.centre
         pcpc = float(pc.dot(pc))
-        r = self._stack @ pc
-        r += self._offset
-        s2 = r[: self.n]
-        s2 += pcpc
-        return pc, pcpc, r[self.n :], s2
+        geo = self._geo
+        geo[0, 0] = pcpc
+        np.multiply(pc, -2.0, out=geo[0, self._x])
+        geo[1, self._y] = pc
+        s2, q = geo.dot(self._rows_u)
+        return pc, pcpc, q, s2
 
-    def _across(self, pc, q, inv_s2, c, mean_sq: float, k2: float) -> float:
+    def _across(self, pc, q, s2, c, cc: float, mean_sq: float, k2: float) -> float:
         """sum_t (|p - x_t|^2 - q_t^2) / s_t^2: the part of p - x_t across each direction.
 
-        Below SHARP_KAPPA_SQ it is ``mean_sq`` - sum c^2, with mean_sq = n - delta^2 sum
-        1/s^2; above, where sigma is tiny and that difference cancels to rounding, it is
-        computed from the perpendicular vectors.
+        Each term weighted by w_t^2. Below SHARP_KAPPA_SQ it is ``mean_sq`` - ``cc``
+        (mean_sq = sum w^2 (1 - delta^2 / s^2), cc = sum w^2 c^2); above, where sigma is
+        tiny and that difference cancels to rounding, it is computed from the
+        perpendicular vectors.
         """
         if k2 <= SHARP_KAPPA_SQ:
-            return mean_sq - c.dot(c)
+            return mean_sq - cc
         perp = (pc - self.xc) - q[:, None] * self.y
-        return float(np.einsum("ij,ij->i", perp, perp).dot(inv_s2))
+        weight = self._ones if self.concentration is None else self._w2
+        return float((np.einsum("ij,ij->i", perp, perp) / s2).dot(weight))
 
     def cosines(self, p: np.ndarray) -> np.ndarray:
         """Cos of the angle between each observed direction and the direction to p."""
         _, _, q, s2 = self._geometry(p)
-        return q / np.sqrt(np.maximum(s2 - self.core_sq, 1e-300))
+        s2 -= self.core_sq
+        np.maximum(s2, 1e-300, out=s2)
+        np.sqrt(s2, out=s2)
+        return np.divide(q, s2, out=s2)
 
     def value(self, p: np.ndarray, eta: float) -> float:
         """Log-likelihood (plus log prior) at (p, eta).
@@ -199,9 +296,11 @@ class _Likelihood:
         pc, pcpc, q, s2 = self._geometry(p)
         inv_s2 = 1.0 / s2
         c = q * np.sqrt(inv_s2)
-        log_i = log_moment(kappa * c, self.dim - 1, derivatives=False, scaled=True)
-        mean_sq = self.n - self.core_sq * inv_s2.dot(self._ones)
-        across = self._across(pc, q, inv_s2, c, mean_sq, k2)
+        wc = c if self.concentration is None else c * self.concentration
+        log_i = log_moment(kappa * wc, self.dim - 1, derivatives=False, scaled=True)
+        w2_core = self.core_sq if self.concentration is None else self._w2_core
+        mean_sq = self._sum_w2 - (w2_core * inv_s2).dot(self._ones)
+        across = self._across(pc, q, s2, c, float(wc.dot(wc)), mean_sq, k2)
         value = self.const + log_i.dot(self._ones) - 0.5 * k2 * across
         if self.magnitude is not None:
             value += self.magnitude.value(s2)
@@ -214,15 +313,16 @@ class _Likelihood:
         s2 = np.einsum("mij,mij->mi", d, d) + self.core_sq
         q = np.einsum("mij,ij->mi", d, self.y)
         perp = d - q[:, :, None] * self.y[None, :, :]
-        t = kappa * q / np.sqrt(s2)
+        w = self._ones if self.concentration is None else self.concentration
+        t = kappa * w * q / np.sqrt(s2)
         log_i = log_moment(t, self.dim - 1, derivatives=False, scaled=True)
         across = np.einsum("mij,mij->mi", perp, perp) / s2
-        values = self.const + log_i.sum(axis=1) - 0.5 * kappa * kappa * across.sum(axis=1)
+        values = self.const + log_i.sum(axis=1) - 0.5 * kappa * kappa * across.dot(w * w)
         if self.magnitude is not None:
             values = values + self.magnitude.value(s2)
         return values + self.prior_value(points)
 
-    def derivatives(self, p: np.ndarray, eta: float):
+    def derivatives(self, p: np.ndarray, eta: float, geometry: tuple | None = None):
         """Log-likelihood, gradient and Hessian in (p, eta), plus per-sample weights.
 
         With d = p - x_t, s^2 = |d|^2 + delta^2, q = d.y_t, c = q / s and t = kappa c,
@@ -230,100 +330,101 @@ class _Likelihood:
         is kappa r1 grad(c) - kappa^2 delta^2 d / s^4 (r1 = I'/I), and its Hessian
         kappa^2 var grad(c) grad(c)^T + kappa r1 hess(c) + the core term, with
         grad(c) = y / s - q d / s^3 and hess(c) = -(y d^T + d y^T)/s^3 - q I/s^3 +
-        3 q d d^T / s^5. Every sum is sum_t w_t {y, d, y y^T, d d^T, y d^T}: one product
-        of the per-sample weight rows ``om`` with the tabulated outer products, with
-        d = p - x_t expanded around the centred p. Rows (sign chosen so each is a plain
+        3 q d d^T / s^5. Every sum is sum_t om_t {y, d, y y^T, d d^T, y d^T}, read off
+        sum_t om_t u_t u_t^T (one product with the tabulated outer products) through
+        Q u_t = d. The per-sample weight rows ``om`` (signs chosen so each is a plain
         product): 0 gradient on y, 1 d2/dp dkappa on y, 2 minus gradient on d, 3 minus
         d2/dp dkappa on d, 4 Hessian on y y^T, 5 on d d^T, 6 minus on y d^T + d y^T, then
-        the magnitude term's e_t / s^2, r_t / s^2 and 1 / s^2. The weights kappa r1 are
-        each sample's pull on the estimate (small for outlying directions).
+        the magnitude term's e_t / s^2, r_t / s^2 and 1 / s^2. Each row is a combination
+        (scalars in kappa) of nine basis rows times a power of 1/s, so all of them come
+        out of one more matrix product (``_COEF_SET``). The returned weights r1 are
+        proportional to each sample's pull kappa r1 on the estimate (small for outlying
+        directions). ``geometry`` is ``_geometry(p)`` if the caller has it.
         """
         n, dim = self.n, self.dim
         kappa = math.exp(eta)
         k2 = kappa * kappa
         mag = self.magnitude
-        pc, pcpc, q, s2 = self._geometry(p)
-        om = np.empty((self._rows, n))
-        inv_s2 = np.divide(1.0, s2, out=om[9] if mag is not None else None)
-        inv_s = np.sqrt(inv_s2)
+        pc, pcpc, q, s2 = self._geometry(p) if geometry is None else geometry
+        inv = np.empty((4, 1, n))  # 1/s, 1/s^3, 1/s^2, 1/s^4
+        inv_s, inv_s2 = inv[0, 0], inv[2, 0]
+        np.divide(1.0, s2, out=inv_s2)
+        np.sqrt(inv_s2, out=inv_s)
         c = q * inv_s
-        t = c * kappa
-        log_i, r1, var = moment_terms(t, dim - 1)
-        w = r1 * kappa
-        b = t * var
-        b += r1
-        np.multiply(w, inv_s, out=om[0])
-        np.multiply(b, inv_s, out=om[1])
-        wc = w * c
-        core_k2 = inv_s2 * (self.core_sq * k2)
-        row = wc + core_k2
-        bc = b * c
-        bc += core_k2 * (2.0 / kappa)
-        np.multiply(bc, inv_s2, out=om[3])
-        a = var * k2
-        np.multiply(a, inv_s2, out=om[4])
-        ac = a * c
-        dd = ac * c
-        sum_ac2 = dd.dot(self._ones)
-        dd += wc * 3.0
-        dd += core_k2 * 4.0
+        basis = np.empty((9, n)) if mag is not None else np.zeros((9, n))
+        w = self.concentration
+        if w is None:
+            cc = float(c.dot(c))
+            log_i, r1, var = moment_terms(
+                c * kappa, dim - 1, kappa, basis[_A : _V + 1 : _V - _A], k2 * cc
+            )
+            np.multiply(c, var, out=basis[_CV])
+            np.multiply(c, r1, out=basis[_CA])
+            np.multiply(inv_s2, self.core_sq, out=basis[_K])
+        else:
+            # kappa_t = kappa w_t: the basis rows carry w (r1) or w^2 (var and core)
+            wc = c * w
+            cc = float(wc.dot(wc))
+            log_i, r1, var = moment_terms(
+                wc * kappa, dim - 1, kappa * self._w_max, basis[_A : _V + 1 : _V - _A], k2 * cc
+            )
+            wc *= w
+            np.multiply(wc, var, out=basis[_CV])
+            r1 *= w
+            np.multiply(c, r1, out=basis[_CA])
+            var *= self._w2
+            np.multiply(inv_s2, self._w2_core, out=basis[_K])
+        np.multiply(c, basis[_CV], out=basis[_C2V])
+        basis[_ONE] = 1.0
         value = self.const + log_i
+        values = [kappa, kappa, kappa, k2, kappa, 2 * kappa, k2, k2, 3 * kappa, 4 * k2, k2, kappa]
         if mag is not None:
-            prof = mag.profile(inv_s2)
+            prof = mag.profile(inv_s2, out=basis[_RES : _RC + 1 : _RC - _RES])
             value += prof.value
             scale = prof.beta / prof.var
-            scaled_resid = prof.resid * scale
-            row -= scaled_resid
-            dd -= scaled_resid * 2.0
-            dd -= scale * prof.beta
-            np.multiply(prof.resid, inv_s2, out=om[7])
-            np.multiply(prof.log_r_centred, inv_s2, out=om[8])
-        np.multiply(row, inv_s2, out=om[2])
-        inv_s4 = inv_s2 * inv_s2
-        np.multiply(dd, inv_s4, out=om[5])
-        ac += w
-        inv_s *= inv_s2
-        np.multiply(ac, inv_s, out=om[6])
+            values += [-scale, -2.0 * scale, -scale * prof.beta]
+        totals = basis.dot(self._ones)
+        np.multiply(inv_s, inv_s2, out=inv[1, 0])
+        np.multiply(inv_s2, inv_s2, out=inv[3, 0])
+        powers = np.empty((18, n))
+        np.multiply(inv[0:2], basis[_A : _CV + 1], out=powers[:4].reshape(2, 2, n))
+        np.multiply(inv[2:4], basis[_C2V:], out=powers[4:].reshape(2, 7, n))
+        self._coef.put(self._coef_index, values)
+        om = self._coef.dot(powers)
 
-        mean_sq = n - self.core_sq * inv_s2.dot(self._ones)  # sum_t (1 - delta^2 / s^2)
-        grad_k = wc.dot(self._ones) / kappa - kappa * mean_sq
-        h_kk = sum_ac2 / k2 - mean_sq
-        value -= 0.5 * k2 * self._across(pc, q, inv_s2, c, mean_sq, k2)
+        mean_sq = self._sum_w2 - totals[_K]  # sum_t w_t^2 (1 - delta^2 / s^2)
+        grad_k = totals[_CA] - kappa * mean_sq
+        h_kk = totals[_C2V] - mean_sq
+        value -= 0.5 * k2 * self._across(pc, q, s2, c, cc, mean_sq, k2)
 
-        # sums[r] = sum_t om_r,t u_t u_t^T, u_t = (1, x_c,t, y_t)
-        sums = (om @ self._table).reshape(self._rows, self._width, self._width)
-        xs, ys = self._x, self._y
-        plain, on_x, on_y = sums[:, 0, 0], sums[:, 0, xs], sums[:, 0, ys]
-        on_d = pc * plain[:, None]  # row r: sum_t om_r (p - x_t) = p_c sum om_r - sum om_r x_c
-        on_d -= on_x
-        grad_p = on_y[0] - on_d[2]
-        h_pk = on_y[1] - on_d[3]
-        e = pc * (0.5 * plain[5])
-        e -= on_y[6]
-        e -= on_x[5]
-        cross = pc[:, None] * e
-        cross += sums[6, ys, xs]
-        hess = sums[4, ys, ys] + sums[5, xs, xs]
-        hess += cross
-        hess += cross.T
-        diag = plain[2] + self.prior_precision
+        # sums[r] = sum_t om_r,t u_t u_t^T with u_t = (1, x_c,t, y_t); q_mat u_t = p - x_t
+        sums = om.dot(self._table).reshape(self._rows, self._width, self._width)
+        q_mat = self._q
+        q_mat[:, 0] = pc
+        # on_d[r] = sum_t om_r u_t (p - x_t)^T, (W, D)
+        on_d = sums.reshape(-1, self._width).dot(q_mat.T).reshape(self._rows, self._width, dim)
+        ys = self._y
+        full = np.empty((dim + 1, dim + 1))
+        hess = q_mat.dot(on_d[5])
+        hess += sums[4, ys, ys]
+        mixed = on_d[6, ys]
+        hess -= mixed
+        hess -= mixed.T
         if mag is not None:
-            hess += mag.rank_one_hessian(prof, on_d[7:10])
+            hess += mag.rank_one_hessian(prof, on_d[7:10, 0])
+        hess.flat[:: dim + 1] -= sums[2, 0, 0] + self.prior_precision
+        full[:dim, :dim] = hess
+        grad = np.empty(dim + 1)
+        np.subtract(sums[0, ys, 0], on_d[2, 0], out=grad[:dim])
         if self.prior_precision:
             value -= 0.5 * self.prior_precision * pcpc
-            grad_p -= self.prior_precision * pc
-        hess.flat[:: dim + 1] -= diag
-
-        grad = np.empty(dim + 1)
-        grad[:dim] = grad_p
+            grad[:dim] -= self.prior_precision * pc
         grad[dim] = kappa * grad_k
-        full = np.empty((dim + 1, dim + 1))
-        full[:dim, :dim] = hess
+        h_pk = np.subtract(sums[1, ys, 0], on_d[3, 0], out=full[:dim, dim])
         h_pk *= kappa
-        full[:dim, dim] = h_pk
         full[dim, :dim] = h_pk
         full[dim, dim] = k2 * h_kk + kappa * grad_k
-        return float(value), grad, full, w
+        return float(value), grad, full, r1
 
 
 class _Run(NamedTuple):
@@ -366,7 +467,7 @@ def _newton_step(grad: np.ndarray, neg_hessian: np.ndarray) -> np.ndarray:
     the eigenvalue modification otherwise.
     """
     _, step, info = dposv(neg_hessian, grad)
-    if info == 0 and np.isfinite(step).all():
+    if info == 0:  # LAPACK's Cholesky fails (info > 0) on NaN as on indefinite input
         return step
     lam, vec = np.linalg.eigh(neg_hessian)
     lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
@@ -376,7 +477,7 @@ def _newton_step(grad: np.ndarray, neg_hessian: np.ndarray) -> np.ndarray:
 def _newton(
     lik: _Likelihood,
     p0: np.ndarray,
-    eta0: float,
+    eta0: float | None,
     eta_bounds: tuple[float, float],
     max_iter: int,
     tol: float,
@@ -385,27 +486,39 @@ def _newton(
 ) -> _Run:
     """Maximise the likelihood from (p0, eta0) by safeguarded Newton steps.
 
+    ``eta0`` None starts log kappa at the moment estimate from the angles at p0.
+
     The Hessian is eigenvalue-modified (|lambda|) where it is not negative definite, and
     a backtracking Armijo search guards each step. A trial point's derivatives are
     computed once and reused as the next iterate's when the full step is accepted (the
     common case), so a step costs one derivative evaluation; once the Newton decrement
-    g^T (-H)^-1 g is below FINISH_TOL the last step is taken without a confirming
-    evaluation. Converged when the decrement is below ``tol`` or a step moves p by less
-    than ``xtol`` (at kappa_max on noise-free data the decrement sits at rounding level).
+    g^T (-H)^-1 g is below FINISH_TOL, or after a full step predicts (quadratic
+    convergence) a remaining decrement below FINISH_PREDICTED, the last step is taken
+    without a confirming evaluation. Converged when the decrement is below ``tol`` or a
+    step moves p by less than ``xtol`` (at kappa_max on noise-free data the decrement sits
+    at rounding level).
     ``merge = (point, radius)`` abandons the run (value -inf) once an iterate comes within
     ``radius`` of ``point``: a second start falling into the basin already explored.
     """
     dim = lik.dim
     eta_lo, eta_hi = eta_bounds
-    p, eta = p0.astype(float), min(max(float(eta0), eta_lo), eta_hi)
-    value, grad, hess, w = lik.derivatives(p, eta)
+    p = p0.astype(float)
+    geometry = None
+    if eta0 is None:
+        geometry = lik._geometry(p)
+        eta0 = _initial_eta(lik, geometry, eta_bounds)
+    eta = min(max(float(eta0), eta_lo), eta_hi)
+    value, grad, hess, w = lik.derivatives(p, eta, geometry)
     converged = False
     it = 0
+    previous = 0.0  # decrement before the last step if that was a full Newton step
     for it in range(1, max_iter + 1):
         grad, hess = _pin(grad, hess, eta, eta_bounds)
         step = _newton_step(grad, -hess)
         decrement = float(grad.dot(step))
-        if decrement <= FINISH_TOL:
+        if decrement <= FINISH_TOL or (
+            decrement < previous and decrement**3 <= FINISH_PREDICTED * previous * previous
+        ):
             if decrement > tol:
                 p = p + step[:dim]
                 eta = min(max(eta + step[dim], eta_lo), eta_hi)
@@ -414,7 +527,7 @@ def _newton(
         scale = 1.0
         accepted = None
         for _ in range(40):
-            p_new = p + scale * step[:dim]
+            p_new = p + (step[:dim] if scale == 1.0 else scale * step[:dim])
             eta_new = min(max(eta + scale * step[dim], eta_lo), eta_hi)
             if scale == 1.0:
                 trial = lik.derivatives(p_new, eta_new)
@@ -430,8 +543,9 @@ def _newton(
             move = step[:dim]
             converged = bool(math.sqrt(move.dot(move)) <= xtol)
             break
-        move = p_new - p
-        small = math.sqrt(move.dot(move)) <= xtol and abs(eta_new - eta) <= 1e-10
+        previous = decrement if scale == 1.0 else 0.0
+        move = step[:dim]
+        small = scale * math.sqrt(move.dot(move)) <= xtol and abs(eta_new - eta) <= 1e-10
         p, eta = p_new, eta_new
         if merge is not None:
             off = p - merge[0]
@@ -447,27 +561,28 @@ def _newton(
 
 def _covariance(neg_hessian: np.ndarray, dim: int) -> np.ndarray:
     """The p-block of the inverse observed information (eigenvalues made positive)."""
-    _, inverse, info = dposv(neg_hessian, np.eye(dim + 1))
-    if info == 0 and np.isfinite(inverse).all():
+    _, inverse, info = dposv(neg_hessian, arrays.identity(dim + 1))
+    if info == 0:
         return inverse[:dim, :dim]
     lam, vec = np.linalg.eigh(neg_hessian)
     lam = np.maximum(np.abs(lam), 1e-12 * np.abs(lam).max() + 1e-300)
     return ((vec / lam) @ vec.T)[:dim, :dim]
 
 
-def _initial_eta(lik: _Likelihood, p: np.ndarray, eta_bounds: tuple[float, float]) -> float:
-    """Small-noise moment estimate of log kappa from the residual angles at ``p``."""
-    c = lik.cosines(p)
-    mean_angle_sq = 2.0 * float(np.maximum(1.0 - c, 0.0).dot(lik._ones)) / lik.n
+def _initial_eta(lik: _Likelihood, geometry: tuple, eta_bounds: tuple[float, float]) -> float:
+    """Small-noise moment estimate of log kappa from the residual angles at a point.
+
+    ``geometry`` is the likelihood's ``_geometry`` there; the mean squared angle is about
+    2 mean(1 - cos); with concentration factors w_t, kappa^2 w_t^2 theta_t^2 averages
+    D - 1, so the mean is of w_t^2 (1 - cos).
+    """
+    _, _, q, s2 = geometry
+    weight = lik._ones if lik.concentration is None else lik._w2
+    cos_sum = float((q / np.sqrt(np.maximum(s2 - lik.core_sq, 1e-300))).dot(weight))
+    mean_angle_sq = 2.0 * (lik._sum_w2 - cos_sum) / lik.n
     if mean_angle_sq <= 0:
         return eta_bounds[1]
     return min(max(0.5 * math.log((lik.dim - 1) / mean_angle_sq), eta_bounds[0]), eta_bounds[1])
-
-
-def path_spread(positions: np.ndarray) -> float:
-    """RMS distance of the positions from their centroid: the path's length scale."""
-    off = positions - positions.sum(axis=0) / positions.shape[0]
-    return float(np.sqrt(np.einsum("ij,ij->", off, off) / positions.shape[0]))
 
 
 def _weighted_start(lik: _Likelihood, method: str | None) -> np.ndarray:
@@ -479,10 +594,15 @@ def _weighted_start(lik: _Likelihood, method: str | None) -> np.ndarray:
     ``method`` set, rays that do not single out a point (all parallel) raise a
     ValueError naming it.
     """
-    normal, rhs = lik.ray_normal()
+    normal, rhs = lik.ray_normal(None if lik.concentration is None else lik._w2)
+    factor, p, info = dposv(normal, rhs)
     if method is not None:
-        check_gram(normal, method)
-    p = _solve_spd(normal, rhs) + lik.centre
+        # det = prod(diag L)^2 from the Cholesky factor: check_gram's cheap bound for free
+        det = float(factor.diagonal().prod()) ** 2 if info == 0 else 0.0
+        check_gram(normal, method, det)
+    if info != 0:
+        p = _solve_spd(normal, rhs)
+    p += lik.centre
     for _ in range(START_REWEIGHTS):
         p = _solve_spd(*lik.ray_normal(lik.ray_weights(p))) + lik.centre
     return p
@@ -538,6 +658,8 @@ def fit_directional(
     magnitude: MagnitudeTerm | None = None,
     prior_scale: float | None = None,
     method: str | None = None,
+    concentration: np.ndarray | None = None,
+    start: np.ndarray | None = None,
 ) -> DirectionalFit:
     """Maximum-likelihood influence point from unit acceleration directions.
 
@@ -576,6 +698,12 @@ def fit_directional(
     method : str, optional
         If given, directions that do not single out a point (all parallel) raise a
         ValueError naming this method (checked on the triangulation's normal equations).
+    concentration : ndarray, shape (n,), optional
+        Per-sample factors w_t of the concentration, kappa_t = kappa w_t (None: all 1,
+        noise proportional to the force). For noise added to the force, w_t = |a_t| over
+        their geometric mean: a strong force's direction is the more reliable.
+    start : ndarray, shape (D,), optional
+        Where Newton starts (default: the re-weighted triangulation).
 
     Returns
     -------
@@ -587,17 +715,21 @@ def fit_directional(
         With ``method`` set, when all directions are parallel.
     """
     lik = _Likelihood(
-        positions, directions, core_radius, magnitude, core_radius_ratio=core_radius_ratio
+        positions,
+        directions,
+        core_radius,
+        magnitude,
+        core_radius_ratio=core_radius_ratio,
+        concentration=concentration,
     )
     spread = lik.spread
     lik.set_prior(None if prior_scale is None else prior_scale * spread)
     eta_bounds = (math.log(kappa_bounds[0]), math.log(kappa_bounds[1]))
 
     def run(p0: np.ndarray, eta0: float | None = None, merge=None) -> _Run:
-        eta0 = _initial_eta(lik, p0, eta_bounds) if eta0 is None else eta0
         return _newton(lik, p0, eta0, eta_bounds, max_iter, tol * lik.n, xtol * spread, merge)
 
-    best = run(_weighted_start(lik, method))
+    best = run(_weighted_start(lik, method) if start is None else np.array(start, dtype=float))
     # At kappa_max every direction agrees with the point: no other optimum can beat it.
     suspect = not best.converged or math.exp(-best.eta) > SCAN_SIGMA
     if scan == "auto":
@@ -608,11 +740,13 @@ def fit_directional(
             second = run(start, best.eta, merge=(best.point, MERGE_RADIUS * spread))
             if second.value > best.value:
                 best = second
-    peak = float(np.abs(best.weights).max())
-    weights = np.clip(best.weights / peak, 0.0, None) if peak > 0 else np.ones_like(best.weights)
+    peak = float(best.weights.max())  # r1 = I_{D} / I_{D-1} > 0: every weight is positive
+    weights = best.weights / peak if peak > 0 else np.ones_like(best.weights)
     off = best.point - lik.centre
     log_likelihood = best.value + 0.5 * lik.prior_precision * float(off.dot(off))
     cosines = lik.cosines(best.point)
+    np.minimum(cosines, 1.0, out=cosines)
+    np.maximum(cosines, -1.0, out=cosines)
     return DirectionalFit(
         point=best.point,
         kappa=math.exp(best.eta),
@@ -621,5 +755,5 @@ def fit_directional(
         iterations=int(best.iterations),
         weights=weights,
         covariance=_covariance(best.neg_hessian, lik.dim),
-        residuals=np.arccos(np.clip(cosines, -1.0, 1.0)),
+        residuals=np.arccos(cosines, out=cosines),
     )

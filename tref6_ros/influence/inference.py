@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
@@ -23,6 +25,7 @@ _DERIVATIVE_OPTIONS = {
     "savgol_window": 9,
     "savgol_order": 3,
     "window_time": 0.3,
+    "window_length": 0.005,
 }
 
 
@@ -44,12 +47,29 @@ def make_rng(seed):
     raise ValueError(f"seed must be an int, a numpy RandomState/Generator or None, got {seed!r}")
 
 
-def split_options(method: str, options: dict) -> tuple[dict, dict]:
-    """Derivative options and method options, defaults filled in; unknown names rejected."""
+@lru_cache(maxsize=16)
+def _defaults(method: str) -> tuple[dict, dict]:
+    """The derivative and method options of ``method`` when the caller sets none."""
+    spec = METHODS[method]
+    deriv = {**_DERIVATIVE_OPTIONS, "differentiation": spec.differentiation}
+    return deriv, dict(spec.options)
+
+
+def split_options(
+    method: str, options: dict, parameterization: str = "time"
+) -> tuple[dict, dict]:
+    """Derivative options and method options, defaults filled in; unknown names rejected.
+
+    ``"auto"`` method options are resolved for the parameterization
+    (:func:`resolve_auto`).
+    """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     spec = METHODS[method]
-    unknown = set(options) - set(_DERIVATIVE_OPTIONS) - set(spec.options)
+    if not options:
+        deriv, params = _defaults(method)
+        return dict(deriv), resolve_auto(dict(params), parameterization)
+    unknown = options.keys() - _DERIVATIVE_OPTIONS.keys() - spec.options.keys()
     if unknown:
         valid = ", ".join(sorted(set(_DERIVATIVE_OPTIONS) | set(spec.options)))
         raise ValueError(
@@ -64,7 +84,26 @@ def split_options(method: str, options: dict) -> tuple[dict, dict]:
             f"choose one of {', '.join(DIFFERENTIATIONS)}"
         )
     params = {k: options.get(k, v) for k, v in spec.options.items()}
-    return deriv, params
+    return deriv, resolve_auto(params, parameterization)
+
+
+def resolve_auto(params: dict, parameterization: str) -> dict:
+    """``tref6``'s "auto" magnitude and noise models for the parameterization, in place.
+
+    Under ``"time"`` the acceleration is a force: its magnitude may follow a power law of
+    the distance (``magnitude="power_law"``) and its noise is taken as proportional to it
+    unless the residuals say otherwise (``noise="auto"``, see ``methods``). Under
+    ``"arc_length"`` it is the path's curvature vector, which says nothing of the
+    distance (``magnitude="none"``) and carries sensor tremor of roughly fixed size, so a
+    direction of small curvature is the noisier (``noise="curvature"``). Both chosen by
+    measurement on the demonstrations (bench/results/influence/demonstrations.md).
+    """
+    arc = parameterization == "arc_length"
+    if params.get("magnitude") == "auto":
+        params["magnitude"] = "none" if arc else "power_law"
+    if params.get("noise") == "auto" and arc:
+        params["noise"] = "curvature"
+    return params
 
 
 def prepare_path(positions, times, parameterization: str) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +127,8 @@ def path_accelerations(
         if parameterization != "time":
             raise ValueError("accelerations cannot be given with parameterization='arc_length'")
         return np.arange(x.shape[0]), check_accelerations(deriv["accelerations"], x)
+    # "auto"'s window: seconds of time, or metres of path once resampled to arc length
+    window = deriv["window_length"] if parameterization == "arc_length" else deriv["window_time"]
     return accelerations(
         x,
         t,
@@ -95,7 +136,7 @@ def path_accelerations(
         smoothing=float(deriv["smoothing"]),
         savgol_window=deriv["savgol_window"],
         savgol_order=deriv["savgol_order"],
-        window_time=float(deriv["window_time"]),
+        window_time=float(window),
     )
 
 
@@ -106,7 +147,11 @@ def fit_samples(
     spec = METHODS[method]
     check_min_samples(indices.size, spec.min_samples, method, "acceleration samples")
     check_has_acceleration(accel, x, t)
-    return spec.run(x[indices], accel, indices, rng, params)
+    if indices[-1] - indices[0] == indices.size - 1:  # increasing, so a contiguous run
+        positions = x[indices[0] : indices[-1] + 1].copy()
+    else:
+        positions = x[indices]
+    return spec.run(positions, accel, indices, rng, params)
 
 
 def infer_influence_point(
@@ -144,13 +189,21 @@ def infer_influence_point(
         samples are used; e.g. accelerations of a longer path, cut to its first T);
         ``differentiation`` -- "auto" (tref6 default: Savitzky-Golay over ``window_time``
         = 0.3 s, which is the exact second difference on 10 Hz paths such as the
-        protocol's), "second_difference", "gradient" (the baselines' default, as
-        published) or "savgol" (``savgol_window`` samples, ``savgol_order``);
+        protocol's; with ``parameterization="arc_length"`` over ``window_length`` =
+        5 mm of path instead), "second_difference", "gradient" (the baselines' default,
+        as published) or "savgol" (``savgol_window`` samples, ``savgol_order``);
         ``smoothing`` -- Gaussian std in samples applied to positions first.
         ``tref6`` (defaults in config/influence.yaml): ``magnitude`` -- "power_law"
-        (default: also use how |a| scales with distance) or "none" (purely directional
-        projected-normal MLE); ``scan`` -- a second Newton start from a likelihood scan,
-        True, False or "auto" (when the fitted noise scale exceeds 0.6); ``prior_scale``
+        (also use how |a| scales with distance), "none" (purely directional
+        projected-normal MLE) or "auto" (default: power_law in time, none in arc
+        length); ``noise`` -- "proportional" (direction noise of one size: noise
+        proportional to the force), "additive" (noise added to the force: the
+        concentration of each direction grows with |a|), "curvature" (tremor on a
+        curvature vector: it saturates above the median |a|) or "auto" (default: in
+        time, proportional, refitted as additive when the residual angles shrink with
+        |a| and that fits better; in arc length, curvature); ``scan`` -- a second Newton
+        start from a likelihood scan, True, False or "auto" (when the fitted noise scale
+        exceeds 0.6); ``prior_scale``
         -- std of a Gaussian prior on the point in units of the path's spread (10; None
         for none); ``core_radius`` (absolute; default ``core_radius_ratio`` = 1e-3 times
         the spread); ``kappa_min``, ``kappa_max``, ``max_iter``, ``tol``;
@@ -167,7 +220,7 @@ def infer_influence_point(
         For a bad path (shape, D not 2 or 3, NaN/inf, too few samples, no acceleration,
         all accelerations parallel), bad times, or an unknown method/option.
     """
-    deriv, params = split_options(method, options)
+    deriv, params = split_options(method, options, parameterization)
     x, t = prepare_path(positions, times, parameterization)
     indices, accel = path_accelerations(x, t, deriv, parameterization)
     rng = make_rng(seed) if METHODS[method].uses_rng else None

@@ -36,6 +36,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from tref6_ros.influence import arrays
+
 MAGNITUDE_MODELS = ("power_law", "none")
 # Floor of the residual variance (exactly power-law forces would give 0).
 VAR_FLOOR = 1e-12
@@ -59,7 +61,7 @@ class MagnitudeTerm:
     def __init__(self, log_magnitudes: np.ndarray):
         self.la = log_magnitudes
         self.n = n = log_magnitudes.shape[0]
-        self.ones = np.ones(n)
+        self.ones = arrays.ones(n)
         total = float(log_magnitudes.dot(self.ones))
         self.centred = log_magnitudes - total / n
         self.ss = float(self.centred.dot(self.centred))
@@ -78,14 +80,18 @@ class MagnitudeTerm:
         var = (self.ss - s_ar**2 / np.maximum(s_rr, 1e-300)) / self.n
         return self.const - 0.5 * self.n * np.log(np.maximum(var, VAR_FLOOR))
 
-    def profile(self, inv_s2: np.ndarray) -> MagnitudeProfile:
-        """The fitted line at the distances 1 / sqrt(inv_s2), and the term's value."""
-        r_c = np.log(inv_s2)
+    def profile(self, inv_s2: np.ndarray, out: np.ndarray | None = None) -> MagnitudeProfile:
+        """The fitted line at the distances 1 / sqrt(inv_s2), and the term's value.
+
+        ``out`` (2, n), if given, receives the residuals and the centred log distances.
+        """
+        resid, r_c = (None, None) if out is None else out
+        r_c = np.log(inv_s2, out=r_c)
         r_c *= -0.5
         r_c -= r_c.dot(self.ones) / self.n
         s_rr = max(float(r_c.dot(r_c)), 1e-300)
         beta = float(r_c.dot(self.centred)) / s_rr
-        resid = r_c * -beta
+        resid = np.multiply(r_c, -beta, out=resid)
         resid += self.centred
         var = max(float(resid.dot(resid)) / self.n, VAR_FLOOR)
         value = self.const - 0.5 * self.n * math.log(var)
@@ -103,11 +109,8 @@ class MagnitudeTerm:
         n, beta, var = self.n, prof.beta, prof.var
         a = 1.0 / math.sqrt(prof.s_rr * var)
         coef = np.array(
-            [
-                [a, -beta * a, 0.0],
-                [0.0, 0.0, abs(beta) / math.sqrt(n * var)],
-                [beta * math.sqrt(2.0 / n) / var, 0.0, 0.0],
-            ]
-        )
-        u = coef @ sums
-        return u.T @ u
+            (a, -beta * a, 0.0, 0.0, 0.0, abs(beta) / math.sqrt(n * var))
+            + (beta * math.sqrt(2.0 / n) / var, 0.0, 0.0)
+        ).reshape(3, 3)
+        u = coef.dot(sums)
+        return u.T.dot(u)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tref6_ros.influence import adam
+from tref6_ros.influence import adam, arrays
 from tref6_ros.influence.directional import fit_directional
 from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
 from tref6_ros.influence.magnitude import MAGNITUDE_MODELS, MagnitudeTerm
@@ -30,9 +30,15 @@ TREF6_DEFAULTS = {
     "tol": 1e-10,
     "min_accel_ratio": 1e-6,
     "scan": "auto",
-    "magnitude": "power_law",
+    "magnitude": "auto",
     "prior_scale": 10.0,
+    "noise": "auto",
 }
+NOISE_MODELS = ("auto", "proportional", "additive", "curvature")
+# noise="auto" refits with kappa_t ~ |a_t| when log(residual angle^2) falls with
+# log|a_t| at a slope of at least -2 * ADDITIVE_EVIDENCE (0 for noise proportional to the
+# force, -2 for noise added to it), and keeps the more likely fit.
+ADDITIVE_EVIDENCE = 0.5
 
 
 @dataclass(frozen=True)
@@ -94,12 +100,27 @@ def _triangulation(x, a, indices, rng, options) -> InfluenceEstimate:
     )
 
 
+def _additive_exponent(residuals: np.ndarray, log_norms_centred: np.ndarray, ss: float) -> float:
+    """The exponent gamma of kappa_t ~ |a_t|^gamma: least squares of log angle^2 on log|a|.
+
+    A direction's squared angular error has mean (D - 1) / kappa_t^2, so its log falls
+    with log|a_t| at slope -2 gamma: gamma = 0 when the noise is proportional to the
+    force (the protocol), 1 when it is added to it (the authors' sequential script, or
+    sensor tremor on a real demonstration).
+    """
+    if ss <= 0:
+        return 0.0
+    log_sq = np.log(residuals * residuals + 1e-300)
+    return -0.5 * float(log_norms_centred.dot(log_sq)) / ss
+
+
 def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
-    norms = np.sqrt(np.einsum("ij,ij->i", a, a))
-    keep = norms > options["min_accel_ratio"] * norms.max()
-    if keep.all():
+    norms = np.sqrt((a * a).dot(arrays.ones(a.shape[1])))
+    threshold = options["min_accel_ratio"] * float(norms.max())
+    if float(norms.min()) > threshold:
         xs, accel, kept = x, a, indices
     else:
+        keep = norms > threshold
         check_min_samples(int(keep.sum()), 2, "tref6", "samples with a non-zero acceleration")
         xs, accel, kept, norms = x[keep], a[keep], indices[keep], norms[keep]
     directions = accel / norms[:, None]
@@ -108,14 +129,15 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
             f"unknown magnitude model {options['magnitude']!r}; choose one of "
             f"{', '.join(MAGNITUDE_MODELS)}"
         )
-    magnitude = None
-    if options["magnitude"] == "power_law":
-        magnitude = MagnitudeTerm(np.log(norms))
+    if options["noise"] not in NOISE_MODELS:
+        raise ValueError(
+            f"unknown noise model {options['noise']!r}; choose one of {', '.join(NOISE_MODELS)}"
+        )
+    log_norms = np.log(norms)
+    magnitude = MagnitudeTerm(log_norms) if options["magnitude"] == "power_law" else None
     if options["scan"] not in (True, False, "auto"):
         raise ValueError(f"scan must be True, False or 'auto', got {options['scan']!r}")
-    fit = fit_directional(
-        xs,
-        directions,
+    settings = dict(
         core_radius=options["core_radius"],
         core_radius_ratio=float(options["core_radius_ratio"]),
         kappa_bounds=(options["kappa_min"], options["kappa_max"]),
@@ -127,6 +149,26 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
         prior_scale=options["prior_scale"],
         method="tref6",
     )
+    if options["noise"] in ("additive", "curvature"):
+        concentration = (
+            _concentration(log_norms) if options["noise"] == "additive" else _saturating(norms)
+        )
+        fit = fit_directional(xs, directions, concentration=concentration, **settings)
+    else:
+        fit = fit_directional(xs, directions, **settings)
+        if options["noise"] == "auto" and fit.kappa < options["kappa_max"] * (1 - 1e-9):
+            centred = log_norms - log_norms.mean() if magnitude is None else magnitude.centred
+            ss = float(centred.dot(centred)) if magnitude is None else magnitude.ss
+            if _additive_exponent(fit.residuals, centred, ss) >= ADDITIVE_EVIDENCE:
+                other = fit_directional(
+                    xs,
+                    directions,
+                    concentration=_concentration(log_norms),
+                    start=fit.point,
+                    **settings,
+                )
+                if other.mean_log_likelihood > fit.mean_log_likelihood:
+                    fit = other
     return InfluenceEstimate(
         point=fit.point,
         score=fit.mean_log_likelihood,
@@ -141,6 +183,25 @@ def _tref6(x, a, indices, rng, options) -> InfluenceEstimate:
         covariance=fit.covariance,
         iterations=fit.iterations,
     )
+
+
+def _concentration(log_norms: np.ndarray) -> np.ndarray:
+    """|a_t| over their geometric mean: kappa_t / kappa under noise added to the force."""
+    return np.exp(log_norms - log_norms.mean())
+
+
+def _saturating(norms: np.ndarray) -> np.ndarray:
+    """kappa_t / kappa for curvature vectors with tremor: |a| / sqrt(|a|^2 + median^2).
+
+    A sample whose curvature is well above the path's median carries its direction as
+    reliably as any other; one well below it (a straight stretch, where the curvature is
+    tremor) carries little. Relative to the median, not the largest value, so that a
+    single spike (tremor where the tool stands still) does not set the scale. Normalised
+    to a geometric mean of 1 so that kappa stays comparable.
+    """
+    ref = float(np.median(norms))
+    w = norms / np.sqrt(norms * norms + ref * ref)
+    return w / np.exp(np.log(w).mean())
 
 
 METHODS: dict[str, Method] = {

@@ -93,7 +93,7 @@ def infer_segments(
                 )
             )
         return out
-    deriv, params = split_options(method, options)
+    deriv, params = split_options(method, options, parameterization)
     x, t = prepare_path(x_in, times, parameterization)
     indices, accel = path_accelerations(x, t, deriv, parameterization)
     segment = np.searchsorted(np.asarray(cuts, dtype=int), indices, side="right")
@@ -142,7 +142,9 @@ def detect_switches(
             "need max_switches >= 0, min_segment >= 3, stride >= 1 and penalty >= 0, got "
             f"{max_switches}, {min_segment}, {stride}, {penalty}"
         )
-    deriv, params = split_options("tref6", {"magnitude": DETECT_MAGNITUDE, **options})
+    deriv, params = split_options(
+        "tref6", {"magnitude": DETECT_MAGNITUDE, **options}, parameterization
+    )
     x, t = prepare_path(positions, times, parameterization)
     indices, accel = path_accelerations(x, t, deriv, parameterization)
     norms = np.linalg.norm(accel, axis=1)

@@ -26,7 +26,8 @@ def check_positions(positions: object) -> np.ndarray:
         raise ValueError(f"positions must be 2-D or 3-D points (D = 2 or 3), got D = {x.shape[1]}")
     if x.shape[0] == 0:
         raise ValueError("positions is empty")
-    if not np.isfinite(x).all():
+    # a finite sum is the cheap proof that every entry is finite (NaN and inf propagate)
+    if not math.isfinite(float(x.sum())) and not np.isfinite(x).all():
         bad = int(np.argwhere(~np.isfinite(x))[0, 0])
         raise ValueError(f"positions contain NaN or inf (first at sample {bad})")
     return x
@@ -49,9 +50,9 @@ def check_times(times: object, n: int) -> np.ndarray:
         raise ValueError(f"times must be a numeric (T,) array: {err}") from None
     if t.ndim != 1 or t.shape[0] != n:
         raise ValueError(f"times must have shape ({n},) to match positions, got shape {t.shape}")
-    if not np.isfinite(t).all():
+    if not math.isfinite(float(t.sum())) and not np.isfinite(t).all():
         raise ValueError("times contain NaN or inf")
-    steps = np.diff(t)
+    steps = t[1:] - t[:-1]
     if steps.size and steps.min() <= 0:
         bad = int(np.argmax(steps <= 0))
         raise ValueError(
@@ -85,17 +86,18 @@ def check_min_samples(n: int, needed: int, method: str, what: str = "samples") -
 def check_has_acceleration(accel: np.ndarray, positions: np.ndarray, times: np.ndarray) -> None:
     """Raise if every acceleration is numerically zero (standing still or constant velocity).
 
-    The yardstick is the acceleration a path would show if its largest step reversed
-    direction within one sample interval: accelerations a billion times smaller than that
-    are rounding noise, not motion.
+    The yardstick is the acceleration a path would show if its steps reversed direction
+    within its shortest sample interval: accelerations a billion times smaller than that
+    (root-sum-square over the path, both) are rounding noise, not motion.
     """
     if positions.shape[0] > 1:
-        moves = np.diff(positions, axis=0)
-        steps_sq = np.einsum("ij,ij->i", moves, moves) / np.diff(times) ** 4
-        scale = math.sqrt(float(steps_sq.max()))
+        moves = (positions[1:] - positions[:-1]).ravel()
+        shortest = float((times[1:] - times[:-1]).min())
+        scale = math.sqrt(float(moves.dot(moves))) / shortest**2
     else:
         scale = 0.0
-    largest = math.sqrt(float(np.einsum("ij,ij->i", accel, accel).max())) if accel.size else 0.0
+    flat = accel.ravel()
+    largest = math.sqrt(float(flat.dot(flat)))
     if scale == 0.0 and (positions.shape[0] > 1 or largest == 0.0):
         raise ValueError("the path has no acceleration: it stands still")
     if not largest > 1e-9 * scale:
@@ -115,14 +117,17 @@ def check_identifiable(directions: np.ndarray, method: str) -> None:
     check_gram(np.eye(d) * directions.shape[0] - directions.T @ directions, method)
 
 
-def check_gram(gram: np.ndarray, method: str) -> None:
+def check_gram(gram: np.ndarray, method: str, det: float | None = None) -> None:
     """Raise if the rays' normal matrix sum_t (I - a_t a_t^T) is (numerically) singular.
 
     Its eigenvalues are needed only when a cheap bound cannot settle it: for a positive
-    semi-definite matrix lambda_min / lambda_max >= det / trace^D.
+    semi-definite matrix lambda_min / lambda_max >= det / trace^D (``det``: its
+    determinant, if the caller has it).
     """
-    trace = float(np.trace(gram))
-    if trace > 0 and np.linalg.det(gram) > 1e-10 * trace ** gram.shape[0]:
+    trace = float(gram.trace())
+    if det is None:
+        det = float(np.linalg.det(gram))
+    if trace > 0 and det > 1e-10 * trace ** gram.shape[0]:
         return
     eig = np.linalg.eigvalsh(gram)
     if eig[0] <= 1e-10 * max(eig[-1], 1e-300):

@@ -11,10 +11,18 @@ global generator after ``np.random.seed(seed)`` -- serves, in order:
 With x0 = 0, d = p - x, r = |d|, the force at x is a = m d/r + m n with m = u r, and the
 state advances by semi-implicit Euler, v <- v + a dt, x <- x + v dt, to T positions.
 
-Sequential runs (two or more points, the paper's "Sequential Influence Inference") use
-the same draws with the points drawn first; the force at sample k is toward point j for
-``switches[j-1] <= k < switches[j]``. The authors did not publish that simulator; this is
-the project's definition of it, stated here and in the benchmark.
+Sequential runs, two simulators:
+
+* :func:`simulate_sequential_2d` -- the authors' public sequential script
+  (``simulation/test_sequential.py`` of github.com/iqr-lab/tref-6), draw for draw: 2-D,
+  two fixed points (2, 3) and (7, -2), a force of magnitude u = uniform(0, 1) along the
+  unit direction to the point plus *additive* Gaussian noise normal(0, sigma, 2) (not
+  proportional to the force), the velocity carried across the switch. The script hard-codes
+  the switch at T // 2; here it is at the step int(f T) for the split f, in the same
+  place of the loop.
+* :func:`simulate` with ``switch_fractions`` -- the project's 3-D variant of the protocol:
+  the same draws as a single-point run with the points drawn first; the force at sample k
+  is toward point j for ``switches[j-1] <= k < switches[j]``.
 
 The run keeps its generator, in its state right after the simulation's draws, so a fitter
 can continue the stream as the reference code does.
@@ -32,6 +40,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+AUTHORS_SEQUENTIAL_POINTS = ((2.0, 3.0), (7.0, -2.0))
+DIRECTION_EPS = 1e-8  # the authors' script: direction = d / (|d| + 1e-8)
 POINT_BOX = (-5.0, 5.0)
 VELOCITY_BOX = (-0.5, 0.5)
 PROTOCOL_STEPS = 100
@@ -55,6 +65,10 @@ class PointMassRun:
         Sample index at which each later point takes over (empty for one point).
     forces : ndarray, shape (T - 1, D)
         The force applied at positions[k], k = 0 ... T-2 (never shown to an estimator).
+    magnitudes : ndarray, shape (T - 1,)
+        The noise-free force magnitude m at each of those samples (u r for the protocol,
+        u for the authors' sequential script): the scale the direction noise is relative
+        to (the Cramer-Rao bounds use it).
     noise : float
         sigma, the noise fraction.
     seed : int
@@ -67,6 +81,7 @@ class PointMassRun:
     points: np.ndarray
     switches: tuple[int, ...]
     forces: np.ndarray
+    magnitudes: np.ndarray
     noise: float
     seed: int
     rng: np.random.RandomState = field(repr=False, compare=False)
@@ -152,6 +167,7 @@ def simulate(
     v = rng.uniform(*VELOCITY_BOX, dim)
     x = np.zeros((steps, dim))
     forces = np.zeros((steps - 1, dim))
+    magnitudes = np.zeros(steps - 1)
     target = 0
     for k in range(steps - 1):
         while target < len(switches) and k >= switches[target]:
@@ -160,7 +176,7 @@ def simulate(
         r = np.linalg.norm(d)
         u = rng.uniform(0, 1)
         n = rng.normal(0, noise, dim)
-        m = _magnitude(force_law, u, r)
+        m = magnitudes[k] = _magnitude(force_law, u, r)
         forces[k] = m * d / r + m * n
         v = v + forces[k] * dt
         x[k + 1] = x[k] + v * dt
@@ -170,6 +186,79 @@ def simulate(
         points=points,
         switches=switches,
         forces=forces,
+        magnitudes=magnitudes,
+        noise=float(noise),
+        seed=int(seed),
+        rng=rng,
+    )
+
+
+def simulate_sequential_2d(
+    seed: int,
+    noise: float,
+    switch_fraction: float = 0.5,
+    *,
+    points: tuple[tuple[float, float], ...] = AUTHORS_SEQUENTIAL_POINTS,
+    steps: int = PROTOCOL_STEPS,
+    dt: float = PROTOCOL_DT,
+) -> PointMassRun:
+    """The authors' sequential simulator (their public ``test_sequential.py``), draw for draw.
+
+    ``np.random.RandomState(seed)`` (the stream of ``np.random.seed(seed)``) serves, in
+    order: the initial velocity ``uniform(-0.5, 0.5, 2)``; then for each loop step
+    t = 1 ... T-1, ``uniform(0, 1)`` = u and ``normal(0, noise, 2)`` = n. With x0 = 0 and
+    p the first point while t < int(switch_fraction T), the second after, the force at
+    x[t-1] is u (p - x) / (|p - x| + 1e-8) + n, and v <- v + a dt, x <- x + v dt.
+
+    Parameters
+    ----------
+    seed : int
+    noise : float
+        Standard deviation of the additive force noise (0.1 for "10 %": the force itself
+        has magnitude uniform(0, 1)).
+    switch_fraction : float
+        Share of the loop steps driven by the first point (the script: 0.5).
+    points : pair of 2-D points
+        The script's fixed points by default.
+    steps, dt
+        T = 100 positions, 0.1 s, as the script.
+
+    Returns
+    -------
+    PointMassRun
+        ``switches`` = (int(switch_fraction T) - 1,): the first sample whose force aims at
+        the second point (the script's fitter splits one sample later, at
+        int(split_ratio T)).
+    """
+    if noise < 0:
+        raise ValueError(f"noise must be >= 0, got {noise}")
+    if steps < 3:
+        raise ValueError(f"steps must be >= 3, got {steps}")
+    switch = int(switch_fraction * steps)
+    if not 1 < switch < steps:
+        raise ValueError(f"switch_fraction {switch_fraction} must leave both points steps")
+    pts = np.asarray(points, dtype=float)
+    if pts.shape != (2, 2):
+        raise ValueError(f"points must be two 2-D points, got shape {pts.shape}")
+    rng = np.random.RandomState(seed)
+    v = rng.uniform(*VELOCITY_BOX, size=2)
+    x = np.zeros((steps, 2))
+    forces = np.zeros((steps - 1, 2))
+    magnitudes = np.zeros(steps - 1)
+    for t in range(1, steps):
+        d = pts[0 if t < switch else 1] - x[t - 1]
+        u = magnitudes[t - 1] = rng.uniform(0, 1)
+        forces[t - 1] = u * d / (np.linalg.norm(d) + DIRECTION_EPS)
+        forces[t - 1] += rng.normal(0, noise, size=2)
+        v = v + forces[t - 1] * dt
+        x[t] = x[t - 1] + v * dt
+    return PointMassRun(
+        positions=x,
+        times=dt * np.arange(steps),
+        points=pts,
+        switches=(switch - 1,),
+        forces=forces,
+        magnitudes=magnitudes,
         noise=float(noise),
         seed=int(seed),
         rng=rng,
