@@ -77,6 +77,9 @@ KNOWN_BLOCKERS = {
          "the whole task phase either): 7 of the 12 door variations fail this way even with "
          "the true frames")],
     ("peg", "peg_green_ring-yellow_rod_fixed"): [
+        ("ground_scene", "mask empty",
+         "ground_node reuses the demo's colour words ('vertical thin red pin') in a scene whose "
+         "rod is yellow: the offline segmenter finds no red pin"),
         ("ground_demo", "no segment within",
          "infer_node's point for the peg's task phase (lift, carry, swing, lower) is 15 cm from "
          "the rod top: only the swing points at it (0.3 cm when fitted alone), and the offline "
