@@ -14,7 +14,7 @@ import scipy.linalg
 
 from tref6_ros.dmp.basis import GaussianBasis
 from tref6_ros.dmp.canonical import phase
-from tref6_ros.dmp.params import DMPParams
+from tref6_ros.dmp.params import DMPParams, dmp_params
 from tref6_ros.dmp.transformation import TransformationSystem
 from tref6_ros.frames import finite_array
 
@@ -162,3 +162,23 @@ class LinearDMP:
             raise ValueError(f"duration must be positive, got {duration}")
         dmp.weights, dmp.duration, dmp.n_fit = weights, duration, max(2, n_fit)
         return dmp
+
+
+class PrimitiveBase:
+    """What the position, orientation and pose DMPs share: their parameters and linear core.
+
+    Parameters
+    ----------
+    params
+        Gains and basis; ``None`` takes ``config/dmp.yaml`` with ``overrides`` applied.
+    """
+
+    def __init__(self, params: DMPParams | None = None, **overrides: Any) -> None:
+        self.params = params.updated(**overrides) if params else dmp_params(**overrides)
+        self.core = LinearDMP(self.params)
+
+    @property
+    def duration(self) -> float:
+        """Duration of the fitted demonstration (s)."""
+        self.core.check_fitted()
+        return float(self.core.duration)

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from tref6_ros.dmp import quaternion as quat
-from tref6_ros.dmp.linear import LinearDMP, check_times
-from tref6_ros.dmp.params import DMPParams, dmp_params
+from tref6_ros.dmp.linear import LinearDMP, PrimitiveBase, check_times
+from tref6_ros.dmp.params import DMPParams
 from tref6_ros.frames import continuous_quaternions, finite_array, unit_quaternions
 
 
@@ -68,7 +68,7 @@ def initial_error(start: np.ndarray, goal: np.ndarray, reference: np.ndarray) ->
     return quat.log_map(error_q)
 
 
-class OrientationDMP:
+class OrientationDMP(PrimitiveBase):
     """Quaternion DMP: fit on any sampling, roll out between any orientations at any rate.
 
     Parameters
@@ -78,8 +78,7 @@ class OrientationDMP:
     """
 
     def __init__(self, params: DMPParams | None = None, **overrides: Any) -> None:
-        self.params = params.updated(**overrides) if params else dmp_params(**overrides)
-        self.core = LinearDMP(self.params)
+        super().__init__(params, **overrides)
         self.start: np.ndarray | None = None
         self.goal: np.ndarray | None = None
         self.error0: np.ndarray | None = None
@@ -93,12 +92,6 @@ class OrientationDMP:
         self.error0 = error[0].copy()
         self.core.fit(t - t[0], error)
         return self
-
-    @property
-    def duration(self) -> float:
-        """Duration of the fitted demonstration (s)."""
-        self.core.check_fitted()
-        return float(self.core.duration)
 
     def rollout(
         self,

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from tref6_ros.dmp.linear import LinearDMP, check_times
+from tref6_ros.dmp.linear import LinearDMP, PrimitiveBase, check_times
 from tref6_ros.dmp.orientation import (
     check_quaternions,
     initial_error,
@@ -20,12 +20,12 @@ from tref6_ros.dmp.orientation import (
     orientation_from_error,
     stored_quaternion,
 )
-from tref6_ros.dmp.params import DMPParams, dmp_params
+from tref6_ros.dmp.params import DMPParams
 from tref6_ros.dmp.position import check_positions, point
 from tref6_ros.frames import finite_array
 
 
-class PoseDMP:
+class PoseDMP(PrimitiveBase):
     """Pose DMP over positions (T, 3) m and quaternions (T, 4) x, y, z, w.
 
     Parameters
@@ -35,8 +35,7 @@ class PoseDMP:
     """
 
     def __init__(self, params: DMPParams | None = None, **overrides: Any) -> None:
-        self.params = params.updated(**overrides) if params else dmp_params(**overrides)
-        self.core = LinearDMP(self.params)
+        super().__init__(params, **overrides)
         self.start_position: np.ndarray | None = None
         self.goal_position: np.ndarray | None = None
         self.start_quaternion: np.ndarray | None = None
@@ -54,12 +53,6 @@ class PoseDMP:
         self.error0 = rot_error[0].copy()
         self.core.fit(t - t[0], np.hstack((y - self.goal_position, rot_error)))
         return self
-
-    @property
-    def duration(self) -> float:
-        """Duration of the fitted demonstration (s)."""
-        self.core.check_fitted()
-        return float(self.core.duration)
 
     def rollout(
         self,

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from tref6_ros.dmp.linear import LinearDMP, check_times
-from tref6_ros.dmp.params import DMPParams, dmp_params
+from tref6_ros.dmp.linear import LinearDMP, PrimitiveBase, check_times
+from tref6_ros.dmp.params import DMPParams
 from tref6_ros.frames import finite_array, positions_array
 
 
@@ -33,7 +33,7 @@ def point(value: Any, name: str) -> np.ndarray:
     return p
 
 
-class PositionDMP:
+class PositionDMP(PrimitiveBase):
     """Position DMP: fit on any sampling, roll out from any start to any goal at any rate.
 
     Parameters
@@ -44,8 +44,7 @@ class PositionDMP:
     """
 
     def __init__(self, params: DMPParams | None = None, **overrides: Any) -> None:
-        self.params = params.updated(**overrides) if params else dmp_params(**overrides)
-        self.core = LinearDMP(self.params)
+        super().__init__(params, **overrides)
         self.start: np.ndarray | None = None
         self.goal: np.ndarray | None = None
 
@@ -56,12 +55,6 @@ class PositionDMP:
         self.start, self.goal = y[0].copy(), y[-1].copy()
         self.core.fit(t - t[0], y - self.goal)
         return self
-
-    @property
-    def duration(self) -> float:
-        """Duration of the fitted demonstration (s)."""
-        self.core.check_fitted()
-        return float(self.core.duration)
 
     def rollout(
         self,
