@@ -13,13 +13,12 @@ makes every node follow /clock (which replay_node then publishes from the bag).
 import os
 
 from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, NotEqualsSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
-
-from launch import LaunchDescription
 
 PACKAGE = "tref6_ros"
 PIPELINE_NODES = ("record_node", "infer_node", "ground_node", "frame_node", "dmp_node")

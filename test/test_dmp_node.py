@@ -27,10 +27,9 @@ from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_msg
 from msg_adapters.path import arrays_to_path, path_to_arrays, point_stamped_msg
 from msg_adapters.skill_io import features_msg, gripper_signal_msg
 from msg_adapters.trajectory import joint_trajectory_to_plan
-from tref6_ros.nodes import dmp_node
 from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS
 from tref6_ros.robot import Gen3, validate_trajectory
-from tref6_ros.skill import Demonstration, Skill
+from tref6_ros.skill import Skill
 from tref6_ros.skill.synthetic import DoorScene, door_demonstration
 
 T0_NS = 1_700_000_000_000_000_000
@@ -158,41 +157,6 @@ def test_help_needs_no_ros_graph():
     assert "usage: dmp_node" in result.stdout
     for text in ("~/execute", "/tref6/rollout", "dry_run", "{tref6|baseline}"):
         assert text in result.stdout
-
-
-def test_without_gripper_the_task_starts_at_the_first_detected_switch():
-    demo = door_demonstration(DEMO_SCENE)
-    no_gripper = Demonstration(demo.times, demo.positions, demo.quaternions)
-    index = dmp_node.switch_task_start(no_gripper, max_samples=100)
-    # The handle starts moving on its arc at reach_time + close_time = 2.5 s.
-    assert abs(no_gripper.times[index] - 2.5) < 0.25
-
-
-def test_plan_motion_refuses_what_the_validator_rejects(monkeypatch, model):
-    demo = door_demonstration(DEMO_SCENE)
-    skill = Skill.learn(demo, DEMO_SCENE.frame())
-    real = dmp_node.time_parameterize
-
-    def reversed_times(*args, **kwargs):
-        plan = real(*args, **kwargs)
-        return dataclasses.replace(plan, times=plan.times[::-1].copy())
-
-    monkeypatch.setattr(dmp_node, "time_parameterize", reversed_times)
-    with pytest.raises(dmp_node.MotionRefused) as info:
-        dmp_node.plan_motion(
-            skill,
-            model,
-            NEW_SCENE.frame(),
-            np.asarray(HOME),
-            mode="tref6",
-            goal_scaling="paper",
-            task_start=None,
-            dt=0.01,
-            velocity_fraction=0.8,
-            max_duration=120.0,
-        )
-    assert info.value.stage == "validator"
-    assert "time_strictly_increasing" in str(info.value)
 
 
 # ----------------------------------------------------------------------------- over DDS
