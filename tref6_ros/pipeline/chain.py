@@ -1,0 +1,301 @@
+"""The whole TReF-6 chain in one process, on the synthetic scenes: demo -> skill -> new scene.
+
+The same core calls the ROS nodes make, in the same order, without a ROS graph:
+
+1. :func:`learn_demo`: the task's demonstration (:func:`tref6_ros.sim.demos.make_demo`: Gen3
+   joint states through the model, human-like timing, tremor), influence inference on its task
+   phase (as infer_node: the poses while the gripper is closed, arc-length parameterisation),
+   the two-phase description and the demo frame on the start image (as ground_node), and
+   :meth:`Skill.learn` (as dmp_node).
+2. :func:`run_variation`: the new scene's image, grounding with the demo's descriptions, then
+   :func:`~tref6_ros.pipeline.motion.plan_motion` (generalisation, IK, time parameterisation,
+   validator) from the arm's start joint state, and the task's success criterion
+   (:mod:`tref6_ros.pipeline.success`) on the planned motion through forward kinematics.
+
+Every failure is caught and classified (:data:`REASONS`): perception (no segment, wrong
+segment, bad normal), reachability (IK), trajectory rejected (timing, validator), or the motion
+missing the task (criterion).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tref6_ros.frames import TaskFrame
+from tref6_ros.influence import infer_influence_point
+from tref6_ros.perception.grounding import (
+    Descriptions,
+    Segmenter,
+    TaskFrameResult,
+    describe,
+    extract_task_frame,
+    make_segmenter,
+    make_vlm,
+)
+from tref6_ros.pipeline.motion import Motion, MotionRefused, plan_motion
+from tref6_ros.pipeline.success import (
+    door_report,
+    frame_errors,
+    load_criteria,
+    peg_report,
+    phase_window,
+    wiping_report,
+)
+from tref6_ros.robot import TOOL_FRAME, Gen3
+from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
+from tref6_ros.sim.scenes import Scene, make_scene
+from tref6_ros.skill import Skill
+
+#: Failure reasons, as the paper groups them.
+REASONS = {
+    "perception: no segment": "grounding found no segment for a description",
+    "perception: wrong segment": "the task frame's origin is more than 3 cm off the truth",
+    "perception: bad normal": "the task frame's z axis is more than 10 deg off the normal",
+    "reachability": "IK failed along the path (joint limits, workspace)",
+    "trajectory rejected": "time parameterisation or the validator refused the plan",
+    "task missed": "a valid motion that does not meet the task's success criterion",
+}
+#: A grounded frame this far off the truth is the wrong segment / a bad normal.
+WRONG_SEGMENT_M = 0.03
+BAD_NORMAL_DEG = 10.0
+#: The task labels the offline VLM stand-in answers (it cannot infer a task).
+TASK_LABELS = {
+    "door": "open the cabinet door",
+    "peg": "drop the object onto the rod",
+    "wiping": "wipe the stain off the whiteboard",
+}
+#: Where the new scene's task frame comes from: grounding in the image, or the ground truth.
+PERCEPTION = ("grounded", "truth")
+#: Planning settings, as dmp_node's defaults (config/dmp_node.yaml).
+PLAN = {"dt": 0.01, "velocity_fraction": 0.8, "max_duration": 120.0}
+
+
+@dataclass
+class Learnt:
+    """A task's demonstration and everything learnt from it."""
+
+    task: str
+    camera: str
+    recording: DemoRecording
+    scene: Scene
+    influence_point: np.ndarray
+    descriptions: Descriptions
+    grounding: TaskFrameResult
+    skill: Skill
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    """One variation's run: success, the failing stage and reason, and the measured facts."""
+
+    task: str
+    variation: str
+    ok: bool
+    reason: str = ""
+    detail: str = ""
+    frame: dict[str, float] = field(default_factory=dict)
+    report: dict[str, Any] = field(default_factory=dict)
+    motion: Motion | None = None
+    tool_poses: np.ndarray | None = None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def task_phase(gripper: np.ndarray, threshold: float = 0.5) -> slice:
+    """The samples while the gripper is closed: what infer_node fits (the whole path if never)."""
+    closed = np.asarray(gripper) >= threshold
+    if not closed.any():
+        return slice(None)
+    start = int(np.argmax(closed))
+    reopened = np.flatnonzero(~closed[start:])
+    return slice(start, start + int(reopened[0]) if reopened.size else len(closed))
+
+
+def _scene(task: str, variation: str, camera: str, *, seed: int, noise: bool,
+           layout: str = "variation") -> Scene:
+    return make_scene(task, variation, seed=seed, noise=noise, camera=camera, layout=layout)
+
+
+def learn_demo(
+    task: str,
+    *,
+    camera: str = "fixed",
+    estimator: str = "tref6",
+    noise: bool = True,
+    seed: int = 0,
+    segmenter: Segmenter | None = None,
+) -> Learnt:
+    """Learn ``task``'s skill from its demonstration scene, as the nodes do.
+
+    Raises
+    ------
+    ValueError
+        When a step fails (the message names it): a demonstration that cannot be learnt
+        fails every variation, so the caller reports it once.
+    """
+    clock: dict[str, float] = {}
+    t0 = time.perf_counter()
+    recording = make_demo(task, "demo", seed=seed, camera=camera)
+    scene = _scene(task, "demo", camera, seed=seed, noise=noise)
+    clock["demo"] = time.perf_counter() - t0
+    demo = recording.demonstration
+    phase = task_phase(demo.gripper)
+    t0 = time.perf_counter()
+    estimate = infer_influence_point(demo.positions[phase], demo.times[phase], method=estimator,
+                                     parameterization="arc_length", seed=seed)
+    clock["influence"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    closed = np.flatnonzero(demo.gripper >= 0.5)
+    vlm = make_vlm("offline", task_label=TASK_LABELS[task],
+                   **({"interaction_index": int(closed[0])} if closed.size else {}))
+    try:
+        descriptions = describe(scene.rgb, scene.camera, demo.positions, estimate.point,
+                                depth=scene.depth, vlm=vlm)
+        grounding = extract_task_frame(scene.rgb, scene.depth, scene.camera, estimate.point,
+                                       descriptions.feature, descriptions.interaction,
+                                       segmenter=segmenter or make_segmenter("offline"))
+    except ValueError as exc:
+        raise ValueError(f"grounding the {task} demonstration: {exc}") from None
+    clock["ground_demo"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    features = {"task_label": descriptions.task_label, "feature": descriptions.feature,
+                "interaction": descriptions.interaction}
+    skill = Skill.learn(demo, grounding.frame, features=features)
+    clock["learn"] = time.perf_counter() - t0
+    return Learnt(task, camera, recording, scene, np.asarray(estimate.point), descriptions,
+                  grounding, skill, clock)
+
+
+def _classify_frame(errors: dict[str, float]) -> str:
+    if errors["origin_m"] > WRONG_SEGMENT_M:
+        return "perception: wrong segment"
+    if errors["z_angle_deg"] > BAD_NORMAL_DEG:
+        return "perception: bad normal"
+    return ""
+
+
+def run_variation(
+    learnt: Learnt,
+    variation: str,
+    *,
+    mode: str = "tref6",
+    goal_scaling: str | None = None,
+    noise: bool = True,
+    seed: int = 0,
+    perception: str = "grounded",
+    model: Gen3 | None = None,
+    segmenter: Segmenter | None = None,
+    criteria: dict | None = None,
+) -> Outcome:
+    """Generalise ``learnt`` to ``variation`` and judge the planned motion.
+
+    ``mode="baseline"`` is the paper's privileged DMP: the scene laid out at the
+    demonstration's places (peg, wiping), the true interaction point given as the task
+    start, the motion not re-oriented. ``perception="truth"`` takes the task frame and the
+    interaction point from the scene's ground truth instead of grounding them (what the
+    rest of the chain can do with perfect perception). Never raises for a failing variation:
+    the :class:`Outcome` says why it failed.
+    """
+    if perception not in PERCEPTION:
+        raise ValueError(f"perception must be one of {PERCEPTION}, got {perception!r}")
+    model = model or Gen3()
+    task, camera = learnt.task, learnt.camera
+    out = Outcome(task, variation, ok=False)
+    layout = "demo" if mode == "baseline" and task in ("peg", "wiping") else "variation"
+    t0 = time.perf_counter()
+    scene = _scene(task, variation, camera, seed=seed, noise=noise, layout=layout)
+    q_start = start_joint_state(task, variation, camera, model=model)
+    out.seconds["scene"] = time.perf_counter() - t0
+    truth = scene.truth
+    frame, task_start = learnt.skill.frame, truth.interaction_point
+    if mode != "baseline" and perception == "truth":
+        frame = TaskFrame.from_normal_and_interaction(truth.influence_point, truth.surface_normal,
+                                                      truth.interaction_point)
+    elif mode != "baseline":
+        t0 = time.perf_counter()
+        features = learnt.skill.features
+        try:
+            result = extract_task_frame(scene.rgb, scene.depth, scene.camera, None,
+                                        features["feature"], features["interaction"],
+                                        segmenter=segmenter or make_segmenter("offline"))
+        except ValueError as exc:
+            out.reason, out.detail = "perception: no segment", str(exc)
+            return out
+        out.seconds["ground"] = time.perf_counter() - t0
+        frame, task_start = result.frame, result.interaction_point
+        out.frame = frame_errors(frame.origin, frame.rotation, truth)
+        out.frame["interaction_m"] = float(np.linalg.norm(task_start - truth.interaction_point))
+    t0 = time.perf_counter()
+    try:
+        out.motion = plan_motion(learnt.skill, model, frame, q_start, mode=mode,
+                                 goal_scaling=goal_scaling or learnt.skill.params.goal_scaling,
+                                 task_start=task_start, **PLAN)
+    except MotionRefused as exc:
+        out.seconds["plan"] = time.perf_counter() - t0
+        reachability = exc.stage == "inverse kinematics"
+        out.reason = _classify_frame(out.frame) if out.frame else ""
+        out.reason = out.reason or ("reachability" if reachability else "trajectory rejected")
+        out.detail = str(exc)
+        return out
+    out.seconds["plan"] = time.perf_counter() - t0
+    out.report, out.tool_poses = judge(learnt, out.motion, truth, criteria or load_criteria())
+    out.ok = bool(out.report["ok"])
+    if not out.ok:
+        out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
+        out.detail = summarise(task, out.report)
+    return out
+
+
+def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict
+          ) -> tuple[dict[str, Any], np.ndarray]:
+    """The task's criterion on the planned motion's task phase (tool poses through FK)."""
+    plan = motion.plan
+    poses = np.asarray(Gen3().fk(plan.positions, TOOL_FRAME)).reshape(-1, 4, 4)
+    rollout = motion.trajectory
+    k = rollout.task_start_index or 0
+    task_t = float(rollout.times[k] - rollout.times[0])
+    plan_t = np.asarray(plan.times) - float(plan.times[0])
+    lo = int(np.searchsorted(plan_t, task_t * _stretch(plan_t, rollout)))
+    window = slice(lo, len(poses))
+    if learnt.task == "wiping":
+        demo = learnt.recording
+        wipe = demo.phases["wipe"]
+        a, b = phase_window((wipe.start, wipe.stop), learnt.skill.demo_info["task_start_index"],
+                            len(demo.demonstration), lo, len(poses))
+        window = slice(a, b)
+    task_poses = poses[window]
+    if learnt.task == "door":
+        report = door_report(task_poses[:, :3, 3], truth, criteria)
+    elif learnt.task == "peg":
+        report = peg_report(task_poses[:, :3, 3], truth, criteria)
+    else:
+        height = float(learnt.recording.geometry["brush_height"])
+        report = wiping_report(task_poses, truth, height, criteria)
+    return report, task_poses
+
+
+def _stretch(plan_t: np.ndarray, rollout: Any) -> float:
+    """How much longer the timed plan is than the rollout (time parameterisation stretches)."""
+    span = float(rollout.times[-1] - rollout.times[0])
+    return float(plan_t[-1]) / span if span > 0 else 1.0
+
+
+def summarise(task: str, report: dict[str, Any]) -> str:
+    """One line of a criterion's numbers, for a failure's detail."""
+    if task == "door":
+        return (f"max deviation {report['max_deviation_m'] * 100:.1f} cm, opened "
+                f"{report['opening_deg']:.0f} deg")
+    if task == "peg":
+        return (f"release {report['axis_distance_m'] * 100:.1f} cm off the axis, "
+                f"{report['height_above_top_m'] * 100:.1f} cm above the top, approach "
+                f"{report['approach_from_vertical_deg']:.0f} deg from vertical")
+    return (f"{report['fraction_within'] * 100:.0f} % of the stroke within the plane band "
+            f"(median {report['median_plane_distance_m'] * 1e3:.1f} mm), closest to the "
+            f"stain {report['closest_to_stain_m'] * 100:.1f} cm")
+
+
+__all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation"]
