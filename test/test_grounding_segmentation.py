@@ -108,9 +108,10 @@ def test_handle_is_split_off_a_same_coloured_cabinet():
     assert _iou(mask, scene.truth.interaction_mask) > 0.8
 
 
-def test_colour_absent_is_mask_empty(scenes):
+def test_colour_absent_is_mask_empty_without_a_shape_noun(scenes):
+    # With no shape noun the colour is all there is; with one, see test_grounding_transfer.
     with pytest.raises(ValueError, match="mask empty: no purple segment"):
-        OfflineSegmenter().segment(_frame(scenes["peg"]), "purple cube")
+        OfflineSegmenter().segment(_frame(scenes["peg"]), "purple thing")
 
 
 def test_description_without_colour_needs_a_hint(scenes):

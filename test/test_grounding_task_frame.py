@@ -146,7 +146,7 @@ def test_gate_mask_empty(scenes):
     truth = scene.truth
     with pytest.raises(ValueError, match="mask empty"):
         extract_task_frame(
-            scene.rgb, scene.depth, scene.camera, None, "purple pin", truth.interaction
+            scene.rgb, scene.depth, scene.camera, None, "purple thing", truth.interaction
         )
     empty = np.zeros(scene.depth.shape, dtype=bool)
     with pytest.raises(ValueError, match="feature 'red pin': mask empty"):

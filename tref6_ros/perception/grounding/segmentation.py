@@ -6,9 +6,30 @@ Backends (``segmenter=`` parameter, default ``segmentation.backend`` in groundin
   ("thin blue seam", "vertical thin red pin", "little metal door handle"...): HSV colour
   segmentation (``cv2.inRange``) cut along depth discontinuities, connected components
   (``cv2.connectedComponentsWithStats``), parts standing out of a same-coloured plane split
-  off it (open3d RANSAC plane), and the component whose 3D shape fits the shape word chosen;
+  off it (open3d RANSAC plane), and the component whose 3D shape fits the shape word chosen
+  (the selection rule below);
 - ``"grounded_sam"``: :class:`~tref6_ros.perception.grounding.grounded_sam.GroundedSAMSegmenter`
   (GroundingDINO + SAM through ``transformers``, an optional extra).
+
+Selection rule of the offline backend: the shape noun decides, the colour word ranks. A skill
+learnt in one scene keeps that scene's words ("vertical thin red pin", "red cube", "blue
+marker stain"); a new scene may hold the same kind of part in another colour, and an
+open-vocabulary detector given a text whose colour is wrong still finds the part the noun
+names. So, with :data:`COMPATIBILITY` scoring a segment's shape class against the noun's:
+
+1. the named colour's segments are scored; if one is fully compatible (score 1), the best of
+   them is taken, exactly as before (a distractor rod of another colour never wins);
+2. otherwise the segments of every other colour are scored too, and if one scores higher than
+   the named colour's best, the best-scoring segment of any colour is taken, with a logged
+   warning naming the colour it has. Among equal scores the hint (3D point) decides when
+   given; else the colour word still ranks by family (a colour for a colour, a neutral tone
+   for a neutral tone: "red cube" takes the green ring before a grey rod base), then the
+   segment that shows its class's trait most clearly (stands out most for a rod, object or
+   handle; lies most flush for a strip, stain or plane: "blue marker stain" takes the black
+   stain before the brush's grey shaded side), then size;
+3. otherwise the named colour's best segment is taken (a warning when even it scores 0).
+
+A description without a shape noun is read by its colour alone (nothing else to go by).
 """
 
 from __future__ import annotations
@@ -31,6 +52,7 @@ from tref6_ros.perception.grounding.shapes import (
     pca,
 )
 from tref6_ros.perception.grounding.vocabulary import (
+    COLOUR_RANGES,
     HANDLE,
     OBJECT,
     PLANE,
@@ -41,6 +63,7 @@ from tref6_ros.perception.grounding.vocabulary import (
     colour_mask,
     colour_of,
     parse_description,
+    same_family,
 )
 
 _LOG = logging.getLogger(__name__)
@@ -60,6 +83,9 @@ COMPATIBILITY: dict[tuple[str, str], float] = {
     (STAIN, STRIP): 0.3,
 }
 
+
+#: Shape classes of parts standing out of their surroundings (the others lie flush).
+PROTRUDING = (ROD, OBJECT, HANDLE)
 
 #: Candidates keep at most this many 3D points for their shape class (a strided sample).
 SAMPLE_POINTS = 3000
@@ -191,51 +217,114 @@ class OfflineSegmenter:
     def find(
         self, image: RGBD, description: str | FeatureQuery, hint: np.ndarray | None = None
     ) -> Candidate:
-        """The candidate that best answers ``description``.
+        """The candidate that best answers ``description`` (the rule in the module docstring).
 
-        Best = highest shape compatibility; among equals the one nearest ``hint`` (3D distance
-        of its closest point), or without a hint the one with the most points.
+        Best = highest shape compatibility, the named colour first; among equals the one
+        nearest ``hint`` (3D distance of its closest point), or without a hint the one with
+        the most points (named colour) or the same colour family and the clearest shape trait
+        (another colour).
 
         Raises
         ------
         ValueError
             If the description names no known colour (and there is no hint to read one
-            from), or no segment of that colour has depth readings (mask empty).
+            from), or no segment of that colour has depth readings and none of another
+            colour fits the shape noun (mask empty).
         """
         query = (
             description if isinstance(description, FeatureQuery) else parse_description(description)
         )
-        colour = query.colour
-        if colour is None:
-            if hint is None:
-                raise ValueError(
-                    f"offline segmenter: {query.text!r} names no colour it knows; "
-                    "use colour words (e.g. 'thin blue seam') or grounded_sam"
+        colour = self._query_colour(image, query, hint)
+        found = self._colour_pool(image, colour, query, hint)
+        best_score = max((c.score for c in found), default=0.0)
+        if query.shape is not None and best_score < 1.0:
+            other = self._other_colours(image, colour, query, hint, best_score)
+            if other is not None:
+                _LOG.warning(
+                    "offline segmenter: no %s segment of shape class %s (%r); took the %s %s "
+                    "(compatibility %.1f) instead",
+                    colour,
+                    query.shape,
+                    query.text,
+                    other.segment.colour,
+                    other.shape,
+                    other.score,
                 )
-            u, v = (round(c) for c in image.pixel_of(hint, "hint point"))
-            patch = image.hsv[max(0, v - 2) : v + 3, max(0, u - 2) : u + 3]
-            colour = colour_of(patch.reshape(-1, 3))
-        found = self._scored(self.candidates(image, colour), query, hint)
-        if query.shape in (OBJECT, HANDLE, ROD) and max((c.score for c in found), default=0) < 1:
-            planes = [c for c in found if c.shape == PLANE]
-            found += self._scored(self.split_candidates(image, planes), query, hint)
+                return other
         if not found:
+            also = f", and no segment of another colour fits the shape class {query.shape}"
             raise ValueError(
                 f"mask empty: no {colour} segment with depth readings for {query.text!r}"
+                + (also if query.shape is not None else "")
             )
-        best_score = max(c.score for c in found)
         if best_score == 0.0:
             _LOG.warning(
-                "offline segmenter: no %s segment looks like a %s (%r); found %s",
-                colour,
+                "offline segmenter: no segment of any colour fits shape class %s (%r); %s has %s",
                 query.shape,
                 query.text,
+                colour,
                 [c.shape for c in found],
             )
         pool = [c for c in found if c.score == best_score]
         if hint is not None:
             return min(pool, key=lambda c: c.distance)
         return max(pool, key=lambda c: c.segment.n_points)
+
+    @staticmethod
+    def _query_colour(image: RGBD, query: FeatureQuery, hint: np.ndarray | None) -> str:
+        """The description's colour, or the colour under the hint when it names none."""
+        if query.colour is not None:
+            return query.colour
+        if hint is None:
+            raise ValueError(
+                f"offline segmenter: {query.text!r} names no colour it knows; "
+                "use colour words (e.g. 'thin blue seam') or grounded_sam"
+            )
+        u, v = (round(c) for c in image.pixel_of(hint, "hint point"))
+        patch = image.hsv[max(0, v - 2) : v + 3, max(0, u - 2) : u + 3]
+        return colour_of(patch.reshape(-1, 3))
+
+    def _colour_pool(
+        self, image: RGBD, colour: str, query: FeatureQuery, hint: np.ndarray | None
+    ) -> list[Candidate]:
+        """Scored segments of one colour, with parts split off its planes when none fits."""
+        found = self._scored(self.candidates(image, colour), query, hint)
+        if query.shape in PROTRUDING and max((c.score for c in found), default=0) < 1:
+            planes = [c for c in found if c.shape == PLANE]
+            found += self._scored(self.split_candidates(image, planes), query, hint)
+        return found
+
+    def _other_colours(
+        self,
+        image: RGBD,
+        colour: str,
+        query: FeatureQuery,
+        hint: np.ndarray | None,
+        to_beat: float,
+    ) -> Candidate | None:
+        """The best segment of a colour other than ``colour`` scoring above ``to_beat``."""
+        found = [
+            cand
+            for other in COLOUR_RANGES
+            if other != colour
+            for cand in self._colour_pool(image, other, query, hint)
+            if cand.score > to_beat
+        ]
+        if not found:
+            return None
+        best_score = max(c.score for c in found)
+        pool = [c for c in found if c.score == best_score]
+        if hint is not None:
+            return min(pool, key=lambda c: c.distance)
+        sign = 1.0 if query.shape in PROTRUDING else -1.0
+        return max(
+            pool,
+            key=lambda c: (
+                same_family(colour, c.segment.colour),
+                sign * c.segment.stand_out_fraction,
+                c.segment.n_points,
+            ),
+        )
 
     @staticmethod
     def _scored(

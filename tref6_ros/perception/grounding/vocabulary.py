@@ -103,6 +103,9 @@ COLOUR_RANGES: dict[str, list[tuple[tuple[int, int, int], tuple[int, int, int]]]
     "black": [((0, 0, 0), (179, 255, 45))],
 }
 
+#: The colours without a hue (neutral tones); the others are chromatic.
+ACHROMATIC = ("grey", "white", "black")
+
 #: Words that mean one of the colours above.
 COLOUR_ALIASES: dict[str, str] = {
     **{name: name for name in COLOUR_RANGES},
@@ -174,6 +177,11 @@ def colour_mask(hsv: np.ndarray, colour: str) -> np.ndarray:
     for lo, hi in COLOUR_RANGES[colour]:
         mask |= cv2.inRange(hsv, np.array(lo, np.uint8), np.array(hi, np.uint8))
     return mask.astype(bool)
+
+
+def same_family(colour: str, other: str | None) -> bool:
+    """Whether both colours are chromatic or both achromatic (red and green; grey and black)."""
+    return (colour in ACHROMATIC) == (other in ACHROMATIC)
 
 
 def colour_of(hsv_pixels: np.ndarray) -> str:
