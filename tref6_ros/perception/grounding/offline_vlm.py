@@ -21,6 +21,7 @@ from tref6_ros.perception.grounding.rgbd import RGBD
 from tref6_ros.perception.grounding.segmentation import Candidate, OfflineSegmenter
 from tref6_ros.perception.grounding.vlm import VLMRequest
 from tref6_ros.perception.grounding.vocabulary import (
+    ACHROMATIC,
     COLOUR_RANGES,
     HANDLE,
     OBJECT,
@@ -32,8 +33,6 @@ from tref6_ros.perception.grounding.vocabulary import (
 
 #: Segments within this of the nearest one (m) count as equally near; the most salient wins.
 TIE_M = 0.01
-#: Colours that are not a marking.
-ACHROMATIC = ("grey", "white", "black")
 
 
 def _has_hole(mask: np.ndarray, min_fraction: float = 0.1) -> bool:
