@@ -9,10 +9,14 @@ import sys
 
 import tref6_ros.benchmarks as _pkg
 
+#: Modules of this package that serve a benchmark and are not one (no ``main``).
+HELPERS = frozenset({"tasks_report", "tasks_figures"})
+
 
 def available() -> list[str]:
     """Names of the benchmark modules in this package."""
-    return sorted(m.name for m in pkgutil.iter_modules(_pkg.__path__) if not m.name.startswith("_"))
+    return sorted(m.name for m in pkgutil.iter_modules(_pkg.__path__)
+                  if not m.name.startswith("_") and m.name not in HELPERS)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -115,6 +115,14 @@ def task_phase(gripper: np.ndarray, threshold: float = 0.5) -> slice:
     return slice(start, start + int(reopened[0]) if reopened.size else len(closed))
 
 
+def scene_layout(task: str, mode: str) -> str:
+    """Where a run's objects stand: the baseline's privileged set-up puts the peg task's objects
+    and rods, and the wiping task's brush and board, at the demonstration's places (the paper,
+    Section "Privileged baselines"); everything else runs in the variation's own layout.
+    """
+    return "demo" if mode == "baseline" and task in ("peg", "wiping") else "variation"
+
+
 def _scene(task: str, variation: str, camera: str, *, seed: int, noise: bool,
            layout: str = "variation") -> Scene:
     return make_scene(task, variation, seed=seed, noise=noise, camera=camera, layout=layout)
@@ -205,7 +213,7 @@ def run_variation(
     model = model or Gen3()
     task, camera = learnt.task, learnt.camera
     out = Outcome(task, variation, ok=False)
-    layout = "demo" if mode == "baseline" and task in ("peg", "wiping") else "variation"
+    layout = scene_layout(task, mode)
     t0 = time.perf_counter()
     scene = _scene(task, variation, camera, seed=seed, noise=noise, layout=layout)
     q_start = start_joint_state(task, variation, camera, model=model)
