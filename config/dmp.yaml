@@ -15,10 +15,20 @@ dmp:
   # Ridge term of the least-squares fit, relative to the mean diagonal of Phi^T Phi.
   regularization: 1.0e-10
 skill:
-  # Deployment rule for the task phase: "paper" scales the relative motion by
+  # Deployment rule for the task phase: "anchored" (this project's rule) keeps the part of the
+  # task worked near the influence point p* exactly as demonstrated in the task frame and
+  # carries the object there from the new task start with the demonstrated transfer, its
+  # start moved onto the new one; "paper" scales the relative motion by
   # |p* - x0_new| / |p* - x0_demo| (Appendix "DMP Roll Out Definition"); "none" is the plain
   # relative DMP without that scaling.
-  goal_scaling: paper
+  goal_scaling: anchored
+  # "anchored": the part near p* begins where the demonstrated tool, having come within this
+  # fraction of its task-start distance from p*, next comes to rest (peg: the swing over the
+  # rod; wiping: pressing the brush onto the board; door: the handle never comes closer to
+  # the hinge, so the whole pull is the transfer and ends at the demonstrated goal).
+  anchor_fraction: 0.5
+  # "At rest": tool speed below this fraction of the task phase's peak speed.
+  rest_speed_fraction: 0.05
   # Gripper signal (0 open, 1 closed) above which the gripper counts as closed.
   gripper_closed_threshold: 0.5
   # Sample interval of generalised trajectories (s).

@@ -4,7 +4,7 @@ dmp_node:
     dry_run: false          # true: plan, validate, publish /tref6/rollout, never send the trajectory
     auto_execute: true      # plan and send on every new /tref6/task_frame (false: only on ~/execute)
     mode: tref6             # tref6 (skill in the new task frame) | baseline (paper's baseline DMP)
-    goal_scaling: paper     # paper (|p* - x0_new| / |p* - x0_demo|, needs the interaction point) | none
+    goal_scaling: anchored  # anchored (goal and near-p* part kept in the task frame) | paper (|p* - x0_new| / |p* - x0_demo|, needs the interaction point) | none
     dt: 0.01                # s, sample interval of the generalised Cartesian path (0.002 .. 0.5)
     velocity_fraction: 0.8  # every segment below this fraction of the joint velocity limits (0.01 .. 1)
     max_duration: 120.0     # s, longest trajectory accepted after time parameterisation (1 .. 3600)

@@ -250,14 +250,19 @@ def test_save_load_round_trip_rolls_out_identically(door_skill, tmp_path):
     door_skill.save(path)
     text = path.read_text()
     data = yaml.safe_load(text)
-    assert data["format"] == "tref6_ros/skill" and data["format_version"] == 1
+    assert data["format"] == "tref6_ros/skill" and data["format_version"] == 2
     assert set(data["versions"]) == {"tref6_ros", "numpy", "scipy"}
     assert data["features"]["interaction"] == "door handle"
     assert len(data["task"]["dmp"]["weights"]) == 50
+    # The door handle never closes in on the hinge: the whole pull is the transfer.
+    assert data["anchored"] is None and len(data["transfer"]["dmp"]["weights"]) == 50
     loaded = Skill.load(path)
-    for method, args in (("generalize", (NEW_SCENE.frame(), START)), ("baseline", (START,))):
-        a = getattr(door_skill, method)(*args)
-        b = getattr(loaded, method)(*args)
+    new = (NEW_SCENE.frame(), START)
+    for method, args, kwargs in (("generalize", new, {"goal_scaling": "anchored"}),
+                                 ("generalize", new, {"goal_scaling": "paper"}),
+                                 ("baseline", (START,), {})):
+        a = getattr(door_skill, method)(*args, **kwargs)
+        b = getattr(loaded, method)(*args, **kwargs)
         for name in ("times", "positions", "quaternions", "gripper"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
         assert a.task_start_index == b.task_start_index

@@ -19,7 +19,11 @@ import yaml
 from tref6_ros.config import config_file
 
 CONFIG_NAME = "dmp.yaml"
-GOAL_SCALINGS = ("paper", "none")
+#: Deployment rules of a skill's task phase (:meth:`tref6_ros.skill.Skill.generalize`):
+#: "anchored" keeps the demonstrated goal and the part near the influence point in the task
+#: frame (this project's rule), "paper" is the published goal scaling, "none" the plain
+#: relative DMP.
+GOAL_SCALINGS = ("anchored", "paper", "none")
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,8 @@ class SkillParams:
     rollout_dt: float
     reach_speed: float
     reach_min_duration: float
+    anchor_fraction: float
+    rest_speed_fraction: float
 
     def __post_init__(self) -> None:
         if self.goal_scaling not in GOAL_SCALINGS:
@@ -84,9 +90,10 @@ class SkillParams:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"{name} must be positive and finite, got {value}")
-        if not 0.0 < self.gripper_closed_threshold < 1.0:
-            raise ValueError("gripper_closed_threshold must be in (0, 1), "
-                             f"got {self.gripper_closed_threshold}")
+        for name in ("gripper_closed_threshold", "anchor_fraction", "rest_speed_fraction"):
+            value = getattr(self, name)
+            if not 0.0 < value < 1.0:
+                raise ValueError(f"{name} must be in (0, 1), got {value}")
 
     def updated(self, **changes: Any) -> SkillParams:
         """Copy with the given fields replaced (``None`` values are ignored)."""

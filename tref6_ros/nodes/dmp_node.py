@@ -66,6 +66,7 @@ from msg_adapters.skill_io import (
 )
 from msg_adapters.time import to_nanoseconds
 from msg_adapters.trajectory import plan_to_joint_trajectory
+from tref6_ros.dmp.params import GOAL_SCALINGS
 from tref6_ros.frames import TaskFrame
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
@@ -82,7 +83,6 @@ from tref6_ros.robot import EE_FRAME, TOOL_FRAME, Gen3
 from tref6_ros.skill import Skill
 
 NAME = "dmp_node"
-GOAL_SCALINGS = ("paper", "none")
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
 SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for running callbacks (IK, learning)
 RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
@@ -100,8 +100,9 @@ PARAMS = (
     ParamSpec("mode", "tref6", "tref6: the skill in the new task frame; baseline: the paper's "
               "baseline DMP (the demonstration shifted to the new task start, never rotated)",
               choices=MODES),
-    ParamSpec("goal_scaling", "paper", "paper: scale the task motion by |p* - x0_new| / "
-              "|p* - x0_demo| (needs the interaction point); none: plain relative DMP",
+    ParamSpec("goal_scaling", "anchored", "anchored: the task motion's goal and its last part "
+              "stay where they were in the task frame; paper: scale the task motion by "
+              "|p* - x0_new| / |p* - x0_demo|; none: plain relative DMP",
               choices=GOAL_SCALINGS),
     ParamSpec("dt", 0.01, "sample interval of the generalised Cartesian path (s)",
               min_value=0.002, max_value=0.5),

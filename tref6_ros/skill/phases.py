@@ -61,3 +61,42 @@ def task_start_index(demo: Demonstration, threshold: float, index: int | None = 
         raise ValueError(f"task phase must start at an index in [0, {len(demo) - MIN_SAMPLES}] "
                          f"(at least {MIN_SAMPLES} task samples), got {index}")
     return int(index)
+
+
+def anchor_start_index(
+    times: np.ndarray, positions: np.ndarray, fraction: float, rest_fraction: float
+) -> int | None:
+    """First sample of the part of a task phase worked near the influence point, or ``None``.
+
+    ``positions`` (T, 3) are the task phase in its task frame, so the influence point p* is the
+    origin. The part begins where the tool, having come within ``fraction`` of its task-start
+    distance from p*, next comes to rest (speed at most ``rest_fraction`` of the phase's peak;
+    the slowest sample of that slow run). Why this rule: the paper's x0 is "where a brush
+    first makes contact", i.e. the task proper happens close to p*; relative to the start
+    distance it needs no length scale per task; and a DMP starts and ends at rest, so the
+    split falls where the demonstration itself paused (end of the peg's carry before the
+    swing, end of the brush's carry before it is pressed on the board), leaving no velocity
+    jump between the two parts. Returns 0 when the task starts at p*, and ``None`` when the
+    tool never closes in (a door handle circling its hinge) or no rest leaves both parts at
+    least ``MIN_SAMPLES`` long (the whole phase is then one transfer).
+    """
+    distance = np.linalg.norm(positions, axis=1)
+    near = np.flatnonzero(distance <= fraction * distance[0])
+    if distance[0] < 1e-6:
+        near = np.array([0])
+    if near.size == 0:
+        return None
+    speed = np.linalg.norm(np.gradient(positions, times, axis=0, edge_order=2), axis=1)
+    slow = speed <= rest_fraction * speed.max()
+    rest = np.flatnonzero(slow[near[0]:])
+    if rest.size == 0:
+        return None
+    first = near[0] + int(rest[0])
+    fast = np.flatnonzero(~slow[first:])
+    last = first + int(fast[0]) if fast.size else len(speed)
+    index = int(first + np.argmin(speed[first:last]))
+    if index < MIN_SAMPLES - 1:
+        return 0
+    if len(positions) - index < MIN_SAMPLES:
+        return None
+    return index

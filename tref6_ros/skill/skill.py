@@ -6,12 +6,27 @@ switch), and a pose DMP is fitted to the task phase's relative motion
 ``dx_t = x_t - x_0`` and ``dq_t = q_t * conj(q_0)`` (local frame). The reach phase gets its own
 pose DMP (absolute local poses) when it has enough samples.
 
-Deployment (``generalize``) rolls the relative motion out from the new task start ``(x0, q0)``
-in the new frame: ``x_t = x0 + k dx_t`` and ``q_t = dq_t * q0``, where ``k`` is the paper's
-goal scaling ``|p* - x0_new| / |p* - x0_demo|`` (``goal_scaling="paper"``) or 1
-(``goal_scaling="none"``, the plain relative DMP). Scaling the goal and the forcing term of a
-DMP that starts at 0 by ``k`` scales its whole output by ``k``, which is how it is applied. The
-reach goes from the arm's pose to the first task pose: the demonstrated reach (in the task
+Deployment (``generalize``) has three rules for the task phase:
+
+- ``"paper"``: the relative motion rolled out from the new task start ``(x0, q0)`` in the new
+  frame, ``x_t = x0 + k dx_t`` and ``q_t = dq_t * q0``, with the paper's goal scaling
+  ``k = |p* - x0_new| / |p* - x0_demo|``. Scaling the goal and the forcing term of a DMP that
+  starts at 0 by ``k`` scales its whole output by ``k``, which is how it is applied.
+- ``"none"``: the same with ``k = 1`` (the plain relative DMP).
+- ``"anchored"`` (this project's rule): when the grasp moves relative to the influence point
+  (a peg object and its rod, a brush and its board placed independently), both rules above
+  carry the whole motion with the grasp and its end lands off target. Here the task phase is
+  split (:func:`~tref6_ros.skill.phases.anchor_start_index`) into a transfer (new task start
+  to the part worked near p*) and that anchored part, each with its own pose DMP of absolute
+  poses in the task frame. The anchored part is replayed as demonstrated in the frame, so the
+  goal, the peg's descent onto the rod and the wiping loops on the board stay where they were
+  relative to p*. The transfer is the demonstrated one with its start moved onto the new task
+  start by a minimum-jerk blend (:func:`~tref6_ros.skill.reach.warp`): the shape (a lift
+  before the carry) is kept and no spring transient is added, where a DMP restarted far from
+  its demonstrated start would first pull straight towards its goal. Durations stay the
+  demonstrated ones, so the task phase keeps its timing under every rule.
+
+The reach goes from the arm's pose to the first task pose: the demonstrated reach (in the task
 frame) with its ends moved there by a minimum-jerk blend, see :mod:`tref6_ros.skill.reach`.
 
 The baseline (``baseline``) is the paper's "baseline DMP": the same DMPs in the base frame with
@@ -36,12 +51,16 @@ from tref6_ros.dmp.linear import MIN_SAMPLES
 from tref6_ros.dmp.params import GOAL_SCALINGS, DMPParams, SkillParams, load_params
 from tref6_ros.dmp.pose import PoseDMP
 from tref6_ros.frames import TaskFrame, finite_array
+from tref6_ros.skill.phases import anchor_start_index
 from tref6_ros.skill.phases import task_start_index as find_task_start
 from tref6_ros.skill.reach import minimum_jerk_reach, shortest_rotation, warp
 from tref6_ros.skill.trajectory import Demonstration, PoseTrajectory
 
 FORMAT = "tref6_ros/skill"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Versions :meth:`Skill.from_dict` reads; version 1 has no transfer/anchored parts (it lacks
+#: goal_scaling="anchored" and the new skill parameters, which take the config's values).
+READABLE_VERSIONS = (1, 2)
 #: Below this distance (m) from the influence point the paper's goal scaling is undefined.
 MIN_SCALING_DISTANCE = 1e-6
 #: Floors of the demonstrated reach length (m) and turn (rad) when the reach is slowed down in
@@ -50,6 +69,8 @@ MIN_REACH_DISTANCE = 0.05
 MIN_REACH_TURN = np.radians(15.0)
 
 Pose = tuple[np.ndarray, np.ndarray]
+#: Times (n,), local positions (n, 3) and quaternions (n, 4) of a generated path.
+Path = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def _pose_from_matrix(matrix: Any, name: str) -> Pose:
@@ -87,6 +108,10 @@ class Skill:
         (position, quaternion) of the demonstration's first task pose in that frame.
     reach
         Pose DMP of the reach phase in that frame, or ``None`` if none was demonstrated.
+    transfer, anchored
+        Pose DMPs (absolute poses in that frame) of the task phase before and from
+        ``demo_info["anchor_index"]`` for ``goal_scaling="anchored"``; either is ``None`` when
+        that part is empty, both for a skill read from a version-1 file.
     features
         The demonstration's feature descriptions (task label, influence and interaction
         features as the VLM named them), stored as given.
@@ -105,11 +130,15 @@ class Skill:
         features: dict[str, Any],
         params: SkillParams,
         demo_info: dict[str, Any],
+        transfer: PoseDMP | None = None,
+        anchored: PoseDMP | None = None,
     ) -> None:
         self.frame = frame
         self.task = task
         self.task_start = task_start
         self.reach = reach
+        self.transfer = transfer
+        self.anchored = anchored
         self.features = features
         self.params = params
         self.demo_info = demo_info
@@ -160,15 +189,25 @@ class Skill:
         reach = None
         if k + 1 >= MIN_SAMPLES:
             reach = PoseDMP(dmp_params).fit(times[: k + 1], x[: k + 1], q[: k + 1])
+        a = anchor_start_index(times[k:], x[k:], skill_params.anchor_fraction,
+                               skill_params.rest_speed_fraction)
+        split = len(demo) - 1 if a is None else k + a
+        transfer = anchored = None
+        if split > k:
+            transfer = PoseDMP(dmp_params).fit(times[k:split + 1], x[k:split + 1],
+                                               q[k:split + 1])
+        if a is not None:
+            anchored = PoseDMP(dmp_params).fit(times[split:], x[split:], q[split:])
         info = {
             "duration": demo.duration,
             "n_samples": len(demo),
             "task_start_index": k,
             "task_start_time": float(times[k]),
             "has_gripper": demo.gripper is not None,
+            "anchor_index": None if a is None else split,
         }
         return cls(frame, task, (x0, q0), reach, _plain(features or {}, "features"),
-                   skill_params, info)
+                   skill_params, info, transfer, anchored)
 
     # deployment ----------------------------------------------------------------------------
 
@@ -211,7 +250,8 @@ class Skill:
             4x4 pose (for example the perceived interaction point). By default the
             demonstration's task start carried over through the frames.
         goal_scaling
-            ``"paper"`` (published rule) or ``"none"``; default from ``config/dmp.yaml``.
+            ``"anchored"`` (goal and near-p* part kept in the frame), ``"paper"`` (published
+            rule) or ``"none"``; default from ``config/dmp.yaml``.
         dt
             Sample interval, s (default ``rollout_dt``).
         task_duration, reach_duration
@@ -222,9 +262,14 @@ class Skill:
         scaling = self.params.goal_scaling if goal_scaling is None else goal_scaling
         if scaling not in GOAL_SCALINGS:
             raise ValueError(f"goal_scaling must be one of {GOAL_SCALINGS}, got {scaling!r}")
-        scale = self.goal_scale(new_frame, task_start) if scaling == "paper" else 1.0
-        return self._deploy(new_frame, start_pose, self._local_task_start(new_frame, task_start),
-                            scale, dt, task_duration, reach_duration)
+        dt = self.params.rollout_dt if dt is None else dt
+        start = self._local_task_start(new_frame, task_start)
+        if scaling == "anchored":
+            task = self._anchored_task(start, dt, task_duration)
+        else:
+            scale = self.goal_scale(new_frame, task_start) if scaling == "paper" else 1.0
+            task = self._relative_task(start, scale, dt, task_duration)
+        return self._deploy(new_frame, start_pose, task, dt, reach_duration)
 
     def baseline(
         self,
@@ -241,8 +286,10 @@ class Skill:
         handle position): a position (3,) or 4x4 pose in the base frame; by default the
         demonstration's own task start. A position keeps the demonstrated orientation.
         """
-        return self._deploy(self.frame, start_pose, self._local_task_start(self.frame, task_start),
-                            1.0, dt, task_duration, reach_duration)
+        dt = self.params.rollout_dt if dt is None else dt
+        task = self._relative_task(self._local_task_start(self.frame, task_start), 1.0, dt,
+                                   task_duration)
+        return self._deploy(self.frame, start_pose, task, dt, reach_duration)
 
     def _local_task_start(self, frame: TaskFrame, task_start: Any) -> Pose:
         x0, q0 = self.task_start
@@ -256,21 +303,53 @@ class Skill:
             return frame.to_local_positions(position), frame.to_local_quaternions(quaternion)
         raise ValueError(f"task_start must be a position (3,) or a 4x4 pose, got {value.shape}")
 
+    def _relative_task(self, task_start: Pose, scale: float, dt: float,
+                       task_duration: float | None) -> Path:
+        """Task phase of the "paper"/"none" rules: relative motion from ``task_start``, x k."""
+        x0, q0 = task_start
+        t_task, dx, dq = self.task.rollout(goal_position=scale * self.task.goal_position,
+                                           position_scale=scale, duration=task_duration, dt=dt)
+        return t_task, x0 + dx, quat.multiply(dq, q0)
+
+    def _anchored_task(self, task_start: Pose, dt: float, task_duration: float | None) -> Path:
+        """Task phase of the "anchored" rule: transfer from ``task_start``, then anchored part.
+
+        Raises
+        ------
+        ValueError
+            For a skill read from a version-1 file, which has no transfer/anchored parts.
+        """
+        if self.transfer is None and self.anchored is None:
+            raise ValueError("goal_scaling='anchored' needs a skill learnt in format_version "
+                             f"{FORMAT_VERSION}; this one was read from format_version 1: "
+                             "learn it again, or use goal_scaling='paper' or 'none'")
+        stretch = 1.0 if task_duration is None else task_duration / self.task.duration
+        anchored = None
+        if self.anchored is not None:
+            anchored = self.anchored.rollout(duration=stretch * self.anchored.duration, dt=dt)
+            goal = (anchored[1][0], anchored[2][0])
+        else:
+            goal = (self.transfer.goal_position, self.transfer.goal_quaternion)
+        if self.transfer is None:
+            return anchored
+        times, x, q = self.transfer.rollout(duration=stretch * self.transfer.duration, dt=dt)
+        transfer = (times, *warp(times, x, q, task_start, goal))
+        if anchored is None:
+            return transfer
+        return (np.concatenate((times, times[-1] + anchored[0][1:])),
+                np.vstack((transfer[1], anchored[1][1:])),
+                np.vstack((transfer[2], anchored[2][1:])))
+
     def _deploy(
         self,
         frame: TaskFrame,
         start_pose: Any,
-        task_start: Pose,
-        scale: float,
-        dt: float | None,
-        task_duration: float | None,
+        task: Path,
+        dt: float,
         reach_duration: float | None,
     ) -> PoseTrajectory:
-        dt = self.params.rollout_dt if dt is None else dt
-        x0, q0 = task_start
-        t_task, dx, dq = self.task.rollout(goal_position=scale * self.task.goal_position,
-                                           position_scale=scale, duration=task_duration, dt=dt)
-        x_task, q_task = x0 + dx, quat.multiply(dq, q0)
+        """Reach from ``start_pose`` (base frame) to the task phase ``task`` (local), joined."""
+        t_task, x_task, q_task = task
         position, quaternion = _pose_from_matrix(start_pose, "start_pose")
         start = (frame.to_local_positions(position), frame.to_local_quaternions(quaternion))
         t_reach, x_reach, q_reach = self._reach(start, (x_task[0], q_task[0]), dt,
@@ -329,6 +408,8 @@ class Skill:
                            "quaternion": self.task_start[1].tolist()},
             "task": self.task.to_dict(),
             "reach": None if self.reach is None else self.reach.to_dict(),
+            "transfer": None if self.transfer is None else self.transfer.to_dict(),
+            "anchored": None if self.anchored is None else self.anchored.to_dict(),
         }
 
     @classmethod
@@ -342,21 +423,30 @@ class Skill:
         """
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"not a skill description (format must be {FORMAT!r})")
-        if data.get("format_version") != FORMAT_VERSION:
-            raise ValueError(f"unsupported skill format_version {data.get('format_version')!r} "
-                             f"(this is {FORMAT_VERSION})")
+        version = data.get("format_version")
+        if version not in READABLE_VERSIONS:
+            raise ValueError(f"unsupported skill format_version {version!r} "
+                             f"(this reads {', '.join(map(str, READABLE_VERSIONS))})")
         try:
             start = data["task_start"]
             task_start = (finite_array(start["position"], "task_start.position", (3,)),
                           finite_array(start["quaternion"], "task_start.quaternion", (4,)))
+            params = data["skill_params"]
+            if version == 1 and isinstance(params, dict):
+                params = {**load_params()[1].to_dict(), **params}
+            parts = {name: None if data.get(name) is None else PoseDMP.from_dict(data[name])
+                     for name in ("transfer", "anchored")}
+            if version == FORMAT_VERSION and all(p is None for p in parts.values()):
+                raise ValueError("a format_version 2 skill needs a transfer or anchored part")
             return cls(
                 frame=TaskFrame.from_dict(data["frame"]),
                 task=PoseDMP.from_dict(data["task"]),
                 task_start=task_start,
                 reach=None if data["reach"] is None else PoseDMP.from_dict(data["reach"]),
                 features=_plain(data["features"], "features"),
-                params=SkillParams.from_dict(data["skill_params"]),
+                params=SkillParams.from_dict(params),
                 demo_info=dict(data["demonstration"]),
+                **parts,
             )
         except (KeyError, TypeError) as exc:
             raise ValueError(f"incomplete skill description: missing {exc}") from exc
