@@ -20,6 +20,10 @@ ik:
   max_step: 0.5                 # rad, largest joint change per iteration
   restarts: 8                   # random restarts of Gen3.ik when the seed does not converge
   random_seed: 0                # restarts are reproducible
+  # Null-space step towards the middle of the joint ranges (joints with limits) on the first
+  # iteration of each solve, never larger than the task step: along a warm-started path the
+  # elbow's self-motion keeps joint_2 and joint_6 off their limits. 0 switches it off.
+  posture_gain: 0.5
 
 cartesian:
   first_restarts: 8             # random restarts for the first waypoint only

@@ -68,11 +68,17 @@ door:
   # Cabinet yaw about +z (counter-clockwise seen from above); frontal faces the base (-x).
   # left_angled is turned left (front normal towards -y), right_angled turned right.
   orientations: {frontal: 0.0, left_angled: 30.0, right_angled: -30.0}
-  # Front-face centre (x, y) per orientation and hinge side.
+  # Front-face centre (x, y) per orientation and hinge side, or (x, y, bottom_z) for a cabinet
+  # raised on a plinth. The door opens 75 deg towards the arm: its handle ends ~0.28 m nearer
+  # the base, so the cabinets stand 0.66-0.70 m out (nearer, the elbow folds onto joint_4's
+  # limit). A bottom-hinged door ends face down with the gripper under it pointing up: those
+  # cabinets stand on a 12 cm plinth (on the table, the wrist would pass below the table top
+  # and joint_2 reach its limit), and the frontal one sits off the arm's centre line (straight
+  # ahead, the wrist folds onto joint_6's limit). Checked by test/test_reach.py.
   placements:
-    frontal: {right: [0.58, 0.02], left: [0.58, -0.02], bottom: [0.60, 0.0], top: [0.56, 0.0]}
-    left_angled: {right: [0.56, 0.12], left: [0.56, 0.10], bottom: [0.58, 0.12], top: [0.55, 0.12]}
-    right_angled: {right: [0.56, -0.10], left: [0.56, -0.12], bottom: [0.58, -0.12], top: [0.55, -0.12]}
+    frontal: {right: [0.68, 0.02], left: [0.68, -0.02], bottom: [0.66, 0.10, 0.12], top: [0.68, 0.0]}
+    left_angled: {right: [0.66, 0.12], left: [0.70, 0.10], bottom: [0.66, 0.12, 0.12], top: [0.67, 0.12]}
+    right_angled: {right: [0.70, -0.10], left: [0.66, -0.12], bottom: [0.66, -0.12, 0.12], top: [0.67, -0.12]}
   demo: {hinge: right, orientation: frontal, xy: [0.60, 0.05]}
 
 wiping:

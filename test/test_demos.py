@@ -170,9 +170,11 @@ def test_bad_requests_are_refused_clearly():
     scene = make_scene("peg", "demo", noise=False, resolution=(80, 60))
     with pytest.raises(ValueError, match="not door/demo"):
         make_demo("door", scene=scene)
-    # A door whose handle sits low under a top hinge: no arm branch holds it through the pull.
+    # A door pulled open 170 degrees under a top hinge: no arm branch holds it through the pull.
+    cfg = load_demo_config()
+    cfg["door"]["opening_deg"] = 170.0
     with pytest.raises(ValueError, match="infeasible on the Gen3"):
-        make_demo("door", "hinge_top-frontal")
+        make_demo("door", "hinge_top-frontal", config=cfg)
     cfg = load_demo_config()
     cfg["peg"]["swing_radius"] = 0.5
     with pytest.raises(ValueError, match="swing"):

@@ -5,6 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.robot import TOOL_FRAME, Gen3, UnreachableError
+from tref6_ros.robot.ik import solve_ik
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +41,8 @@ def test_continuous_joints_are_returned_near_the_seed(gen3):
     seed = np.array([2 * np.pi + 0.2, 0.5, -4 * np.pi - 0.3, -1.5, 0.2, 1.0, 6.0])
     target = gen3.fk(seed)
     q = gen3.ik(target, seed + 0.01 * gen3.continuous)
-    np.testing.assert_allclose(q, seed, atol=1e-3)
+    # near the seed, not 2 pi away (the posture step may move the elbow a few mrad)
+    np.testing.assert_allclose(q, seed, atol=0.02)
 
 
 def test_joint_limits_are_respected_at_a_limit(gen3):
@@ -107,3 +109,40 @@ def test_malformed_targets_are_rejected(gen3):
         gen3.ik(np.diag([2.0, 1.0, 1.0, 1.0]), seed)
     with pytest.raises(ValueError, match="non-finite value at joint_1"):
         gen3.ik(gen3.fk(seed), [np.nan, 0, 0, 0, 0, 0, 0])
+
+
+def test_centring_gradient_points_away_from_the_middle_of_limited_joints(gen3):
+    from tref6_ros.robot.ik import centring_gradient
+
+    lower, upper = gen3.limits.lower, gen3.limits.upper
+    q = np.array([3.0, 1.12, -1.0, -2.57, 0.5, -1.045, 2.0])
+    grad = centring_gradient(q, lower, upper)
+    # continuous joints: nothing; limited: (q - middle) / half-range^2
+    np.testing.assert_array_equal(grad[gen3.continuous], 0.0)
+    np.testing.assert_allclose(grad[[1, 3, 5]], [1.12 / 2.24**2, -2.57 / 2.57**2, -0.5 / 2.09])
+
+
+def test_posture_step_moves_only_in_the_null_space(gen3):
+    # A target sliding 1 mm per waypoint, warm-started as along a path: with the posture
+    # step, joint_6 heads for the middle of its range by the elbow's self-motion while every
+    # waypoint is still reached; without it the arm keeps its posture.
+    q0 = np.array([0.2, 0.9, 2.6, -1.9, -0.4, 1.9, 0.5])
+    start = gen3.fk(q0)
+    fid = gen3.frame_id("end_effector_link")
+    finals = {}
+    for gain in (0.5, 0.0):
+        q = q0
+        for k in range(1, 61):
+            target = start.copy()
+            target[:3, 3] += [0.001 * k, 0.0, 0.0]
+            result = solve_ik(gen3, target, q, fid, posture_gain=gain)
+            assert result.converged
+            q = result.q
+        finals[gain] = q
+    assert abs(finals[0.5][5]) < abs(finals[0.0][5]) - 0.04
+    # The step is no larger than the task's: a still target does not move the arm.
+    still = solve_ik(gen3, start, q0, fid, posture_gain=0.5, max_iterations=1,
+                     position_tolerance=0.0, orientation_tolerance=0.0)
+    np.testing.assert_allclose(still.q, q0, atol=1e-6)
+    with pytest.raises(ValueError, match="posture_gain"):
+        solve_ik(gen3, start, q0, fid, posture_gain=-1.0)

@@ -31,6 +31,7 @@ class IKSettings:
     max_step: float
     restarts: int
     random_seed: int
+    posture_gain: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,13 @@ One Gauss-Newton / Levenberg-Marquardt step per iteration: the error is
 the damping ``damping + |e|^2`` (large far from the target for robustness, vanishing near it
 for quadratic convergence). Revolute joints are clipped to their limits after every step;
 continuous joints are free and stay near the seed.
+
+The Gen3 is redundant (7 joints, 6 task dimensions): the first step of each solve also moves
+the arm in the (damped) null space of the Jacobian towards the middle of the limited joints'
+ranges, never larger than the task step itself. One such step per waypoint of a
+warm-started path is the secondary task of resolved-rate control: the elbow's self-motion
+keeps joint_2 and joint_6 away from their limits instead of drifting onto them. Joint_4 is
+fixed by the shoulder-wrist distance and cannot be helped this way.
 """
 
 from __future__ import annotations
@@ -69,6 +76,19 @@ class UnreachableError(ValueError):
         )
 
 
+def centring_gradient(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Gradient of ``sum ((q - c) / h)^2 / 2`` over the joints with limits.
+
+    ``c`` is the middle of a joint's range and ``h`` its half-width, so each joint's term is
+    its distance from the middle as a fraction of the way to a limit. Continuous joints
+    (infinite limits) contribute nothing.
+    """
+    limited = np.isfinite(lower) & np.isfinite(upper)
+    lo, up = np.where(limited, lower, -1.0), np.where(limited, upper, 1.0)
+    half = (up - lo) / 2.0
+    return np.where(limited, (q - (up + lo) / 2.0) / half**2, 0.0)
+
+
 def solve_ik(
     robot: Gen3,
     target: np.ndarray,
@@ -80,6 +100,7 @@ def solve_ik(
     max_iterations: int | None = None,
     damping: float | None = None,
     max_step: float | None = None,
+    posture_gain: float | None = None,
 ) -> IKResult:
     """One damped least-squares attempt from ``seed`` (inputs already checked by the caller).
 
@@ -93,8 +114,9 @@ def solve_ik(
         Start joint angles, inside the limits.
     frame_id : int
         Pinocchio frame index.
-    position_tolerance, orientation_tolerance, max_iterations, damping, max_step
-        Default: ``config/robot.yaml`` (section ``ik``).
+    position_tolerance, orientation_tolerance, max_iterations, damping, max_step, posture_gain
+        Default: ``config/robot.yaml`` (section ``ik``). ``posture_gain`` scales the
+        null-space step down :func:`centring_gradient` (0 switches it off).
 
     Returns
     -------
@@ -107,6 +129,9 @@ def solve_ik(
     n_iter = cfg.max_iterations if max_iterations is None else int(max_iterations)
     lam0 = cfg.damping if damping is None else damping
     step_cap = cfg.max_step if max_step is None else max_step
+    gain = cfg.posture_gain if posture_gain is None else float(posture_gain)
+    if not gain >= 0.0:
+        raise ValueError(f"posture_gain must be >= 0 (0 = off), got {gain}")
 
     model, data = robot.model, robot.data
     lower, upper = robot.limits.lower, robot.limits.upper
@@ -126,7 +151,15 @@ def solve_ik(
             break
         jac = pin.Jlog6(delta.inverse()) @ pin.getFrameJacobian(model, data, frame_id, pin.LOCAL)
         lam = lam0 + float(err @ err)
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + lam * eye6, err)
+        gram = jac @ jac.T + lam * eye6
+        dq = jac.T @ np.linalg.solve(gram, err)
+        if gain > 0.0 and iteration == 0:
+            grad = centring_gradient(q, lower, upper)
+            null = gain * (grad - jac.T @ np.linalg.solve(gram, jac @ grad))
+            # The self-motion never outpaces the task step (still targets: no drift).
+            dq -= null * min(
+                1.0, float(np.max(np.abs(dq))) / max(float(np.max(np.abs(null))), 1e-12)
+            )
         largest = float(np.max(np.abs(dq)))
         if largest > step_cap:
             dq *= step_cap / largest

@@ -22,6 +22,10 @@ from tref6_ros.robot import TOOL_FRAME, Gen3, cartesian_to_joint
 from tref6_ros.sim.demos.motion import PathFunction, Segment, line_path, sample_segments, still_path
 from tref6_ros.sim.demos.tasks import TaskPlan, Timing
 
+#: IK settings of a demonstration: a person moves the arm, so the planner's posture term
+#: (config/robot.yaml ik.posture_gain) plays no part in where the elbow goes.
+HUMAN_IK = {"posture_gain": 0.0}
+
 __all__ = [
     "Branch",
     "grasp_segments",
@@ -143,12 +147,13 @@ def pregrasp_branches(model: Gen3, plan: TaskPlan, tail: list[Segment], q_start:
     quats = samples.rotations.as_quat()
     feasible, converged = [], 0
     for seed in seeds:
-        result = model.solve(target, seed, TOOL_FRAME, restarts=0)
+        result = model.solve(target, seed, TOOL_FRAME, restarts=0, **HUMAN_IK)
         if not result.converged:
             continue
         converged += 1
         q, report = cartesian_to_joint(model, samples.positions, quats, result.q,
-                                       frame=TOOL_FRAME, max_iterations=_CHECK_ITERATIONS)
+                                       frame=TOOL_FRAME, max_iterations=_CHECK_ITERATIONS,
+                                       **HUMAN_IK)
         if report.ok and not report.jumps.size:
             travel = float(np.max(np.abs(model.limits.wrapped_delta(q_start, result.q))))
             feasible.append(Branch(result.q, _limit_room(model, q), travel, index))

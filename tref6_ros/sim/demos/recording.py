@@ -21,6 +21,7 @@ from tref6_ros.robot import TOOL_FRAME, CartesianReport, Gen3, cartesian_to_join
 from tref6_ros.sim.demos.config import load_demo_config, number
 from tref6_ros.sim.demos.motion import Samples, Segment, sample_segments, speeds, tremor
 from tref6_ros.sim.demos.planning import (
+    HUMAN_IK,
     grasp_segments,
     pregrasp_branches,
     rank_branches,
@@ -82,7 +83,8 @@ def start_joint_state(task: str, variation: str = "demo", camera: str = "fixed",
         return model.named_pose(str(choice))
     target = wrist_observation_pose(task)
     for seed in ("home", "retract"):
-        result = model.solve(target, model.named_pose(seed), "end_effector_link", restarts=0)
+        result = model.solve(target, model.named_pose(seed), "end_effector_link", restarts=0,
+                             **HUMAN_IK)
         if result.converged:
             return result.q
     raise ValueError(f"the {task} observation pose is out of the arm's reach "
@@ -305,7 +307,8 @@ def _realise(segments: list[Segment], model: Gen3, q_start: np.ndarray, cfg: dic
         positions, rotations = _tremored(samples, cfg, np.random.default_rng(
             [seed, _TREMOR_STREAM]))
         quats = rotations.as_quat()
-        q, report = cartesian_to_joint(model, positions, quats, q_start, frame=TOOL_FRAME)
+        q, report = cartesian_to_joint(model, positions, quats, q_start, frame=TOOL_FRAME,
+                                       **HUMAN_IK)
         report.raise_if_unreachable()
         dq = np.gradient(q, samples.times, axis=0)
         segments, worst = retime(segments, samples.segment, np.abs(dq), allowed)

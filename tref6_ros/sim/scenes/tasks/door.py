@@ -47,6 +47,22 @@ def _parse(cfg: dict, variation: str) -> tuple[str, str]:
     return hinge, orient
 
 
+def _placement(task: dict, orient: str, hinge: str, bottom_z: float) -> tuple[np.ndarray, float]:
+    """Front-face centre (x, y) and cabinet bottom height of a variation.
+
+    A placement is ``[x, y]`` (the cabinet on the table at ``cabinet.bottom_z``) or
+    ``[x, y, bottom_z]`` (the cabinet raised on a plinth to that height).
+    """
+    name = f"door.placements.{orient}.{hinge}"
+    values = task["placements"][orient][hinge]
+    if len(values) == 3:
+        x, y, bottom_z = vec(values, 3, name)
+        if bottom_z < 0:
+            raise ValueError(f"scene config {name!r}: bottom_z must be >= 0 m, got {bottom_z}")
+        return np.array([x, y]), float(bottom_z)
+    return vec(values, 2, name), bottom_z
+
+
 def build(
     cfg: dict,
     variation: str,
@@ -78,25 +94,31 @@ def build(
     hinge, orient = _parse(cfg, variation)
     if not 0.0 <= door_angle <= np.pi / 2 + 0.3:
         raise ValueError(f"door_angle must be in [0, {np.pi / 2 + 0.3:.2f}] rad, got {door_angle}")
+    cab, dr, seam, hd = task["cabinet"], task["door"], task["seam"], task["handle"]
+    bottom_z = float(cab["bottom_z"])
     if variation == "demo" or layout == "demo":
         xy = vec(task["demo"]["xy"], 2, "door.demo.xy")
     elif layout == "variation":
-        xy = vec(task["placements"][orient][hinge], 2, f"door.placements.{orient}.{hinge}")
+        xy, bottom_z = _placement(task, orient, hinge, bottom_z)
     else:
         raise ValueError(f"layout must be 'variation' or 'demo', got {layout!r}")
     xy = jittered(xy, rng, jitter)
-
-    cab, dr, seam, hd = task["cabinet"], task["door"], task["seam"], task["handle"]
     W, H, D = float(cab["width"]), float(cab["height"]), float(cab["depth"])
     yaw = np.deg2rad(float(task["orientations"][orient]))
     n = np.array([-np.cos(yaw), -np.sin(yaw), 0.0])  # outward normal of the front
     up = np.array([0.0, 0.0, 1.0])
     right = np.cross(-n, up)  # the viewer's right, facing the door
-    front = np.array([*xy, float(cab["bottom_z"]) + H / 2])
+    front = np.array([*xy, bottom_z + H / 2])
 
     body = Part(
         "cabinet", box((D, W, H), frame_from_axes(front - n * D / 2, -n, z=up)), cab["albedo"]
     )
+    # A raised cabinet stands on a plinth of its own footprint down to the table.
+    plinth = []
+    if bottom_z > 0:
+        centre = np.array([*xy, bottom_z / 2]) - n * D / 2
+        mesh = box((D, W, bottom_z), frame_from_axes(centre, -n, z=up))
+        plinth = [Part("plinth", mesh, cab["albedo"])]
 
     margin, thick, proud = float(dr["margin"]), float(dr["thickness"]), float(dr["proud"])
     Wd, Hd = W - 2 * margin, H - 2 * margin
@@ -141,6 +163,7 @@ def build(
 
     parts = [
         body,
+        *plinth,
         Part("door", door_mesh, dr["albedo"]),
         Part("seam", tape_mesh, seam["albedo"]),
         Part("handle", handle_mesh, hd["albedo"]),
@@ -161,6 +184,7 @@ def build(
             "orientation": orient,
             "yaw": float(yaw),
             "front_xy": xy.tolist(),
+            "bottom_z": bottom_z,
             "door_angle": float(door_angle),
             "closed_normal": n.tolist(),
             "handle_radius": float(Constraint("axis", axis_point, axis_dir).distance(grasp)[0]),
