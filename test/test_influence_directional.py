@@ -102,6 +102,40 @@ def test_analytic_gradient_and_hessian(dim, with_magnitude):
     np.testing.assert_allclose(hess, num_hess, rtol=1e-5, atol=1e-5 * np.abs(hess).max())
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("with_magnitude", [False, True])
+def test_analytic_derivatives_with_per_sample_concentration(dim, with_magnitude):
+    run, xs, a = _samples(2, 0.5, dim)
+    norms = np.linalg.norm(a, axis=1)
+    mag = MagnitudeTerm(np.log(norms)) if with_magnitude else None
+    w = np.exp(np.log(norms) - np.log(norms).mean())  # kappa_t = kappa |a_t| / geometric mean
+    lik = _Likelihood(xs, a / norms[:, None], 0.05, mag, concentration=w)
+    lik.set_prior(20.0)
+    theta = np.append(run.point - 0.2, np.log(1.5))
+    value, grad, hess, _ = lik.derivatives(theta[:dim], theta[dim])
+    assert value == pytest.approx(lik.value(theta[:dim], theta[dim]), rel=1e-12)
+    h = 1e-5
+    eye = np.eye(dim + 1)
+
+    def value_at(th):
+        return lik.value(th[:dim], float(th[dim]))
+
+    num_grad = [(value_at(theta + h * e) - value_at(theta - h * e)) / (2 * h) for e in eye]
+    np.testing.assert_allclose(grad, num_grad, rtol=1e-6, atol=1e-6)
+    num_hess = np.array(
+        [
+            (
+                lik.derivatives((theta + h * e)[:dim], (theta + h * e)[dim])[1]
+                - lik.derivatives((theta - h * e)[:dim], (theta - h * e)[dim])[1]
+            )
+            / (2 * h)
+            for e in eye
+        ]
+    )
+    np.testing.assert_allclose(hess, num_hess, rtol=1e-5, atol=1e-5 * np.abs(hess).max())
+    assert np.allclose(hess, hess.T, rtol=1e-12, atol=1e-12 * np.abs(hess).max())
+
+
 def test_noise_free_samples_give_the_exact_point_and_kappa_max():
     run, xs, a = _samples(3, 0.0)
     fit = fit_directional(xs, a / np.linalg.norm(a, axis=1, keepdims=True), core_radius=1e-3)

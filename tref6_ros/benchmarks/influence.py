@@ -928,12 +928,18 @@ def summary_lines(tables: list[dict], timing: dict[int, dict]) -> list[str]:
     crb = [np.mean([r["crb_small"] for r in rows if r["sigma"] == s]) for s in NOISE]
     lines.append("| directional CRB | " + " | ".join(f"{v:.4f}" for v in crb) + " |")
     if timing:
-        lines += ["", "| T | tref6 (ms) | paper (ms) | ratio |", "|---|---|---|---|"]
-        for length, row in timing.items():
-            lines.append(
-                f"| {length} | {row['tref6'] * 1e3:.3f} | {row['paper'] * 1e3:.2f} | "
-                f"{row['paper'] / row['tref6']:.1f}x |"
-            )
+        lines += [""] + timing_lines(timing)
+    return lines
+
+
+def timing_lines(timing: dict[int, dict]) -> list[str]:
+    """Median ms per call of tref6 and paper and their ratio, one row per T."""
+    lines = ["| T | tref6 (ms) | paper (ms) | ratio |", "|---|---|---|---|"]
+    for length, row in timing.items():
+        lines.append(
+            f"| {length} | {row['tref6'] * 1e3:.3f} | {row['paper'] * 1e3:.2f} | "
+            f"{row['paper'] / row['tref6']:.1f}x |"
+        )
     return lines
 
 
@@ -972,6 +978,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help="worker processes (default: 2)",
     )
     parser.add_argument("--out", type=Path, default=None, help="output folder")
+    parser.add_argument(
+        "--timing-only",
+        action="store_true",
+        help="run only the timing section and write only timing.md (the tables are kept)",
+    )
     return parser.parse_args(argv)
 
 
@@ -984,6 +995,12 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     command = " ".join(["tref6-bench influence", *argv])
     started = time.perf_counter()
+    if args.timing_only:
+        timing = time_calls(plan.timing)
+        (out / "timing.md").write_text(timing_markdown(timing, command))
+        print("\n".join(timing_lines(timing)))
+        print(f"\nwrote {out / 'timing.md'} in {time.perf_counter() - started:.0f} s")
+        return 0
 
     table_tasks = [(dim, s, seed) for dim in (3, 2) for s in NOISE for seed in range(plan.seeds)]
     tables = run_tasks(table_task, table_tasks, args.jobs, "tables 3D/2D")

@@ -63,12 +63,45 @@ MERGE_RADIUS = 0.02
 # |d|^2 - (d.y)^2 cancels to rounding when sigma is tiny.
 SHARP_KAPPA_SQ = 1e6
 START_REWEIGHTS = 2
-# Rows of ``_Likelihood.derivatives``'s per-sample weights ``om``, each a combination of
+# ``_Likelihood.derivatives`` forms per-sample weights ``om`` as combinations of nine
 # basis rows (r1, c var, c^2 var, c r1, delta^2/s^2, magnitude residual, 1, var, centred
 # log distance) times a power 1/s^e. Only some products occur: e = 1 and 3 with the first
 # two rows, e = 2 and 4 with the other seven, which ``derivatives`` forms as two
 # broadcast products into the 18 columns of ``_column``.
 _A, _CV, _C2V, _CA, _K, _RES, _ONE, _V, _RC = range(9)
+# The rows of ``om`` and the (power, basis row) products each combines; the scalar factor
+# of each product (in kappa, kappa^2 = k2 and the magnitude's profile) is set per call in
+# this order. With d_t = p - x_t, rows 0-3 weigh the Hessian's y y^T, d d^T, and (twice,
+# one per half of [Y | P - X]) y d^T + d y^T; rows 4-7 the vectors y and d of the gradient
+# (4, 5) and of d2/dp dlog kappa (6, 7); rows 8-10 the vectors d of the magnitude term's
+# rank-one Hessian part (``MagnitudeTerm.rank_one_hessian``).
+_TERMS = (
+    (0, 2, _V),  # k2: Hessian on y y^T
+    (1, 4, _C2V),  # k2: Hessian on d d^T ...
+    (1, 4, _CA),  # 3 kappa
+    (1, 4, _K),  # 4 k2
+    (2, 3, _CV),  # -k2: Hessian on y d^T + d y^T ...
+    (2, 3, _A),  # -kappa
+    (3, 3, _CV),  # -k2: the same, for the other half
+    (3, 3, _A),  # -kappa
+    (4, 1, _A),  # kappa: gradient on y
+    (5, 2, _CA),  # -kappa: gradient on d ...
+    (5, 2, _K),  # -k2
+    (6, 1, _A),  # kappa: d2/dp dlog kappa on y ...
+    (6, 1, _CV),  # k2
+    (7, 2, _CA),  # -kappa: d2/dp dlog kappa on d ...
+    (7, 2, _C2V),  # -k2
+    (7, 2, _K),  # -2 k2
+)
+_MAGNITUDE_TERMS = (
+    (1, 4, _RES),  # -2 b: Hessian on d d^T (b = beta / V) ...
+    (1, 4, _ONE),  # -b beta
+    (5, 2, _RES),  # b: gradient on d
+    (8, 2, _RES),  # a = 1 / sqrt(s_rr V): rank-one vectors ...
+    (8, 2, _RC),  # -beta a
+    (9, 2, _ONE),  # |beta| / sqrt(n V)
+    (10, 2, _RES),  # beta sqrt(2 / n) / V
+)
 
 
 def _column(power: int, row: int) -> int:
@@ -78,27 +111,11 @@ def _column(power: int, row: int) -> int:
     return 4 + 7 * (power // 2 - 1) + row - _C2V  # 4 ... 10 (1/s^2), 11 ... 17 (1/s^4)
 
 
-# (om row, power, basis row) of the fixed entries 1 (the last three with the magnitude)
-_COEF_ONES = ((1, 1, _A), (3, 2, _CA), (7, 2, _RES), (8, 2, _RC), (9, 2, _ONE))
-# set per call, in this order: kappa, kappa, kappa, k2, kappa, 2 kappa, k2, k2, 3 kappa,
-# 4 k2, k2, kappa, then (magnitude) -s, -2 s, -s beta with s = beta / V
-_COEF_SET = (
-    (0, 1, _A),
-    (1, 1, _CV),
-    (2, 2, _CA),
-    (2, 2, _K),
-    (3, 2, _C2V),
-    (3, 2, _K),
-    (4, 2, _V),
-    (5, 4, _C2V),
-    (5, 4, _CA),
-    (5, 4, _K),
-    (6, 3, _CV),
-    (6, 3, _A),
-    (2, 2, _RES),
-    (5, 4, _RES),
-    (5, 4, _ONE),
-)
+@lru_cache(maxsize=2)
+def _coef_index(magnitude: bool) -> np.ndarray:
+    """Flat indices, in the (rows, 18) coefficient matrix, of ``_TERMS`` (and magnitude)."""
+    terms = _TERMS + _MAGNITUDE_TERMS if magnitude else _TERMS
+    return np.array([row * 18 + _column(power, basis) for row, power, basis in terms])
 
 
 class DirectionalFit(NamedTuple):
@@ -114,36 +131,17 @@ class DirectionalFit(NamedTuple):
     residuals: np.ndarray
 
 
-@lru_cache(maxsize=8)
-def _coef_template(rows: int) -> tuple[np.ndarray, np.ndarray]:
-    """The fixed entries of ``_Likelihood``'s coefficient matrix, and where the rest go."""
-    coef = np.zeros((rows, 18))
-    magnitude = rows > 7
-    for row, power, basis in _COEF_ONES if magnitude else _COEF_ONES[:2]:
-        coef[row, _column(power, basis)] = 1.0
-    index = [row * 18 + _column(power, basis) for row, power, basis in _COEF_SET]
-    return coef, np.array(index if magnitude else index[:12])
-
-
-@lru_cache(maxsize=4)
-def _q_template(dim: int) -> np.ndarray:
-    """[0 | -I | 0]: the map from u_t = (1, x_c,t, y_t) to -x_c,t (column 0 takes p_c)."""
-    q = np.zeros((dim, 1 + 2 * dim))
-    q[:, 1 : 1 + dim] = -np.eye(dim)
-    return q
-
-
 class _Likelihood:
     """The log-likelihood of (p, eta = log kappa) on fixed samples.
 
     The directional projected-normal term, plus a ``magnitude`` term and a Gaussian
     prior on p if set. Positions are centred on ``centre`` (the prior's centre, by
-    default the centroid). Every weighted sum the gradient and Hessian need is a block
-    of sum_t w_t u_t u_t^T with u_t = (1, x_c,t, y_t): the per-sample outer products are
-    tabulated once, so one matrix product gives all of them; |p - x_t|^2 and
-    (p - x_t).y_t come out of one matrix-vector product. The inner loop
-    (``derivatives``) is written in whole-array operations, because at protocol sizes
-    (100 samples) the cost of a call is the number of numpy operations, not their length.
+    default the centroid). |p - x_t|^2 and (p - x_t).y_t come out of one matrix-vector
+    product with rows tabulated once; every weighted sum the gradient and Hessian need
+    is a product of the stacked directions and offsets [Y | P - X] with per-sample
+    weights that themselves come out of one small matrix product (``derivatives``). The
+    inner loop is written in whole-array operations, because at protocol sizes (100
+    samples) the cost of a call is the number of numpy operations, not their length.
     """
 
     def __init__(
@@ -180,21 +178,28 @@ class _Likelihood:
             core_radius = core_radius_ratio * self.spread
         self.core_sq = float(core_radius) ** 2
         xx += self.core_sq
-        self._rays = rows[self._y] * xy  # (I - y y^T) x_c, as (D, n): triangulation
-        np.subtract(xc_t, self._rays, out=self._rays)
+        # ray table, (D^2 + D, n): I - y_t y_t^T flattened, then (I - y_t y_t^T) x_c,t
+        y_t = rows[self._y]
+        rays = self._ray_table = np.empty((dim * dim + dim, n))
+        outer = rays[: dim * dim]
+        np.multiply(y_t[:, None, :], y_t[None, :, :], out=outer.reshape(dim, dim, n))
+        np.negative(outer, out=outer)
+        outer[:: dim + 1] += 1.0
+        np.multiply(y_t, xy, out=rays[dim * dim :])
+        np.subtract(xc_t, rays[dim * dim :], out=rays[dim * dim :])
         np.negative(xy, out=xy)
         self._rows_u = rows
-        # sum_t w_t u_t u_t^T = w @ table, the outer products tabulated once
-        self._table = np.einsum("in,jn->nij", rows[:width], rows[:width]).reshape(n, -1)
+        # [Y | P - X | Y], (D, 3n): the directions, and the offsets d_t = p - x_t per call
+        stack = self._stack = np.empty((dim, 3 * n))
+        stack[:, :n] = y_t
+        stack[:, 2 * n :] = y_t
+        self._offsets = stack[:, n : 2 * n]
         self.magnitude = magnitude
         self.prior_precision = 0.0
         self.const = -n * dim * LOG_SQRT_2PI
-        self._rows = 10 if magnitude is not None else 7
-        # om = coef @ (basis rows times 1/s ... 1/s^4): fixed entries, where the rest go
-        coef, self._coef_index = _coef_template(self._rows)
-        self._coef = coef.copy()
-        # Q u_t = p_c - x_c,t = p - x_t for u_t = (1, x_c,t, y_t); column 0 is set to p_c
-        self._q = _q_template(dim).copy()
+        # om = coef @ (basis rows times 1/s ... 1/s^4); every entry in _TERMS set per call
+        self._coef_index = _coef_index(magnitude is not None)
+        self._coef = np.zeros((11 if magnitude is not None else 8, 18))
         # geo @ rows = (|p - x_t|^2 + delta^2, (p - x_t).y_t); p-dependent entries set per call
         self._geo = np.zeros((2, width + 2))
         self._geo[0, width] = self._geo[1, width + 1] = 1.0
@@ -238,11 +243,9 @@ class _Likelihood:
         sum_t w_t (I - y_t y_t^T) p_c = sum_t w_t (I - y_t y_t^T) x_c,t: the least-squares
         meeting point of the rays (``triangulation``) is their solution plus the centre.
         """
-        w = self._ones if weights is None else weights
-        sums = w.dot(self._table).reshape(self._width, self._width)
-        normal = -sums[self._y, self._y]
-        normal.flat[:: self.dim + 1] += sums[0, 0]
-        return normal, self._rays.dot(w)
+        dim = self.dim
+        sums = self._ray_table.dot(self._ones if weights is None else weights)
+        return sums[: dim * dim].reshape(dim, dim), sums[dim * dim :]
 
     def ray_weights(self, p: np.ndarray) -> np.ndarray:
         """w_t^2 / (|p - x_t|^2 + delta^2): the small-noise likelihood's weight of each ray."""
@@ -330,16 +333,14 @@ class _Likelihood:
         is kappa r1 grad(c) - kappa^2 delta^2 d / s^4 (r1 = I'/I), and its Hessian
         kappa^2 var grad(c) grad(c)^T + kappa r1 hess(c) + the core term, with
         grad(c) = y / s - q d / s^3 and hess(c) = -(y d^T + d y^T)/s^3 - q I/s^3 +
-        3 q d d^T / s^5. Every sum is sum_t om_t {y, d, y y^T, d d^T, y d^T}, read off
-        sum_t om_t u_t u_t^T (one product with the tabulated outer products) through
-        Q u_t = d. The per-sample weight rows ``om`` (signs chosen so each is a plain
-        product): 0 gradient on y, 1 d2/dp dkappa on y, 2 minus gradient on d, 3 minus
-        d2/dp dkappa on d, 4 Hessian on y y^T, 5 on d d^T, 6 minus on y d^T + d y^T, then
-        the magnitude term's e_t / s^2, r_t / s^2 and 1 / s^2. Each row is a combination
-        (scalars in kappa) of nine basis rows times a power of 1/s, so all of them come
-        out of one more matrix product (``_COEF_SET``). The returned weights r1 are
-        proportional to each sample's pull kappa r1 on the estimate (small for outlying
-        directions). ``geometry`` is ``_geometry(p)`` if the caller has it.
+        3 q d d^T / s^5. Every sum is sum_t om_t {y, d, y y^T, d d^T, y d^T} with
+        per-sample weight rows ``om`` (see ``_TERMS``); each row is a combination (scalars
+        in kappa) of nine basis rows times a power of 1/s, so all of them come out of one
+        matrix product. With G = [Y | P - X] (D, 2n), the Hessian's sums are
+        (G * [om_yy | om_dd] + [P - X | Y] * om_yd) G^T and the vectors' G @ [om_y | om_d]:
+        three more products. The returned weights r1 are proportional to each sample's
+        pull kappa r1 on the estimate (small for outlying directions). ``geometry`` is
+        ``_geometry(p)`` if the caller has it.
         """
         n, dim = self.n, self.dim
         kappa = math.exp(eta)
@@ -377,15 +378,18 @@ class _Likelihood:
         np.multiply(c, basis[_CV], out=basis[_C2V])
         basis[_ONE] = 1.0
         value = self.const + log_i
-        values = [kappa, kappa, kappa, k2, kappa, 2 * kappa, k2, k2, 3 * kappa, 4 * k2, k2, kappa]
+        # the factors of _TERMS, in order
+        values = [k2, k2, 3 * kappa, 4 * k2, -k2, -kappa, -k2, -kappa, kappa, -kappa, -k2]
+        values += [kappa, k2, -kappa, -k2, -2 * k2]
         if mag is not None:
             prof = mag.profile(inv_s2, out=basis[_RES : _RC + 1 : _RC - _RES])
             value += prof.value
-            scale = prof.beta / prof.var
-            values += [-scale, -2.0 * scale, -scale * prof.beta]
+            beta, scale = prof.beta, prof.beta / prof.var
+            a = 1.0 / math.sqrt(prof.s_rr * prof.var)
+            values += [-2.0 * scale, -scale * beta, scale, a, -beta * a]
+            values += [abs(beta) / math.sqrt(n * prof.var), beta * math.sqrt(2.0 / n) / prof.var]
         totals = basis.dot(self._ones)
-        np.multiply(inv_s, inv_s2, out=inv[1, 0])
-        np.multiply(inv_s2, inv_s2, out=inv[3, 0])
+        np.multiply(inv[0::2], inv_s2, out=inv[1::2])  # 1/s^3 and 1/s^4 at once
         powers = np.empty((18, n))
         np.multiply(inv[0:2], basis[_A : _CV + 1], out=powers[:4].reshape(2, 2, n))
         np.multiply(inv[2:4], basis[_C2V:], out=powers[4:].reshape(2, 7, n))
@@ -397,32 +401,29 @@ class _Likelihood:
         h_kk = totals[_C2V] - mean_sq
         value -= 0.5 * k2 * self._across(pc, q, s2, c, cc, mean_sq, k2)
 
-        # sums[r] = sum_t om_r,t u_t u_t^T with u_t = (1, x_c,t, y_t); q_mat u_t = p - x_t
-        sums = om.dot(self._table).reshape(self._rows, self._width, self._width)
-        q_mat = self._q
-        q_mat[:, 0] = pc
-        # on_d[r] = sum_t om_r u_t (p - x_t)^T, (W, D)
-        on_d = sums.reshape(-1, self._width).dot(q_mat.T).reshape(self._rows, self._width, dim)
-        ys = self._y
-        full = np.empty((dim + 1, dim + 1))
-        hess = q_mat.dot(on_d[5])
-        hess += sums[4, ys, ys]
-        mixed = on_d[6, ys]
-        hess -= mixed
-        hess -= mixed.T
+        # G = [Y | P - X] and its halves swapped, (D, 2n) views of one buffer
+        stack = self._stack
+        np.subtract(pc[:, None], self._rows_u[self._x], out=self._offsets)
+        g_mat, swapped = stack[:, : 2 * n], stack[:, n:]
+        weighted = np.multiply(g_mat, om[0:2].reshape(2 * n))
+        weighted += np.multiply(swapped, om[2:4].reshape(2 * n))
+        hess = weighted.dot(g_mat.T)
+        # the gradient's and d2/dp dlog kappa's vectors, (D, 2)
+        vectors = g_mat.dot(om[4:8].reshape(2, 2 * n).T)
         if mag is not None:
-            hess += mag.rank_one_hessian(prof, on_d[7:10, 0])
-        hess.flat[:: dim + 1] -= sums[2, 0, 0] + self.prior_precision
+            ranks = self._offsets.dot(om[8:11].T)
+            hess += ranks.dot(ranks.T)
+        # sum_t om_5,t = minus the weight of I in the Hessian (d(p - x_t)/dp = I)
+        hess.flat[:: dim + 1] += float(om[5].dot(self._ones)) - self.prior_precision
+        full = np.empty((dim + 1, dim + 1))
         full[:dim, :dim] = hess
         grad = np.empty(dim + 1)
-        np.subtract(sums[0, ys, 0], on_d[2, 0], out=grad[:dim])
+        grad[:dim] = vectors[:, 0]
         if self.prior_precision:
             value -= 0.5 * self.prior_precision * pcpc
             grad[:dim] -= self.prior_precision * pc
         grad[dim] = kappa * grad_k
-        h_pk = np.subtract(sums[1, ys, 0], on_d[3, 0], out=full[:dim, dim])
-        h_pk *= kappa
-        full[dim, :dim] = h_pk
+        full[:dim, dim] = full[dim, :dim] = vectors[:, 1]
         full[dim, dim] = k2 * h_kk + kappa * grad_k
         return float(value), grad, full, r1
 
