@@ -5,15 +5,16 @@
 bags_dir: ""                # "" = bags/ of the source checkout (or ./bags)
 
 # New-scene bag per camera and task (bags/README.md lists them); the demonstration bag is
-# always <task>_demo_<camera>. door: hinge right, cabinet turned left (hinge_left-left_angled
-# and hinge_top-frontal are out of the arm's reach even with the true frames). peg: the green
-# ring / yellow rod (the purple rod is out of reach). wiping: the demo's blue stain on a board
-# tilted to 45 degrees (a stain of another colour is not found by the demo's description).
+# always <task>_demo_<camera>. door: hinge right, cabinet turned left; peg: the green ring onto
+# the yellow rod (another object and rod colour than the demonstration's); wiping: a red
+# stain on a board tilted to 30 degrees (the demo: blue, 45). The wrist camera's scenes are
+# the variations the paper's method failed on (hinge at the top, purple rod) and the upright
+# board.
 scenes:
   fixed:
     door: door_hinge_right-left_angled_fixed
     peg: peg_green_ring-yellow_rod_fixed
-    wiping: wiping_blue_stain-tilt_45_fixed
+    wiping: wiping_red_stain-tilt_30_fixed
   wrist:
     door: door_hinge_top-frontal_wrist
     peg: peg_red_cube-purple_rod_wrist

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 
+import cv2
 import numpy as np
 import pytest
 
@@ -110,3 +111,17 @@ def test_hint_breaks_ties_between_substitutes():
         hint = frame.points_of(target)[0].mean(axis=0)
         found = seg.find(frame, "vertical thin cyan pin", hint=hint)
         assert _iou(found.segment.mask, target) > 0.85, part
+
+
+def test_a_jpeg_fringe_is_not_taken_for_the_stain():
+    # The shipped bags carry JPEG colour (quality 90): ringing at the black stain's edge leaves
+    # a few "brown" pixels, a stain-shaped segment of a chromatic colour like the word "blue".
+    scene = make_scene("wiping", "black_stain-tilt_90", seed=0)
+    ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(scene.rgb, cv2.COLOR_RGB2BGR),
+                            [cv2.IMWRITE_JPEG_QUALITY, 90])
+    assert ok
+    rgb = cv2.cvtColor(cv2.imdecode(jpeg, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    found = OfflineSegmenter().find(RGBD.from_images(rgb, scene.depth, scene.camera),
+                                    "blue marker stain")
+    assert found.segment.colour == "black"
+    assert _iou(found.segment.mask, scene.truth.feature_mask) > 0.8

@@ -250,7 +250,8 @@ def run_variation(
         out.detail = str(exc)
         return out
     out.seconds["plan"] = time.perf_counter() - t0
-    out.report, out.tool_poses = judge(learnt, out.motion, truth, criteria or load_criteria())
+    out.report, out.tool_poses = judge(learnt, out.motion, truth,
+                                          criteria or load_criteria(), model)
     out.ok = bool(out.report["ok"])
     if not out.ok:
         out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
@@ -258,16 +259,19 @@ def run_variation(
     return out
 
 
-def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict
+def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen3
           ) -> tuple[dict[str, Any], np.ndarray]:
-    """The task's criterion on the planned motion's task phase (tool poses through FK)."""
-    plan = motion.plan
-    poses = np.asarray(Gen3().fk(plan.positions, TOOL_FRAME)).reshape(-1, 4, 4)
-    rollout = motion.trajectory
-    k = rollout.task_start_index or 0
-    task_t = float(rollout.times[k] - rollout.times[0])
-    plan_t = np.asarray(plan.times) - float(plan.times[0])
-    lo = int(np.searchsorted(plan_t, task_t * _stretch(plan_t, rollout)))
+    """The task's criterion on the planned motion's task phase (tool poses through FK).
+
+    The plan has one joint point per rollout pose (time parameterisation only retimes), so
+    the rollout's task-start index is the plan's; wiping is judged over the demonstrated
+    stroke's share of the task phase (:func:`~tref6_ros.pipeline.success.phase_window`).
+    """
+    poses = np.asarray(model.fk(motion.plan.positions, TOOL_FRAME)).reshape(-1, 4, 4)
+    if len(poses) != len(motion.trajectory.times):
+        raise ValueError(f"the plan has {len(poses)} points for {len(motion.trajectory.times)} "
+                         "rollout poses: cannot find its task phase")
+    lo = motion.trajectory.task_start_index or 0
     window = slice(lo, len(poses))
     if learnt.task == "wiping":
         demo = learnt.recording
@@ -284,12 +288,6 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict
         height = float(learnt.recording.geometry["brush_height"])
         report = wiping_report(task_poses, truth, height, criteria)
     return report, task_poses
-
-
-def _stretch(plan_t: np.ndarray, rollout: Any) -> float:
-    """How much longer the timed plan is than the rollout (time parameterisation stretches)."""
-    span = float(rollout.times[-1] - rollout.times[0])
-    return float(plan_t[-1]) / span if span > 0 else 1.0
 
 
 def summarise(task: str, report: dict[str, Any]) -> str:

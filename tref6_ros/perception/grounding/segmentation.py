@@ -22,8 +22,10 @@ names. So, with :data:`COMPATIBILITY` scoring a segment's shape class against th
 2. otherwise the segments of every other colour are scored too, and if one scores higher than
    the named colour's best, the best-scoring segment of any colour is taken, with a logged
    warning naming the colour it has. Among equal scores the hint (3D point) decides when
-   given; else the colour word still ranks by family (a colour for a colour, a neutral tone
-   for a neutral tone: "red cube" takes the green ring before a grey rod base), then the
+   given; else, once segments under :data:`FRINGE_FRACTION` of the largest such one are
+   dropped (edge fringes of another part), the colour word still ranks by family (a colour
+   for a colour, a neutral tone for a neutral tone: "red cube" takes the green ring before a
+   grey rod base), then the
    segment that shows its class's trait most clearly (stands out most for a rod, object or
    handle; lies most flush for a strip, stain or plane: "blue marker stain" takes the black
    stain before the brush's grey shaded side), then size;
@@ -86,6 +88,9 @@ COMPATIBILITY: dict[tuple[str, str], float] = {
 
 #: Shape classes of parts standing out of their surroundings (the others lie flush).
 PROTRUDING = (ROD, OBJECT, HANDLE)
+#: Without a hint, a substitute segment smaller than this fraction of the largest one that fits
+#: as well is a fringe (JPEG ringing or shading at another part's edge), not the feature.
+FRINGE_FRACTION = 0.2
 
 #: Candidates keep at most this many 3D points for their shape class (a strided sample).
 SAMPLE_POINTS = 3000
@@ -316,6 +321,8 @@ class OfflineSegmenter:
         pool = [c for c in found if c.score == best_score]
         if hint is not None:
             return min(pool, key=lambda c: c.distance)
+        largest = max(c.segment.n_points for c in pool)
+        pool = [c for c in pool if c.segment.n_points >= FRINGE_FRACTION * largest]
         sign = 1.0 if query.shape in PROTRUDING else -1.0
         return max(
             pool,
