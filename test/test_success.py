@@ -14,6 +14,7 @@ from tref6_ros.pipeline.success import (
     load_criteria,
     peg_report,
     phase_window,
+    report_line,
     wiping_report,
 )
 
@@ -93,3 +94,10 @@ def test_phase_window_maps_a_demo_phase_onto_the_rollout():
     # demo's samples 600..800 are the rollout's 1300..1700.
     assert phase_window((600, 800), 100, 1101, 300, 2301) == (1300, 1700)
     assert phase_window((100, 1100), 100, 1101, 300, 2301) == (300, 2300)
+
+
+def test_report_line_states_the_numbers():
+    truth = _door_truth()
+    line = report_line("door", door_report(_arc(truth.constraint.point,
+                                                truth.interaction_point, 45.0), truth, CRITERIA))
+    assert "0.0 cm" in line and "opened 45 deg" in line

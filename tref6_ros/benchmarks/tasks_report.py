@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from tref6_ros.pipeline import success
-from tref6_ros.pipeline.chain import REASONS, summarise
-from tref6_ros.pipeline.success import load_criteria
+from tref6_ros.pipeline.chain import REASONS
+from tref6_ros.pipeline.success import load_criteria, report_line
 
 #: Failures of the benchmark itself, beside the chain's own reasons.
 LEARN_FAILED = "demonstration not learnt"
@@ -206,7 +206,7 @@ def details(records: list, task: str) -> list[str]:
     for r in records:
         if r.task != task:
             continue
-        numbers = summarise(task, r.report) if r.report else ""
+        numbers = report_line(task, r.report) if r.report else ""
         text = r.detail if not r.ok else numbers
         if not r.ok and numbers and numbers not in text:
             text = f"{text}; {numbers}" if text else numbers

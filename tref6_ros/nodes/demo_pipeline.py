@@ -60,6 +60,7 @@ from tref6_ros.pipeline.success import (
     load_criteria,
     peg_report,
     phase_window,
+    report_line,
     wiping_report,
 )
 
@@ -1363,7 +1364,7 @@ class DemoRun:
         c = s.get("constraint", {})
         if "ok" in c:
             lines.append(f"  constraint        {'met' if c['ok'] else 'NOT met'}: "
-                         f"{_constraint_line(self.options.task, c)}")
+                         f"{report_line(self.options.task, c)}")
         m = s.get("memory_mb", {})
         if "peak_rss_per_process" in m:
             worst = m["largest_node"]
@@ -1374,19 +1375,6 @@ class DemoRun:
                      f"{self.out / 'summary.json'}")
         for line in lines:
             self._log(line)
-
-
-def _constraint_line(task: str, c: dict) -> str:
-    if task == "door":
-        return (f"max deviation from the true arc {c['max_deviation_m'] * 100:.1f} cm, opened "
-                f"{c['opening_deg']:.0f} deg")
-    if task == "peg":
-        return (f"release {c['axis_distance_m'] * 100:.1f} cm from the rod axis, "
-                f"{c['height_above_top_m'] * 100:.1f} cm above its top, approach "
-                f"{c['approach_from_vertical_deg']:.0f} deg from vertical")
-    return (f"{c['fraction_within'] * 100:.0f} % of the stroke within "
-            f"{c['criteria'].split()[2]} mm of the board, closest to the stain "
-            f"{c['closest_to_stain_m'] * 100:.1f} cm")
 
 
 def _wrap(angles: np.ndarray) -> np.ndarray:

@@ -43,6 +43,7 @@ from tref6_ros.pipeline.success import (
     load_criteria,
     peg_report,
     phase_window,
+    report_line,
     wiping_report,
 )
 from tref6_ros.robot import TOOL_FRAME, Gen3
@@ -255,7 +256,7 @@ def run_variation(
     out.ok = bool(out.report["ok"])
     if not out.ok:
         out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
-        out.detail = summarise(task, out.report)
+        out.detail = report_line(task, out.report)
     return out
 
 
@@ -288,20 +289,6 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
         height = float(learnt.recording.geometry["brush_height"])
         report = wiping_report(task_poses, truth, height, criteria)
     return report, task_poses
-
-
-def summarise(task: str, report: dict[str, Any]) -> str:
-    """One line of a criterion's numbers, for a failure's detail."""
-    if task == "door":
-        return (f"max deviation {report['max_deviation_m'] * 100:.1f} cm, opened "
-                f"{report['opening_deg']:.0f} deg")
-    if task == "peg":
-        return (f"release {report['axis_distance_m'] * 100:.1f} cm off the axis, "
-                f"{report['height_above_top_m'] * 100:.1f} cm above the top, approach "
-                f"{report['approach_from_vertical_deg']:.0f} deg from vertical")
-    return (f"{report['fraction_within'] * 100:.0f} % of the stroke within the plane band "
-            f"(median {report['median_plane_distance_m'] * 1e3:.1f} mm), closest to the "
-            f"stain {report['closest_to_stain_m'] * 100:.1f} cm")
 
 
 __all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation"]

@@ -170,3 +170,17 @@ def phase_window(demo_phase: tuple[int, int], demo_task_start: int, demo_samples
               * span_roll)
     return (int(np.clip(round(lo), 0, rollout_samples - 1)),
             int(np.clip(round(hi), 0, rollout_samples - 1)))
+
+
+def report_line(task: str, report: dict[str, Any]) -> str:
+    """One line of a task report's numbers (for progress lines and failure details)."""
+    if task == "door":
+        return (f"max deviation from the true arc {report['max_deviation_m'] * 100:.1f} cm, "
+                f"opened {report['opening_deg']:.0f} deg")
+    if task == "peg":
+        return (f"release {report['axis_distance_m'] * 100:.1f} cm from the rod axis, "
+                f"{report['height_above_top_m'] * 100:.1f} cm above its top, approach "
+                f"{report['approach_from_vertical_deg']:.0f} deg from vertical")
+    return (f"{report['fraction_within'] * 100:.0f} % of the stroke within the plane band "
+            f"(median {report['median_plane_distance_m'] * 1e3:.1f} mm from the board), "
+            f"closest to the stain {report['closest_to_stain_m'] * 100:.1f} cm")
