@@ -33,15 +33,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from tref6_ros.influence import arrays
+from tref6_ros.influence import arrays, kernels
 from tref6_ros.influence.magnitude import MagnitudeTerm
-from tref6_ros.influence.projected_normal import LOG_SQRT_2PI, log_moment, moment_terms
 from tref6_ros.influence.validation import check_gram
 
 # Newton decrement below which the last step is taken unverified: in the quadratic basin
@@ -63,59 +61,8 @@ MERGE_RADIUS = 0.02
 # |d|^2 - (d.y)^2 cancels to rounding when sigma is tiny.
 SHARP_KAPPA_SQ = 1e6
 START_REWEIGHTS = 2
-# ``_Likelihood.derivatives`` forms per-sample weights ``om`` as combinations of nine
-# basis rows (r1, c var, c^2 var, c r1, delta^2/s^2, magnitude residual, 1, var, centred
-# log distance) times a power 1/s^e. Only some products occur: e = 1 and 3 with the first
-# two rows, e = 2 and 4 with the other seven, which ``derivatives`` forms as two
-# broadcast products into the 18 columns of ``_column``.
-_A, _CV, _C2V, _CA, _K, _RES, _ONE, _V, _RC = range(9)
-# The rows of ``om`` and the (power, basis row) products each combines; the scalar factor
-# of each product (in kappa, kappa^2 = k2 and the magnitude's profile) is set per call in
-# this order. With d_t = p - x_t, rows 0-3 weigh the Hessian's y y^T, d d^T, and (twice,
-# one per half of [Y | P - X]) y d^T + d y^T; rows 4-7 the vectors y and d of the gradient
-# (4, 5) and of d2/dp dlog kappa (6, 7); rows 8-10 the vectors d of the magnitude term's
-# rank-one Hessian part (``MagnitudeTerm.rank_one_hessian``).
-_TERMS = (
-    (0, 2, _V),  # k2: Hessian on y y^T
-    (1, 4, _C2V),  # k2: Hessian on d d^T ...
-    (1, 4, _CA),  # 3 kappa
-    (1, 4, _K),  # 4 k2
-    (2, 3, _CV),  # -k2: Hessian on y d^T + d y^T ...
-    (2, 3, _A),  # -kappa
-    (3, 3, _CV),  # -k2: the same, for the other half
-    (3, 3, _A),  # -kappa
-    (4, 1, _A),  # kappa: gradient on y
-    (5, 2, _CA),  # -kappa: gradient on d ...
-    (5, 2, _K),  # -k2
-    (6, 1, _A),  # kappa: d2/dp dlog kappa on y ...
-    (6, 1, _CV),  # k2
-    (7, 2, _CA),  # -kappa: d2/dp dlog kappa on d ...
-    (7, 2, _C2V),  # -k2
-    (7, 2, _K),  # -2 k2
-)
-_MAGNITUDE_TERMS = (
-    (1, 4, _RES),  # -2 b: Hessian on d d^T (b = beta / V) ...
-    (1, 4, _ONE),  # -b beta
-    (5, 2, _RES),  # b: gradient on d
-    (8, 2, _RES),  # a = 1 / sqrt(s_rr V): rank-one vectors ...
-    (8, 2, _RC),  # -beta a
-    (9, 2, _ONE),  # |beta| / sqrt(n V)
-    (10, 2, _RES),  # beta sqrt(2 / n) / V
-)
-
-
-def _column(power: int, row: int) -> int:
-    """Column of the product (basis row) / s^power among the 18."""
-    if power in (1, 3):
-        return (power - 1) + row  # 0, 1 (1/s), 2, 3 (1/s^3)
-    return 4 + 7 * (power // 2 - 1) + row - _C2V  # 4 ... 10 (1/s^2), 11 ... 17 (1/s^4)
-
-
-@lru_cache(maxsize=2)
-def _coef_index(magnitude: bool) -> np.ndarray:
-    """Flat indices, in the (rows, 18) coefficient matrix, of ``_TERMS`` (and magnitude)."""
-    terms = _TERMS + _MAGNITUDE_TERMS if magnitude else _TERMS
-    return np.array([row * 18 + _column(power, basis) for row, power, basis in terms])
+# "no concentration factors" / "no magnitude term" for the kernels
+_EMPTY = np.empty(0)
 
 
 class DirectionalFit(NamedTuple):
@@ -131,17 +78,21 @@ class DirectionalFit(NamedTuple):
     residuals: np.ndarray
 
 
+def _kernel_array(values: np.ndarray) -> np.ndarray:
+    """A C-contiguous, writeable float64 array: the one layout the kernels compile for."""
+    out = np.ascontiguousarray(values, dtype=float)
+    return out if out.flags.writeable else out.copy()
+
+
 class _Likelihood:
     """The log-likelihood of (p, eta = log kappa) on fixed samples.
 
     The directional projected-normal term, plus a ``magnitude`` term and a Gaussian
-    prior on p if set. Positions are centred on ``centre`` (the prior's centre, by
-    default the centroid). |p - x_t|^2 and (p - x_t).y_t come out of one matrix-vector
-    product with rows tabulated once; every weighted sum the gradient and Hessian need
-    is a product of the stacked directions and offsets [Y | P - X] with per-sample
-    weights that themselves come out of one small matrix product (``derivatives``). The
-    inner loop is written in whole-array operations, because at protocol sizes (100
-    samples) the cost of a call is the number of numpy operations, not their length.
+    prior on p if set. The prior is centred on ``centre`` (by default the centroid). The
+    value, gradient and Hessian are sums over the samples, run by the compiled loops of
+    ``kernels`` (at protocol sizes, 100 samples, numpy's per-operation overhead would
+    dominate); the ray triangulation's normal equations come out of one matrix-vector
+    product with rows tabulated once.
     """
 
     def __init__(
@@ -156,71 +107,41 @@ class _Likelihood:
     ):
         n, dim = positions.shape
         self.n, self.dim = n, dim
-        width = self._width = 1 + 2 * dim
-        self._x = slice(1, 1 + dim)
-        self._y = slice(1 + dim, width)
         self._ones = ones = arrays.ones(n)
-        self.centre = ones.dot(positions) / n if centre is None else centre
-        self.x = positions
-        self.y = directions
-        # rows u_t = (1, x_c,t, y_t), then |x_c,t|^2 + delta^2 and -x_c,t.y_t
-        rows = np.empty((width + 2, n))
-        rows[0] = 1.0
-        xc_t = np.subtract(positions.T, self.centre[:, None], out=rows[self._x])
-        rows[self._y] = directions.T
-        self.xc = xc_t.T
-        # |x_c|^2 and x_c.y at once, into the last two rows
-        np.einsum("in,kin->kn", xc_t, rows[1:width].reshape(2, dim, n), out=rows[width:])
-        xx, xy = rows[width], rows[width + 1]
+        self.x = x = _kernel_array(positions)
+        self.y = y = _kernel_array(directions)
+        self.centre = ones.dot(x) / n if centre is None else centre
+        xc = x - self.centre
         # RMS distance from the centre: the path's length scale
-        self.spread = math.sqrt(float(xx.dot(ones)) / n)
+        self.spread = math.sqrt(float(np.einsum("ij,ij->", xc, xc)) / n)
         if core_radius is None:
             core_radius = core_radius_ratio * self.spread
         self.core_sq = float(core_radius) ** 2
-        xx += self.core_sq
         # ray table, (D^2 + D, n): I - y_t y_t^T flattened, then (I - y_t y_t^T) x_c,t
-        y_t = rows[self._y]
+        y_t = y.T
         rays = self._ray_table = np.empty((dim * dim + dim, n))
         outer = rays[: dim * dim]
         np.multiply(y_t[:, None, :], y_t[None, :, :], out=outer.reshape(dim, dim, n))
         np.negative(outer, out=outer)
         outer[:: dim + 1] += 1.0
-        np.multiply(y_t, xy, out=rays[dim * dim :])
-        np.subtract(xc_t, rays[dim * dim :], out=rays[dim * dim :])
-        np.negative(xy, out=xy)
-        self._rows_u = rows
-        # [Y | P - X | Y], (D, 3n): the directions, and the offsets d_t = p - x_t per call
-        stack = self._stack = np.empty((dim, 3 * n))
-        stack[:, :n] = y_t
-        stack[:, 2 * n :] = y_t
-        self._offsets = stack[:, n : 2 * n]
+        xy = np.einsum("ij,ij->i", xc, y)
+        np.subtract(xc.T, y_t * xy, out=rays[dim * dim :])
         self.magnitude = magnitude
+        self._mag = (_EMPTY, 0.0) if magnitude is None else (magnitude.centred, magnitude.const)
         self.prior_precision = 0.0
-        self.const = -n * dim * LOG_SQRT_2PI
-        # om = coef @ (basis rows times 1/s ... 1/s^4); every entry in _TERMS set per call
-        self._coef_index = _coef_index(magnitude is not None)
-        self._coef = np.zeros((11 if magnitude is not None else 8, 18))
-        # geo @ rows = (|p - x_t|^2 + delta^2, (p - x_t).y_t); p-dependent entries set per call
-        self._geo = np.zeros((2, width + 2))
-        self._geo[0, width] = self._geo[1, width + 1] = 1.0
         # per-sample concentration factors w_t (kappa_t = kappa w_t), None for all 1
         self.concentration = concentration
         if concentration is not None:
+            self._w = _kernel_array(concentration)
             self._w2 = concentration * concentration
-            self._w2_core = self._w2 * self.core_sq
             self._sum_w2 = float(self._w2.dot(ones))
-            self._w_max = float(concentration.max())
         else:
+            self._w = _EMPTY
             self._sum_w2 = float(n)
 
     def set_prior(self, scale: float | None) -> None:
         """A Gaussian prior N(centre, scale^2 I) on p (None or inf: no prior)."""
         self.prior_precision = 0.0 if scale is None or not np.isfinite(scale) else scale**-2
-
-    def prior_value(self, points: np.ndarray) -> np.ndarray | float:
-        """Log prior density of p, up to a constant (0 without a prior)."""
-        off = points - self.centre
-        return -0.5 * self.prior_precision * np.einsum("...i,...i->...", off, off)
 
     def subset(self, step: int) -> _Likelihood:
         """The same likelihood on every ``step``-th sample (same prior centre)."""
@@ -249,83 +170,54 @@ class _Likelihood:
 
     def ray_weights(self, p: np.ndarray) -> np.ndarray:
         """w_t^2 / (|p - x_t|^2 + delta^2): the small-noise likelihood's weight of each ray."""
-        s2 = self._geometry(p)[3]
+        s2 = self.geometry(p)[1]
         if self.concentration is not None:
             return np.divide(self._w2, s2, out=s2)
         return np.divide(1.0, s2, out=s2)
 
-    def _geometry(self, p: np.ndarray):
-        """Centred p, |p_c|^2, q_t = (p - x_t).y_t and s_t^2 = |p - x_t|^2 + delta^2."""
-        pc = p - self.centre
-        pcpc = float(pc.dot(pc))
-        geo = self._geo
-        geo[0, 0] = pcpc
-        np.multiply(pc, -2.0, out=geo[0, self._x])
-        geo[1, self._y] = pc
-        s2, q = geo.dot(self._rows_u)
-        return pc, pcpc, q, s2
-
-    def _across(self, pc, q, s2, c, cc: float, mean_sq: float, k2: float) -> float:
-        """sum_t (|p - x_t|^2 - q_t^2) / s_t^2: the part of p - x_t across each direction.
-
-        Each term weighted by w_t^2. Below SHARP_KAPPA_SQ it is ``mean_sq`` - ``cc``
-        (mean_sq = sum w^2 (1 - delta^2 / s^2), cc = sum w^2 c^2); above, where sigma is
-        tiny and that difference cancels to rounding, it is computed from the
-        perpendicular vectors.
-        """
-        if k2 <= SHARP_KAPPA_SQ:
-            return mean_sq - cc
-        perp = (pc - self.xc) - q[:, None] * self.y
-        weight = self._ones if self.concentration is None else self._w2
-        return float((np.einsum("ij,ij->i", perp, perp) / s2).dot(weight))
+    def geometry(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q_t = (p - x_t).y_t and s_t^2 = |p - x_t|^2 + delta^2 (``kernels.geometry``)."""
+        return kernels.geometry(self.x, self.y, _kernel_array(p), self.core_sq)
 
     def cosines(self, p: np.ndarray) -> np.ndarray:
         """Cos of the angle between each observed direction and the direction to p."""
-        _, _, q, s2 = self._geometry(p)
+        q, s2 = self.geometry(p)
         s2 -= self.core_sq
         np.maximum(s2, 1e-300, out=s2)
         np.sqrt(s2, out=s2)
         return np.divide(q, s2, out=s2)
+
+    def _arguments(self, p: np.ndarray, eta: float, sharp_k2: float) -> tuple:
+        """The arguments of the ``kernels`` likelihood functions at (p, eta)."""
+        return (
+            self.x,
+            self.y,
+            _kernel_array(p),
+            math.exp(eta),
+            self.core_sq,
+            self._w,
+            *self._mag,
+            sharp_k2,
+            self.centre,
+            self.prior_precision,
+        )
 
     def value(self, p: np.ndarray, eta: float) -> float:
         """Log-likelihood (plus log prior) at (p, eta).
 
         Written as -kappa^2 |d_perp|^2 / (2 s^2) + [log I(t) - t^2 / 2], with d_perp the
         part of p - x_t across the observed direction: the same number as
-        log I(t) - kappa^2 |mu|^2 / 2 without cancelling two terms of size kappa^2.
+        log I(t) - kappa^2 |mu|^2 / 2 without cancelling two terms of size kappa^2. Below
+        SHARP_KAPPA_SQ the across part is sum w^2 (1 - delta^2 / s^2) - sum (w c)^2, the
+        same sum from quantities the derivatives need anyway.
         """
-        kappa = math.exp(eta)
-        k2 = kappa * kappa
-        pc, pcpc, q, s2 = self._geometry(p)
-        inv_s2 = 1.0 / s2
-        c = q * np.sqrt(inv_s2)
-        wc = c if self.concentration is None else c * self.concentration
-        log_i = log_moment(kappa * wc, self.dim - 1, derivatives=False, scaled=True)
-        w2_core = self.core_sq if self.concentration is None else self._w2_core
-        mean_sq = self._sum_w2 - (w2_core * inv_s2).dot(self._ones)
-        across = self._across(pc, q, s2, c, float(wc.dot(wc)), mean_sq, k2)
-        value = self.const + log_i.dot(self._ones) - 0.5 * k2 * across
-        if self.magnitude is not None:
-            value += self.magnitude.value(s2)
-        return float(value - 0.5 * self.prior_precision * pcpc)
+        return kernels.log_likelihood(*self._arguments(p, eta, SHARP_KAPPA_SQ))
 
     def values(self, points: np.ndarray, eta: float) -> np.ndarray:
-        """Log-likelihood (plus log prior) at each of ``points`` (M, D), batched."""
-        kappa = np.exp(eta)
-        d = points[:, None, :] - self.x[None, :, :]
-        s2 = np.einsum("mij,mij->mi", d, d) + self.core_sq
-        q = np.einsum("mij,ij->mi", d, self.y)
-        perp = d - q[:, :, None] * self.y[None, :, :]
-        w = self._ones if self.concentration is None else self.concentration
-        t = kappa * w * q / np.sqrt(s2)
-        log_i = log_moment(t, self.dim - 1, derivatives=False, scaled=True)
-        across = np.einsum("mij,mij->mi", perp, perp) / s2
-        values = self.const + log_i.sum(axis=1) - 0.5 * kappa * kappa * across.dot(w * w)
-        if self.magnitude is not None:
-            values = values + self.magnitude.value(s2)
-        return values + self.prior_value(points)
+        """Log-likelihood (plus log prior) at each of ``points`` (M, D)."""
+        return np.array([kernels.log_likelihood(*self._arguments(p, eta, -1.0)) for p in points])
 
-    def derivatives(self, p: np.ndarray, eta: float, geometry: tuple | None = None):
+    def derivatives(self, p: np.ndarray, eta: float):
         """Log-likelihood, gradient and Hessian in (p, eta), plus per-sample weights.
 
         With d = p - x_t, s^2 = |d|^2 + delta^2, q = d.y_t, c = q / s and t = kappa c,
@@ -333,99 +225,11 @@ class _Likelihood:
         is kappa r1 grad(c) - kappa^2 delta^2 d / s^4 (r1 = I'/I), and its Hessian
         kappa^2 var grad(c) grad(c)^T + kappa r1 hess(c) + the core term, with
         grad(c) = y / s - q d / s^3 and hess(c) = -(y d^T + d y^T)/s^3 - q I/s^3 +
-        3 q d d^T / s^5. Every sum is sum_t om_t {y, d, y y^T, d d^T, y d^T} with
-        per-sample weight rows ``om`` (see ``_TERMS``); each row is a combination (scalars
-        in kappa) of nine basis rows times a power of 1/s, so all of them come out of one
-        matrix product. With G = [Y | P - X] (D, 2n), the Hessian's sums are
-        (G * [om_yy | om_dd] + [P - X | Y] * om_yd) G^T and the vectors' G @ [om_y | om_d]:
-        three more products. The returned weights r1 are proportional to each sample's
-        pull kappa r1 on the estimate (small for outlying directions). ``geometry`` is
-        ``_geometry(p)`` if the caller has it.
+        3 q d d^T / s^5; the sums run in ``kernels.log_likelihood_derivatives``. The
+        returned weights r1 are proportional to each sample's pull kappa r1 on the
+        estimate (small for outlying directions).
         """
-        n, dim = self.n, self.dim
-        kappa = math.exp(eta)
-        k2 = kappa * kappa
-        mag = self.magnitude
-        pc, pcpc, q, s2 = self._geometry(p) if geometry is None else geometry
-        inv = np.empty((4, 1, n))  # 1/s, 1/s^3, 1/s^2, 1/s^4
-        inv_s, inv_s2 = inv[0, 0], inv[2, 0]
-        np.divide(1.0, s2, out=inv_s2)
-        np.sqrt(inv_s2, out=inv_s)
-        c = q * inv_s
-        basis = np.empty((9, n)) if mag is not None else np.zeros((9, n))
-        w = self.concentration
-        if w is None:
-            cc = float(c.dot(c))
-            log_i, r1, var = moment_terms(
-                c * kappa, dim - 1, kappa, basis[_A : _V + 1 : _V - _A], k2 * cc
-            )
-            np.multiply(c, var, out=basis[_CV])
-            np.multiply(c, r1, out=basis[_CA])
-            np.multiply(inv_s2, self.core_sq, out=basis[_K])
-        else:
-            # kappa_t = kappa w_t: the basis rows carry w (r1) or w^2 (var and core)
-            wc = c * w
-            cc = float(wc.dot(wc))
-            log_i, r1, var = moment_terms(
-                wc * kappa, dim - 1, kappa * self._w_max, basis[_A : _V + 1 : _V - _A], k2 * cc
-            )
-            wc *= w
-            np.multiply(wc, var, out=basis[_CV])
-            r1 *= w
-            np.multiply(c, r1, out=basis[_CA])
-            var *= self._w2
-            np.multiply(inv_s2, self._w2_core, out=basis[_K])
-        np.multiply(c, basis[_CV], out=basis[_C2V])
-        basis[_ONE] = 1.0
-        value = self.const + log_i
-        # the factors of _TERMS, in order
-        values = [k2, k2, 3 * kappa, 4 * k2, -k2, -kappa, -k2, -kappa, kappa, -kappa, -k2]
-        values += [kappa, k2, -kappa, -k2, -2 * k2]
-        if mag is not None:
-            prof = mag.profile(inv_s2, out=basis[_RES : _RC + 1 : _RC - _RES])
-            value += prof.value
-            beta, scale = prof.beta, prof.beta / prof.var
-            a = 1.0 / math.sqrt(prof.s_rr * prof.var)
-            values += [-2.0 * scale, -scale * beta, scale, a, -beta * a]
-            values += [abs(beta) / math.sqrt(n * prof.var), beta * math.sqrt(2.0 / n) / prof.var]
-        totals = basis.dot(self._ones)
-        np.multiply(inv[0::2], inv_s2, out=inv[1::2])  # 1/s^3 and 1/s^4 at once
-        powers = np.empty((18, n))
-        np.multiply(inv[0:2], basis[_A : _CV + 1], out=powers[:4].reshape(2, 2, n))
-        np.multiply(inv[2:4], basis[_C2V:], out=powers[4:].reshape(2, 7, n))
-        self._coef.put(self._coef_index, values)
-        om = self._coef.dot(powers)
-
-        mean_sq = self._sum_w2 - totals[_K]  # sum_t w_t^2 (1 - delta^2 / s^2)
-        grad_k = totals[_CA] - kappa * mean_sq
-        h_kk = totals[_C2V] - mean_sq
-        value -= 0.5 * k2 * self._across(pc, q, s2, c, cc, mean_sq, k2)
-
-        # G = [Y | P - X] and its halves swapped, (D, 2n) views of one buffer
-        stack = self._stack
-        np.subtract(pc[:, None], self._rows_u[self._x], out=self._offsets)
-        g_mat, swapped = stack[:, : 2 * n], stack[:, n:]
-        weighted = np.multiply(g_mat, om[0:2].reshape(2 * n))
-        weighted += np.multiply(swapped, om[2:4].reshape(2 * n))
-        hess = weighted.dot(g_mat.T)
-        # the gradient's and d2/dp dlog kappa's vectors, (D, 2)
-        vectors = g_mat.dot(om[4:8].reshape(2, 2 * n).T)
-        if mag is not None:
-            ranks = self._offsets.dot(om[8:11].T)
-            hess += ranks.dot(ranks.T)
-        # sum_t om_5,t = minus the weight of I in the Hessian (d(p - x_t)/dp = I)
-        hess.flat[:: dim + 1] += float(om[5].dot(self._ones)) - self.prior_precision
-        full = np.empty((dim + 1, dim + 1))
-        full[:dim, :dim] = hess
-        grad = np.empty(dim + 1)
-        grad[:dim] = vectors[:, 0]
-        if self.prior_precision:
-            value -= 0.5 * self.prior_precision * pcpc
-            grad[:dim] -= self.prior_precision * pc
-        grad[dim] = kappa * grad_k
-        full[:dim, dim] = full[dim, :dim] = vectors[:, 1]
-        full[dim, dim] = k2 * h_kk + kappa * grad_k
-        return float(value), grad, full, r1
+        return kernels.log_likelihood_derivatives(*self._arguments(p, eta, SHARP_KAPPA_SQ))
 
 
 class _Run(NamedTuple):
@@ -504,12 +308,10 @@ def _newton(
     dim = lik.dim
     eta_lo, eta_hi = eta_bounds
     p = p0.astype(float)
-    geometry = None
     if eta0 is None:
-        geometry = lik._geometry(p)
-        eta0 = _initial_eta(lik, geometry, eta_bounds)
+        eta0 = _initial_eta(lik, p, eta_bounds)
     eta = min(max(float(eta0), eta_lo), eta_hi)
-    value, grad, hess, w = lik.derivatives(p, eta, geometry)
+    value, grad, hess, w = lik.derivatives(p, eta)
     converged = False
     it = 0
     previous = 0.0  # decrement before the last step if that was a full Newton step
@@ -570,14 +372,13 @@ def _covariance(neg_hessian: np.ndarray, dim: int) -> np.ndarray:
     return ((vec / lam) @ vec.T)[:dim, :dim]
 
 
-def _initial_eta(lik: _Likelihood, geometry: tuple, eta_bounds: tuple[float, float]) -> float:
+def _initial_eta(lik: _Likelihood, p: np.ndarray, eta_bounds: tuple[float, float]) -> float:
     """Small-noise moment estimate of log kappa from the residual angles at a point.
 
-    ``geometry`` is the likelihood's ``_geometry`` there; the mean squared angle is about
-    2 mean(1 - cos); with concentration factors w_t, kappa^2 w_t^2 theta_t^2 averages
-    D - 1, so the mean is of w_t^2 (1 - cos).
+    The mean squared angle is about 2 mean(1 - cos); with concentration factors w_t,
+    kappa^2 w_t^2 theta_t^2 averages D - 1, so the mean is of w_t^2 (1 - cos).
     """
-    _, _, q, s2 = geometry
+    q, s2 = lik.geometry(p)
     weight = lik._ones if lik.concentration is None else lik._w2
     cos_sum = float((q / np.sqrt(np.maximum(s2 - lik.core_sq, 1e-300))).dot(weight))
     mean_angle_sq = 2.0 * (lik._sum_w2 - cos_sum) / lik.n

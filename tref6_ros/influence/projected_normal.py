@@ -12,8 +12,8 @@ density of y on the unit sphere S^{D-1} is
 functions obey I_n' = I_{n+1} and I_{n+1} = t I_n + n I_{n-1}, which gives the log-density
 and its first two derivatives in t at the cost of one ``log_ndtr`` call. With
 rho = I_{n-1} / I_n the derivatives are r1 = I_{n+1} / I_n = t + n rho and
-(log I_n)'' = (n + 1) - n rho r1, which ``moment_terms`` evaluates in a dozen array
-operations for the likelihood's inner loop.
+(log I_n)'' = (n + 1) - n rho r1, which ``kernels.moment`` evaluates per sample in the
+likelihood's compiled inner loop.
 """
 
 from __future__ import annotations
@@ -22,17 +22,12 @@ from math import factorial
 
 import numpy as np
 from scipy.integrate import quad
-from scipy.special import erfcx, log_ndtr
-
-from tref6_ros.influence import arrays
+from scipy.special import log_ndtr
 
 LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
-_INV_SQRT_2PI = 1.0 / np.sqrt(2.0 * np.pi)
-_INV_SQRT2 = 1.0 / np.sqrt(2.0)
-_LOG_SQRT_PI_2 = 0.5 * np.log(0.5 * np.pi)
-_INV_SQRT_PI_2 = 1.0 / np.sqrt(0.5 * np.pi)
-_SERIES_BELOW = -8.0
-_SERIES_TERMS = 12
+# below this t, the asymptotic series (terms) of log I_n (also in ``kernels``)
+SERIES_BELOW = -8.0
+SERIES_TERMS = 12
 
 
 def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = False):
@@ -55,7 +50,7 @@ def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = F
         d^2 log I_n / dt^2 = ratio2 - ratio1^2.
     """
     t = np.asarray(t, dtype=float)
-    tc = np.maximum(t, _SERIES_BELOW)
+    tc = np.maximum(t, SERIES_BELOW)
     log_g_scaled = LOG_SQRT_2PI + log_ndtr(tc)
     j_prev, j_cur = np.ones_like(tc), np.exp(-log_g_scaled - 0.5 * tc * tc) + tc
     top = n + 2 if derivatives else n
@@ -67,7 +62,7 @@ def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = F
         log_i = log_i + 0.5 * tc * tc
     if derivatives:
         ratio1, ratio2 = js[n + 1] / js[n], js[n + 2] / js[n]
-    far = t < _SERIES_BELOW
+    far = t < SERIES_BELOW
     if np.any(far):
         tau = -t[far]
         inv2 = 1.0 / (tau * tau)
@@ -75,7 +70,7 @@ def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = F
         def series(m: int) -> np.ndarray:
             total = np.zeros_like(tau)
             power = np.ones_like(tau)
-            for k in range(_SERIES_TERMS):
+            for k in range(SERIES_TERMS):
                 total += (-0.5) ** k / factorial(k) * factorial(m + 2 * k) * power
                 power = power * inv2
             return total
@@ -88,77 +83,6 @@ def log_moment(t: np.ndarray, n: int, derivatives: bool = True, scaled: bool = F
     if derivatives:
         return log_i, ratio1, ratio2
     return log_i
-
-
-def moment_terms(
-    t: np.ndarray,
-    n: int,
-    bound: float = np.inf,
-    out: np.ndarray | None = None,
-    t_sq: float | None = None,
-) -> tuple[float, np.ndarray, np.ndarray]:
-    """Sum of log I_n(t) - t^2 / 2, and d/dt, d^2/dt^2 of log I_n, for n = 1 or 2.
-
-    The same numbers as :func:`log_moment` (``scaled=True``; the second output minus the
-    first squared), from the ratio rho = I_{n-1} / I_n: r1 = t + n rho and
-    (log I_n)'' = (n + 1) - n rho r1, with J_1 = I_1 / I_0 = phi(t) / Phi(t) + t. When
-    ``bound`` >= |t| is at most 8 (t = kappa cos, kappa <= 8) J_1 comes from one
-    ``erfcx`` call (Phi / phi = sqrt(pi / 2) erfcx(-t / sqrt 2), which overflows for
-    t > 26); otherwise from ``log_ndtr``, and arguments below -8 (a direction far from
-    its mean at small sigma) go to the asymptotic series of :func:`log_moment`. ``out``
-    (2, n), if given, receives the two derivatives; ``t_sq`` is sum t^2 if known.
-    """
-    if n not in (1, 2):
-        return _series_terms(t, n, out)
-    if bound <= -_SERIES_BELOW:
-        # Phi / phi = sqrt(pi/2) erfcx(-t/sqrt 2): log I_n - t^2/2 = log(Phi/phi) - t^2/2
-        # + log J_n
-        ratio = np.multiply(t, -_INV_SQRT2)
-        erfcx(ratio, out=ratio)
-        j1 = np.divide(_INV_SQRT_PI_2, ratio)
-        j1 += t
-        t_sq = float(t.dot(t)) if t_sq is None else t_sq
-        log_base = t.shape[0] * _LOG_SQRT_PI_2 - 0.5 * t_sq
-    elif t.min() < _SERIES_BELOW:
-        return _series_terms(t, n, out)
-    else:
-        # log I_n - t^2/2 = log(Phi sqrt(2 pi)) + log J_n
-        ratio = log_ndtr(t)
-        j1 = t * t
-        j1 *= -0.5
-        j1 -= ratio
-        np.exp(j1, out=j1)
-        j1 *= _INV_SQRT_2PI
-        j1 += t
-        log_base = t.shape[0] * LOG_SQRT_2PI + float(ratio.sum())
-        ratio = None
-    r1, var = (None, None) if out is None else out
-    if n == 1:
-        j_n, rho = j1, 1.0 / j1
-        r1 = np.add(rho, t, out=r1)
-    else:
-        j_n = t * j1
-        j_n += 1.0
-        rho = j1 / j_n
-        r1 = np.multiply(rho, 2.0, out=r1)
-        r1 += t
-    var = np.multiply(rho, r1, out=var)
-    var *= -n
-    var += n + 1
-    if ratio is not None:
-        j_n = j_n * ratio  # Phi / phi, up to sqrt(pi/2), times J_n
-    np.log(j_n, out=j_n)
-    return log_base + float(j_n.dot(arrays.ones(j_n.shape[0]))), r1, var
-
-
-def _series_terms(t: np.ndarray, n: int, out: np.ndarray | None):
-    """:func:`moment_terms` through :func:`log_moment` (any n, any t)."""
-    log_i, r1, r2 = log_moment(t, n, scaled=True)
-    var = r2 - r1 * r1
-    if out is not None:
-        out[0], out[1] = r1, var
-        r1, var = out
-    return float(log_i.sum()), r1, var
 
 
 def log_density(y_dot_mu: np.ndarray, mu_sq: np.ndarray, kappa: float, dim: int) -> np.ndarray:
