@@ -37,11 +37,9 @@ for running callbacks, so none uses a destroyed publisher at shutdown.
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,9 +69,11 @@ from tref6_ros.frames import TaskFrame
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
+    CallbackGuard,
     ParamSpec,
     StatusReporter,
     declare_parameters,
+    guarded,
     help_parser,
     publish_unless_shut_down,
     run_node,
@@ -151,18 +151,6 @@ services:
   ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)"""
 
 
-def _guarded(callback: Callable[..., None]) -> Callable[..., None]:
-    """Run a DmpNode topic/timer callback unless the node is being destroyed."""
-
-    @functools.wraps(callback)
-    def wrapper(self: DmpNode, *args: Any) -> None:
-        with self._running() as running:
-            if running:
-                callback(self, *args)
-
-    return wrapper
-
-
 class DmpNode(Node):
     """Learns the skill and sends its generalised motion, validated, to the arm."""
 
@@ -175,11 +163,7 @@ class DmpNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._model = Gen3()
         self._lock = threading.Lock()
-        # callbacks running now; destroy_node waits for them (a publish after destruction
-        # raises InvalidHandle in an executor task nobody reads)
-        self._active_changed = threading.Condition()
-        self._active = 0
-        self._closing = False
+        self._guard = CallbackGuard()  # destroy_node waits for running callbacks
         # demonstration inputs (written by subscriptions, read by the work group)
         self._path: Any = None
         self._gripper: np.ndarray | None = None
@@ -235,32 +219,9 @@ class DmpNode(Node):
             **fields,
         )
 
-    @contextlib.contextmanager
-    def _running(self) -> Iterator[bool]:
-        """Count a callback while it runs; yields False once destroy_node has begun."""
-        with self._active_changed:
-            running = not self._closing
-            self._active += running
-        if not running:
-            yield False
-            return
-        try:
-            yield True
-        finally:
-            with self._active_changed:
-                self._active -= 1
-                self._active_changed.notify_all()
-
     def destroy_node(self) -> None:
-        """Refuse new callbacks, wait (at most SHUTDOWN_WAIT s) for running ones, destroy.
-
-        rclpy's executor sends a service response after the callback returned: the short
-        RESPONSE_GRACE lets it go out before the service is destroyed.
-        """
-        with self._active_changed:
-            self._closing = True
-            self._active_changed.wait_for(lambda: self._active == 0, SHUTDOWN_WAIT)
-        time.sleep(RESPONSE_GRACE)
+        """Refuse new callbacks, wait (at most SHUTDOWN_WAIT s) for running ones, destroy."""
+        self._guard.close(SHUTDOWN_WAIT, RESPONSE_GRACE)
         super().destroy_node()
 
     def _on_parameters_set(self, params: list) -> None:
@@ -268,12 +229,12 @@ class DmpNode(Node):
             self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ inputs
-    @_guarded
+    @guarded
     def _on_path(self, msg: PathMsg) -> None:
         with self._lock:
             self._path, self._demo_changed = msg, time.monotonic()
 
-    @_guarded
+    @guarded
     def _on_gripper(self, msg: Float64MultiArray) -> None:
         try:
             values = gripper_signal_to_array(msg)
@@ -283,7 +244,7 @@ class DmpNode(Node):
         with self._lock:
             self._gripper, self._demo_changed = values, time.monotonic()
 
-    @_guarded
+    @guarded
     def _on_demo_frame(self, msg: PoseStamped) -> None:
         try:
             frame = self._frame_in_base(msg, "demonstration task frame")
@@ -293,7 +254,7 @@ class DmpNode(Node):
         with self._lock:
             self._demo_frame, self._demo_changed = frame, time.monotonic()
 
-    @_guarded
+    @guarded
     def _on_features(self, msg: String) -> None:
         try:
             features = features_to_dict(msg)
@@ -303,7 +264,7 @@ class DmpNode(Node):
         with self._lock:
             self._features, self._demo_changed = features, time.monotonic()
 
-    @_guarded
+    @guarded
     def _on_task_frame(self, msg: PoseStamped) -> None:
         try:
             frame = self._frame_in_base(msg, "new task frame")
@@ -326,7 +287,7 @@ class DmpNode(Node):
             self._report("info", "ready", "new task frame received: call ~/execute to plan and "
                          "send (auto_execute is false)")
 
-    @_guarded
+    @guarded
     def _on_point(self, msg: PointStamped) -> None:
         _, xyz, frame_id = point_stamped_to_array(msg)
         frame_id = frame_id or self.params["base_frame"]
@@ -341,7 +302,7 @@ class DmpNode(Node):
         with self._lock:
             self._point = (to_nanoseconds(msg.header.stamp), frame_id, xyz)
 
-    @_guarded
+    @guarded
     def _on_joint_state(self, msg: JointState) -> None:
         if any(name in self._model.joint_names for name in msg.name):  # not a gripper-only one
             self._joints = (msg, time.monotonic())
@@ -366,7 +327,7 @@ class DmpNode(Node):
         return frame
 
     # ------------------------------------------------------------------ work group
-    @_guarded
+    @guarded
     def _tick(self) -> None:
         with self._lock:
             changed = self._demo_changed
@@ -470,7 +431,7 @@ class DmpNode(Node):
 
     def _on_execute(self, request: Trigger.Request, response: Trigger.Response
                     ) -> Trigger.Response:
-        with self._running() as running:
+        with self._guard.running() as running:
             response.success, response.message = (
                 self._execute("~/execute") if running else (False, "dmp_node is shutting down"))
         return response

@@ -69,9 +69,11 @@ from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
     SENSOR_QOS,
+    CallbackGuard,
     ParamSpec,
     StatusReporter,
     declare_parameters,
+    guarded,
     help_parser,
     publish_unless_shut_down,
     run_node,
@@ -86,6 +88,7 @@ from tref6_ros.perception.grounding import (
 from tref6_ros.perception.mounting import fixed_camera, wrist_camera_pose
 
 NAME = "ground_node"
+SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for a running grounding (VLM request)
 WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
 GRIPPER_CLOSED = 0.5  # gripper signal (0 open .. 1 closed) at which the grasp counts as made
 PATH_FRAMES = ("end_effector_link", "tool_frame")
@@ -366,6 +369,7 @@ class GroundNode(Node):
         self.params = declare_parameters(self, PARAMS)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._lock = threading.Lock()
+        self._guard = CallbackGuard()  # destroy_node waits for a running grounding
         # demonstration inputs: key -> Received (written by subscriptions)
         self._demo: dict[str, Received] = {}
         self._demo_changed = 0.0  # monotonic time of the last change; 0 = nothing new
@@ -584,6 +588,12 @@ class GroundNode(Node):
         return best.msg
 
     # ------------------------------------------------------------------ work group
+    def destroy_node(self) -> None:
+        """Refuse new work, wait (at most SHUTDOWN_WAIT s) for a running grounding, destroy."""
+        self._guard.close(SHUTDOWN_WAIT)
+        super().destroy_node()
+
+    @guarded
     def _tick(self) -> None:
         with self._lock:
             changed = self._demo_changed
@@ -631,7 +641,9 @@ class GroundNode(Node):
 
     def _on_ground_scene(self, request: Trigger.Request, response: Trigger.Response
                          ) -> Trigger.Response:
-        response.success, response.message = self._requested_scene()
+        with self._guard.running() as running:
+            response.success, response.message = (
+                self._requested_scene() if running else (False, "ground_node is shutting down"))
         return response
 
     def _requested_scene(self) -> tuple[bool, str]:
@@ -661,6 +673,13 @@ class GroundNode(Node):
 
     def _on_ground_demo(self, request: Trigger.Request, response: Trigger.Response
                         ) -> Trigger.Response:
+        with self._guard.running() as running:
+            if not running:
+                response.success, response.message = False, "ground_node is shutting down"
+                return response
+            return self._ground_demo_request(response)
+
+    def _ground_demo_request(self, response: Trigger.Response) -> Trigger.Response:
         missing = self._missing_demo()
         if missing:
             response.success = False

@@ -14,9 +14,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
 import sys
-from collections.abc import Callable, Sequence
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -188,6 +192,63 @@ class StatusReporter:
         publish_unless_shut_down(
             self._node, self._pub, self._string(data=json.dumps(payload, default=_jsonable))
         )
+
+
+class CallbackGuard:
+    """Counts a node's running callbacks so that ``destroy_node`` can wait for them.
+
+    rclpy Jazzy's executor shutdown does not wait for callbacks still running in its threads
+    (IK, learning, a VLM request): a publish after ``destroy_node`` raises InvalidHandle in an
+    executor task nobody reads. A node wraps its long callbacks in :meth:`running` (or
+    :func:`guarded`) and calls :meth:`close` first thing in ``destroy_node``.
+    """
+
+    def __init__(self) -> None:
+        self._changed = threading.Condition()
+        self._active = 0
+        self._closing = False
+
+    @contextlib.contextmanager
+    def running(self) -> Iterator[bool]:
+        """Count the enclosed callback; yields False (and counts nothing) once closing."""
+        with self._changed:
+            running = not self._closing
+            self._active += running
+        if not running:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            with self._changed:
+                self._active -= 1
+                self._changed.notify_all()
+
+    def close(self, timeout: float, grace: float = 0.1) -> bool:
+        """Refuse new callbacks and wait up to ``timeout`` s for the running ones to end.
+
+        ``grace`` s more let the executor send a service response after its callback
+        returned. Returns whether every callback ended in time.
+        """
+        with self._changed:
+            self._closing = True
+            ended = self._changed.wait_for(lambda: self._active == 0, timeout)
+        time.sleep(grace)
+        return bool(ended)
+
+
+def guarded(callback: Callable[..., None]) -> Callable[..., None]:
+    """A topic or timer callback of a node with a ``_guard`` (:class:`CallbackGuard`): it
+    runs, counted, unless the node is being destroyed.
+    """
+
+    @functools.wraps(callback)
+    def wrapper(self: Any, *args: Any) -> None:
+        with self._guard.running() as running:
+            if running:
+                callback(self, *args)
+
+    return wrapper
 
 
 def publish_unless_shut_down(node: Any, publisher: Any, msg: Any) -> bool:
