@@ -69,19 +69,8 @@ def _samples(seed, sigma, dim=3):
     return run, x[1:-1], a
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-@pytest.mark.parametrize("with_magnitude", [False, True])
-def test_analytic_gradient_and_hessian(dim, with_magnitude):
-    run, xs, a = _samples(1, 0.3, dim)
-    norms = np.linalg.norm(a, axis=1)
-    mag = MagnitudeTerm(np.log(norms)) if with_magnitude else None
-    lik = _Likelihood(xs, a / norms[:, None], 0.05, mag)
-    lik.set_prior(20.0)
-    theta = np.append(run.point + 0.3, np.log(2.5))
-    value, grad, hess, _ = lik.derivatives(theta[:dim], theta[dim])
-    assert value == pytest.approx(lik.value(theta[:dim], theta[dim]), rel=1e-12)
-    assert lik.values(theta[None, :dim], theta[dim])[0] == pytest.approx(value, rel=1e-12)
-    h = 1e-5
+def _check_against_finite_differences(lik, theta, dim, grad, hess, h=1e-5):
+    """Central differences of the value (gradient) and of the gradient (Hessian)."""
     eye = np.eye(dim + 1)
 
     def value_at(th):
@@ -100,6 +89,21 @@ def test_analytic_gradient_and_hessian(dim, with_magnitude):
         ]
     )
     np.testing.assert_allclose(hess, num_hess, rtol=1e-5, atol=1e-5 * np.abs(hess).max())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("with_magnitude", [False, True])
+def test_analytic_gradient_and_hessian(dim, with_magnitude):
+    run, xs, a = _samples(1, 0.3, dim)
+    norms = np.linalg.norm(a, axis=1)
+    mag = MagnitudeTerm(np.log(norms)) if with_magnitude else None
+    lik = _Likelihood(xs, a / norms[:, None], 0.05, mag)
+    lik.set_prior(20.0)
+    theta = np.append(run.point + 0.3, np.log(2.5))
+    value, grad, hess, _ = lik.derivatives(theta[:dim], theta[dim])
+    assert value == pytest.approx(lik.value(theta[:dim], theta[dim]), rel=1e-12)
+    assert lik.values(theta[None, :dim], theta[dim])[0] == pytest.approx(value, rel=1e-12)
+    _check_against_finite_differences(lik, theta, dim, grad, hess)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -114,25 +118,7 @@ def test_analytic_derivatives_with_per_sample_concentration(dim, with_magnitude)
     theta = np.append(run.point - 0.2, np.log(1.5))
     value, grad, hess, _ = lik.derivatives(theta[:dim], theta[dim])
     assert value == pytest.approx(lik.value(theta[:dim], theta[dim]), rel=1e-12)
-    h = 1e-5
-    eye = np.eye(dim + 1)
-
-    def value_at(th):
-        return lik.value(th[:dim], float(th[dim]))
-
-    num_grad = [(value_at(theta + h * e) - value_at(theta - h * e)) / (2 * h) for e in eye]
-    np.testing.assert_allclose(grad, num_grad, rtol=1e-6, atol=1e-6)
-    num_hess = np.array(
-        [
-            (
-                lik.derivatives((theta + h * e)[:dim], (theta + h * e)[dim])[1]
-                - lik.derivatives((theta - h * e)[:dim], (theta - h * e)[dim])[1]
-            )
-            / (2 * h)
-            for e in eye
-        ]
-    )
-    np.testing.assert_allclose(hess, num_hess, rtol=1e-5, atol=1e-5 * np.abs(hess).max())
+    _check_against_finite_differences(lik, theta, dim, grad, hess)
     assert np.allclose(hess, hess.T, rtol=1e-12, atol=1e-12 * np.abs(hess).max())
 
 
