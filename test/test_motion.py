@@ -55,3 +55,51 @@ def test_plan_motion_refuses_what_the_validator_rejects(monkeypatch, model):
         )
     assert info.value.stage == "validator"
     assert "time_strictly_increasing" in str(info.value)
+
+
+def test_a_reach_the_ik_cannot_follow_is_replanned_in_joint_space(model):
+    # The wrist camera's door demonstration (tremor seed 1) starts at the observation pose;
+    # its reach to a left-hinged cabinet turned left drives joint_2 onto its limit.
+    from tref6_ros.frames import TaskFrame
+    from tref6_ros.pipeline.chain import learn_demo
+    from tref6_ros.robot import TOOL_FRAME, cartesian_to_joint
+    from tref6_ros.sim.demos import start_joint_state
+    from tref6_ros.sim.scenes import make_scene
+
+    learnt = learn_demo("door", camera="wrist", seed=1)
+    truth = make_scene("door", "hinge_left-left_angled", seed=1, noise=False,
+                       resolution=(64, 48)).truth
+    frame = TaskFrame.from_normal_and_interaction(truth.influence_point, truth.surface_normal,
+                                                  truth.interaction_point)
+    q_now = start_joint_state("door", "hinge_left-left_angled", "wrist", model=model)
+    cartesian = learnt.skill.generalize(frame, model.fk(q_now, TOOL_FRAME),
+                                        task_start=truth.interaction_point, dt=0.01)
+    _, report = cartesian_to_joint(model, cartesian.positions, cartesian.quaternions, q_now)
+    assert not report.ok and report.unreachable[0] < cartesian.task_start_index
+
+    out = motion.plan_motion(learnt.skill, model, frame, q_now, mode="tref6",
+                             goal_scaling="anchored", task_start=truth.interaction_point,
+                             dt=0.01, velocity_fraction=0.8, max_duration=120.0)
+    assert out.reach == "joint"
+    k = out.trajectory.task_start_index
+    assert k == cartesian.task_start_index
+    # The task phase is the skill's, untouched; the arm starts where it is.
+    np.testing.assert_allclose(out.trajectory.positions[k:], cartesian.positions[k:])
+    tool = np.asarray(model.fk(out.plan.positions[k:], TOOL_FRAME)).reshape(-1, 4, 4)
+    assert np.max(np.linalg.norm(tool[:, :3, 3] - cartesian.positions[k:], axis=1)) < 1e-4
+    assert np.max(np.abs(out.plan.positions[0] - q_now)) < 1e-6
+    # The rollout's reach is what the joint move does.
+    reach = np.asarray(model.fk(out.plan.positions[:k], TOOL_FRAME)).reshape(-1, 4, 4)
+    np.testing.assert_allclose(reach[:, :3, 3], out.trajectory.positions[:k], atol=1e-9)
+
+
+def test_a_task_phase_out_of_reach_is_still_refused(model):
+    demo = door_demonstration(DEMO_SCENE)
+    skill = Skill.learn(demo, DEMO_SCENE.frame())
+    far = DoorScene(hinge=(1.20, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
+                    hinge_point_height=-0.10)
+    with pytest.raises(motion.MotionRefused) as info:
+        motion.plan_motion(skill, model, far.frame(), np.asarray(HOME), mode="tref6",
+                           goal_scaling="paper", task_start=None, dt=0.01,
+                           velocity_fraction=0.8, max_duration=120.0)
+    assert info.value.stage == "inverse kinematics"

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from tref6_ros.frames import TaskFrame
 from tref6_ros.robot import (
@@ -24,8 +25,11 @@ from tref6_ros.robot import (
     time_parameterize,
 )
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
+from tref6_ros.skill.reach import minimum_jerk
 
 MODES = ("tref6", "baseline")
+#: Random IK seeds tried (after home, retract and the arm's state) by :func:`joint_space_reach`.
+REACH_SEEDS = 8
 
 
 class MotionRefused(ValueError):
@@ -38,12 +42,17 @@ class MotionRefused(ValueError):
 
 @dataclass(frozen=True)
 class Motion:
-    """A planned motion: the Cartesian rollout, its IK report and the validated joint plan."""
+    """A planned motion: the Cartesian rollout, its IK report and the validated joint plan.
+
+    ``reach`` says how the reach phase was solved: ``"cartesian"`` (IK along the skill's
+    reach) or ``"joint"`` (replanned in joint space by :func:`joint_space_reach`).
+    """
 
     trajectory: PoseTrajectory
     ik: CartesianReport
     plan: ValidatedPlan
     goal_scale: float
+    reach: str = "cartesian"
 
 
 def switch_task_start(demo: Demonstration, max_samples: int) -> int:
@@ -80,6 +89,9 @@ def plan_motion(
 ) -> Motion:
     """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
 
+    When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
+    (:func:`joint_space_reach`) before giving up; the task phase is never altered.
+
     Raises
     ------
     MotionRefused
@@ -99,8 +111,13 @@ def plan_motion(
             scale = skill.goal_scale(frame, task_start) if goal_scaling == "paper" else 1.0
     except ValueError as exc:
         raise MotionRefused("generalisation", str(exc)) from None
+    q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now)
+    reach = "cartesian"
+    if not report.ok or report.jumps.size:
+        replanned = joint_space_reach(model, trajectory, q_now)
+        if replanned is not None:
+            (q, report, trajectory), reach = replanned, "joint"
     try:
-        q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now)
         report.raise_if_unreachable()
     except ValueError as exc:
         raise MotionRefused("inverse kinematics", str(exc)) from None
@@ -117,4 +134,60 @@ def plan_motion(
         validated = plan.validated(limits=model.limits)
     except TrajectoryRejected as exc:
         raise MotionRefused("validator", str(exc)) from None
-    return Motion(trajectory, report, validated, scale)
+    return Motion(trajectory, report, validated, scale, reach)
+
+
+def joint_space_reach(
+    model: Gen3, trajectory: PoseTrajectory, q_now: np.ndarray, seeds: int = REACH_SEEDS
+) -> tuple[np.ndarray, CartesianReport, PoseTrajectory] | None:
+    """The reach replanned in joint space, for a path whose Cartesian reach IK cannot follow.
+
+    A 7-DoF arm can hold the task phase's first pose in many configurations, and the one the
+    warm-started IK arrives at from ``q_now`` may run into a joint limit later (for example a
+    start far from the work, such as the wrist camera's observation pose). So: the IK branches
+    of that pose (from ``home``, ``retract``, ``q_now`` and seeded random configurations) are
+    tried in turn until one tracks the whole task phase; the reach becomes a minimum-jerk joint
+    move from ``q_now`` to it over the reach's own duration, and its Cartesian path is the
+    forward kinematics of that move. The task phase is unchanged. ``None`` when there is no
+    reach (task phase from the first sample) or no branch tracks the task phase.
+    """
+    k = trajectory.task_start_index
+    if not k:
+        return None
+    positions, quaternions = trajectory.positions[k:], trajectory.quaternions[k:]
+    target = np.eye(4)
+    target[:3, :3] = Rotation.from_quat(quaternions[0]).as_matrix()
+    target[:3, 3] = positions[0]
+    rng = np.random.default_rng(0)
+    starts = [model.named_pose("home"), model.named_pose("retract"), np.asarray(q_now, float)]
+    starts += [model.random_configuration(rng) for _ in range(seeds)]
+    for start in starts:
+        grasp = model.solve(target, start, TOOL_FRAME, restarts=0)
+        if not grasp.converged:
+            continue
+        q_task, report = cartesian_to_joint(model, positions, quaternions, grasp.q)
+        if report.ok and not report.jumps.size:
+            break
+    else:
+        return None
+    times = trajectory.times[: k + 1]
+    u = minimum_jerk((times - times[0]) / (times[-1] - times[0]))
+    q_reach = q_now + u[:, None] * model.limits.wrapped_delta(q_now, q_task[0])
+    q_task = model.limits.unwrap(q_task, reference=q_reach[-1])
+    q = np.vstack((q_reach[:-1], q_task))
+    poses = np.asarray(model.fk(q_reach, TOOL_FRAME)).reshape(-1, 4, 4)
+    reach_quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
+    path = PoseTrajectory(
+        trajectory.times,
+        np.vstack((poses[:-1, :3, 3], positions)),
+        np.vstack((reach_quats[:-1], quaternions)),
+        trajectory.gripper,
+        task_start_index=k,
+    )
+    n = len(q)
+    full = CartesianReport(np.zeros(n), np.zeros(n), np.zeros(n, dtype=int),
+                           np.array([], dtype=int), np.array([], dtype=int), TOOL_FRAME)
+    full.position_error[k:], full.orientation_error[k:] = (report.position_error,
+                                                           report.orientation_error)
+    full.iterations[k:] = report.iterations
+    return q, full, path
