@@ -73,6 +73,7 @@ def run_pipeline(tmp_path, task: str, scene: str, camera: str = "fixed"):
     print("\n".join(lines))
     memory = result.summary.get("memory_mb", {})
     print("peak RSS per process (MB):", memory.get("peak_rss_per_process"),
+          "of which private:", memory.get("peak_private_per_process"),
           "all at once:", memory.get("peak_simultaneous_total"))
     assert result.exit_code == 0, f"stage {result.failed_stage}: {result.message}"
     return result

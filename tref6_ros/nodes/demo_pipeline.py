@@ -275,18 +275,22 @@ def fastdds_profile() -> Path | None:
         return None
 
 
-def read_memory_kb(pid: int) -> tuple[int, int]:
-    """``(VmRSS, VmHWM)`` of a process in kB from ``/proc/<pid>/status`` (0, 0 when gone)."""
-    rss = hwm = 0
+def read_memory_kb(pid: int) -> tuple[int, int, int]:
+    """``(VmRSS, VmHWM, RssAnon)`` of a process in kB from ``/proc/<pid>/status`` (0s when gone).
+
+    RssAnon is the process's private memory (heap, arrays); the rest of VmRSS is pages of
+    mapped files (the shared libraries), shared between processes and more of them resident
+    when the files are fresh in the page cache (just installed).
+    """
+    values = {"VmRSS:": 0, "VmHWM:": 0, "RssAnon:": 0}
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                rss = int(line.split()[1])
-            elif line.startswith("VmHWM:"):
-                hwm = int(line.split()[1])
+            key = line.split(maxsplit=1)[0] if line else ""
+            if key in values:
+                values[key] = int(line.split()[1])
     except (OSError, ValueError, IndexError):
         pass
-    return rss, hwm
+    return values["VmRSS:"], values["VmHWM:"], values["RssAnon:"]
 
 
 class NodeProcess:
@@ -329,6 +333,7 @@ class NodeProcess:
         self.pid = self.proc.pid
         self.peak_kb = 0
         self.rss_kb = 0
+        self.private_peak_kb = 0
 
     def alive(self) -> bool:
         """True while the process runs."""
@@ -337,9 +342,10 @@ class NodeProcess:
     def sample_memory(self) -> int:
         """Read the current and peak resident memory; return the current (kB)."""
         if self.alive():
-            rss, hwm = read_memory_kb(self.pid)
+            rss, hwm, anon = read_memory_kb(self.pid)
             self.rss_kb = rss
             self.peak_kb = max(self.peak_kb, hwm, rss)
+            self.private_peak_kb = max(self.private_peak_kb, anon)
         else:
             self.rss_kb = 0
         return self.rss_kb
@@ -394,7 +400,7 @@ class MemoryMonitor:
     def sample(self) -> None:
         """One reading of every process."""
         total = sum(child.sample_memory() for child in list(self._children.values()))
-        rss, hwm = read_memory_kb(os.getpid())
+        rss, hwm, _ = read_memory_kb(os.getpid())
         self.runner_peak_kb = max(self.runner_peak_kb, hwm)
         self.peak_total_kb = max(self.peak_total_kb, total + rss)
 
@@ -1291,10 +1297,13 @@ class DemoRun:
 
     def _memory(self) -> dict:
         nodes = {name: round(child.peak_kb / 1024, 1) for name, child in self.children.items()}
+        private = {name: round(child.private_peak_kb / 1024, 1)
+                   for name, child in self.children.items()}
         runner = round((self.memory.runner_peak_kb if self.memory else 0) / 1024, 1)
         evaluation = round(read_memory_kb(os.getpid())[1] / 1024, 1)
         return {
             "peak_rss_per_process": nodes,
+            "peak_private_per_process": private,
             "runner": runner,
             "runner_with_evaluation": evaluation,
             "sum_of_node_peaks": round(sum(nodes.values()), 1),
@@ -1302,8 +1311,9 @@ class DemoRun:
             "peak_simultaneous_total": round((self.memory.peak_total_kb if self.memory else 0)
                                              / 1024, 1),
             "largest_node": max(nodes, key=nodes.get) if nodes else None,
-            "note": "VmHWM from /proc/<pid>/status, sampled every 0.5 s and before each stop; "
-                    "the runner's evaluation (truth, FK, figure) runs after the nodes stopped",
+            "note": "VmHWM from /proc/<pid>/status, sampled every 0.5 s and before each stop "
+                    "(private: the peak of RssAnon, the rest is shared-library pages); the "
+                    "runner's evaluation (truth, FK, figure) runs after the nodes stopped",
         }
 
     def _dds(self) -> dict:
@@ -1369,8 +1379,9 @@ class DemoRun:
         if "peak_rss_per_process" in m:
             worst = m["largest_node"]
             lines.append(f"  memory            largest node {worst} "
-                         f"{m['peak_rss_per_process'][worst]:.0f} MB, all nodes + runner at "
-                         f"once {m['peak_simultaneous_total']:.0f} MB")
+                         f"{m['peak_rss_per_process'][worst]:.0f} MB resident "
+                         f"({m['peak_private_per_process'][worst]:.0f} MB private), all nodes "
+                         f"+ runner at once {m['peak_simultaneous_total']:.0f} MB")
         lines.append(f"  files             {self.out / 'demo_bag'}, {self.out / 'demo.png'}, "
                      f"{self.out / 'summary.json'}")
         for line in lines:
