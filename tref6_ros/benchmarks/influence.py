@@ -585,16 +585,18 @@ SEQ_SIMULATORS = {
 }
 
 
+def _cell(results: list[dict], simulator: str, sigma: float, fraction: float) -> list[dict]:
+    """The sequential runs of one simulator, noise level and split."""
+    return [r for r in results
+            if r["simulator"] == simulator and r["sigma"] == sigma and r["fraction"] == fraction]
+
+
 def _sequential_rows(results: list[dict], simulator: str) -> list[str]:
     """Rows of one simulator's sequential table."""
     lines = []
     for sigma in SEQ_NOISE:
         for fraction in SEQ_FRACTIONS:
-            rows = [
-                r
-                for r in results
-                if r["simulator"] == simulator and r["sigma"] == sigma and r["fraction"] == fraction
-            ]
+            rows = _cell(results, simulator, sigma, fraction)
             pub = PUBLISHED_SEQ[(sigma, fraction)]
             split = f"{int(fraction * 100)} / {int(round((1 - fraction) * 100))}"
             for method in ("tref6", "paper", "detected"):
@@ -636,11 +638,7 @@ def _detection_rows(results: list[dict], simulator: str) -> list[str]:
     lines = []
     for sigma in SEQ_NOISE:
         for fraction in SEQ_FRACTIONS:
-            rows = [
-                r
-                for r in results
-                if r["simulator"] == simulator and r["sigma"] == sigma and r["fraction"] == fraction
-            ]
+            rows = _cell(results, simulator, sigma, fraction)
             counts = np.bincount([r["n_found"] for r in rows], minlength=4)
             offsets = [r["offset"] for r in rows if r["offset"] is not None]
             off = f"{np.median(offsets):.0f}" if offsets else "n/a"

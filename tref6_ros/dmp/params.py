@@ -7,16 +7,13 @@ give them names and types, and ``None`` for a parameter anywhere in :mod:`tref6_
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from tref6_ros.config import config_file
+from tref6_ros.config import config_file, load_yaml
 
 CONFIG_NAME = "dmp.yaml"
 #: Deployment rules of a skill's task phase (:meth:`tref6_ros.skill.Skill.generalize`):
@@ -126,18 +123,13 @@ def config_path() -> Path:
     return config_file(CONFIG_NAME)
 
 
-@functools.lru_cache(maxsize=4)
-def _load(path: str) -> tuple[DMPParams, SkillParams]:
-    with open(path, encoding="utf-8") as handle:
-        data = yaml.safe_load(handle)
-    if not isinstance(data, dict) or "dmp" not in data or "skill" not in data:
-        raise ValueError(f"{path}: needs the sections 'dmp' and 'skill'")
-    return DMPParams.from_dict(data["dmp"]), SkillParams.from_dict(data["skill"])
-
-
 def load_params(path: str | os.PathLike | None = None) -> tuple[DMPParams, SkillParams]:
     """The (DMP, skill) parameters from ``path`` or the package's ``config/dmp.yaml``."""
-    return _load(str(Path(path) if path is not None else config_path()))
+    source = Path(path) if path is not None else config_path()
+    data = load_yaml(source)
+    if "dmp" not in data or "skill" not in data:
+        raise ValueError(f"{source}: needs the sections 'dmp' and 'skill'")
+    return DMPParams.from_dict(data["dmp"]), SkillParams.from_dict(data["skill"])
 
 
 def dmp_params(**overrides: Any) -> DMPParams:

@@ -26,10 +26,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
-from tref6_ros.config import config_file
+from tref6_ros.config import config_file, load_yaml
 from tref6_ros.perception import camera as _camera
 from tref6_ros.perception.camera import KINOVA_WRIST_COLOR, Intrinsics, PinholeCamera
 
@@ -244,8 +243,7 @@ def fixed_camera_from_dict(spec: dict) -> PinholeCamera:
 def fixed_camera(name: str | None = None, path: str | Path | None = None) -> PinholeCamera:
     """A fixed external camera from ``config/cameras.yaml`` (its ``default`` when no name)."""
     path = Path(path) if path is not None else config_file("cameras.yaml")
-    with open(path) as f:
-        cfg = yaml.safe_load(f) or {}
+    cfg = load_yaml(path)
     section = cfg.get("fixed", {})
     cams = section.get("cameras", {})
     name = name or section.get("default")

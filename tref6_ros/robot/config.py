@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
-from tref6_ros.config import config_file
+from tref6_ros.config import config_file, load_yaml
 
 CONFIG_NAME = "robot.yaml"
 
@@ -107,8 +106,7 @@ def _default_config() -> RobotConfig:
 
 
 def _read(path: Path) -> RobotConfig:
-    with path.open(encoding="utf-8") as stream:
-        raw = yaml.safe_load(stream)
+    raw = load_yaml(path)
     try:
         urdf = Path(raw["urdf"])
         offset = raw["tool_offset"]

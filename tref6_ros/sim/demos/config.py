@@ -2,34 +2,22 @@
 
 from __future__ import annotations
 
-import copy
-from functools import lru_cache
 from pathlib import Path
 
-import yaml
-
-from tref6_ros.perception.mounting import config_file
+from tref6_ros.config import load_yaml
 
 __all__ = ["load_demo_config", "number"]
 
 _SECTIONS = ("rates", "timing", "tremor", "start", "peg", "door", "wiping", "bags", "gripper")
 
 
-@lru_cache(maxsize=4)
-def _load(path: str) -> dict:
-    with open(path) as f:
-        cfg = yaml.safe_load(f)
-    if not isinstance(cfg, dict):
-        raise ValueError(f"{path} does not hold a mapping")
-    missing = [s for s in _SECTIONS if s not in cfg]
-    if missing:
-        raise ValueError(f"{path} lacks section(s) {missing}")
-    return cfg
-
-
 def load_demo_config(path: str | Path | None = None) -> dict:
     """A copy of the demos configuration (``config/demos.yaml`` unless ``path`` is given)."""
-    return copy.deepcopy(_load(str(Path(path) if path else config_file("demos.yaml"))))
+    cfg = load_yaml(path if path else "demos.yaml")
+    missing = [s for s in _SECTIONS if s not in cfg]
+    if missing:
+        raise ValueError(f"{path or 'demos.yaml'} lacks section(s) {missing}")
+    return cfg
 
 
 def number(section: dict, key: str, name: str, minimum: float = 0.0) -> float:

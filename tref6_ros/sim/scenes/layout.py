@@ -2,31 +2,20 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
-from tref6_ros.config import config_file
+from tref6_ros.config import load_yaml
 from tref6_ros.sim.scenes.primitives import Part, box, translation
 
 __all__ = ["environment_parts", "jittered", "load_config", "rotation_about", "vec"]
 
 
-@lru_cache(maxsize=4)
-def _load(path: str) -> dict:
-    with open(path) as f:
-        cfg = yaml.safe_load(f)
-    if not isinstance(cfg, dict):
-        raise ValueError(f"{path} does not hold a mapping")
-    return cfg
-
-
 def load_config(path: str | Path | None = None) -> dict:
-    """The scenes configuration (``config/scenes.yaml`` unless ``path`` is given)."""
-    return _load(str(Path(path) if path is not None else config_file("scenes.yaml")))
+    """The scenes configuration (``config/scenes.yaml`` unless ``path`` is given), a copy."""
+    return load_yaml(path if path is not None else "scenes.yaml")
 
 
 def vec(values: object, n: int, name: str) -> np.ndarray:
