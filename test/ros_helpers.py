@@ -88,6 +88,8 @@ class NodeProcess:
             try:
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:
+                self.proc.send_signal(signal.SIGUSR1)  # the node prints its threads' stacks
+                time.sleep(2.0)
                 self.proc.kill()
                 self.proc.wait(5)
         self._log.close()

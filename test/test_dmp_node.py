@@ -27,7 +27,7 @@ from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_msg
 from msg_adapters.path import arrays_to_path, path_to_arrays, point_stamped_msg
 from msg_adapters.skill_io import features_msg, gripper_signal_msg
 from msg_adapters.trajectory import joint_trajectory_to_plan
-from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, STATUS_QOS
 from tref6_ros.robot import Gen3, validate_trajectory
 from tref6_ros.skill import Skill
 from tref6_ros.skill.synthetic import DoorScene, door_demonstration
@@ -108,7 +108,7 @@ def io(graph, node):
     inbox = {
         "trajectory": graph.subscribe(TRAJECTORY_TOPIC, JointTrajectory, DEFAULT_QOS),
         "rollout": graph.subscribe("/tref6/rollout", Path, LATCHED_QOS),
-        "status": graph.subscribe("/dmp_node/status", String, LATCHED_QOS),
+        "status": graph.subscribe("/dmp_node/status", String, STATUS_QOS),
     }
     for pub in pubs.values():
         assert graph.wait_for_subscriber(pub), node.output()
@@ -403,7 +403,7 @@ def test_bad_parameter_values_are_refused_with_a_reason(graph, io):
 
 def test_saved_skill_is_loaded_at_start_up(graph, skill_file):
     assert skill_file.is_file()
-    status = graph.subscribe("/dmp_reload/status", String, LATCHED_QOS)
+    status = graph.subscribe("/dmp_reload/status", String, STATUS_QOS)
     proc = NodeProcess(
         "dmp_node",
         {"skill_file": str(skill_file), "dry_run": True, "auto_execute": False},
@@ -417,6 +417,21 @@ def test_saved_skill_is_loaded_at_start_up(graph, skill_file):
         assert status_of(loaded)["skill_learned"]
     finally:
         assert proc.stop() == 0
+    assert "Traceback" not in proc.output()
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.02, 0.1, 0.3])
+def test_ctrl_c_at_any_moment_of_start_up_exits_cleanly(graph, io, skill_file, delay):
+    # The latched demonstration inputs of the tests above reach the new node while it starts
+    # its executor's worker threads: a Ctrl-C then once left a worker nobody woke at exit.
+    proc = NodeProcess(
+        "dmp_node",
+        {"skill_file": str(skill_file), "dry_run": True, "auto_execute": False},
+        ros_args=["-r", "__node:=dmp_interrupted"],
+    )
+    assert proc.wait_for_output("skill loaded", timeout=60.0), proc.output()
+    time.sleep(delay)
+    assert proc.stop() == 0, proc.output()
     assert "Traceback" not in proc.output()
 
 

@@ -16,7 +16,7 @@ from visualization_msgs.msg import MarkerArray
 from msg_adapters.frames import transform_stamped_to_task_frame
 from msg_adapters.markers import AXIS_COLORS, LABEL_ID, TEXT_VIEW_FACING, marker_arrow_ends
 from msg_adapters.path import pose_stamped_msg
-from tref6_ros.nodes.node_support import LATCHED_QOS
+from tref6_ros.nodes.node_support import LATCHED_QOS, STATUS_QOS
 
 AXIS_LENGTH = 0.2
 # Late joiners of /tref6/frame_transforms need a history as deep as the number of frames.
@@ -49,7 +49,7 @@ def io(graph, node):
     demo = graph.publisher("/tref6/demo_frame", PoseStamped, LATCHED_QOS)
     markers = graph.subscribe("/tref6/frame_markers", MarkerArray, LATCHED_QOS)
     transforms = graph.subscribe("/tref6/frame_transforms", TransformStamped, TRANSFORMS_QOS)
-    status = graph.subscribe("/frame_node/status", String, LATCHED_QOS)
+    status = graph.subscribe("/frame_node/status", String, STATUS_QOS)
     assert graph.wait_for_subscriber(task), node.output()
     assert graph.wait_for_subscriber(demo), node.output()
     return task, demo, markers, transforms, status

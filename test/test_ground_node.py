@@ -33,7 +33,7 @@ from msg_adapters.path import arrays_to_path, point_stamped_msg, point_stamped_t
 from msg_adapters.skill_io import features_to_dict, gripper_signal_msg
 from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes import ground_node
-from tref6_ros.nodes.node_support import LATCHED_QOS, SENSOR_QOS
+from tref6_ros.nodes.node_support import LATCHED_QOS, SENSOR_QOS, STATUS_QOS
 from tref6_ros.perception.grounding.prompts import Prompts
 from tref6_ros.sim.scenes import make_scene
 
@@ -117,7 +117,7 @@ def io(node):
     }
     live = Live(graph)
     inbox = {
-        "status": graph.subscribe("/ground_node/status", String, LATCHED_QOS),
+        "status": graph.subscribe("/ground_node/status", String, STATUS_QOS),
         "demo_frame": graph.subscribe("/tref6/demo_frame", PoseStamped, LATCHED_QOS),
         "features": graph.subscribe("/tref6/features", String, LATCHED_QOS),
         "refined": graph.subscribe("/tref6/demo/refined_point", PointStamped, LATCHED_QOS),

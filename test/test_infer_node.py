@@ -13,7 +13,7 @@ from std_msgs.msg import Float64MultiArray, String
 from msg_adapters.path import arrays_to_path, point_stamped_to_array
 from msg_adapters.types import rosbags_factory
 from tref6_ros.bags import BagWriter
-from tref6_ros.nodes.node_support import LATCHED_QOS
+from tref6_ros.nodes.node_support import LATCHED_QOS, STATUS_QOS
 from tref6_ros.sim.pointmass import simulate
 
 T0_NS = 1_700_000_000_000_000_000
@@ -54,7 +54,7 @@ def io(graph, node):
     """Path publisher, point and status inboxes, shared by the tests in order."""
     pub = graph.publisher("/tref6/demo/path", Path, LATCHED_QOS)
     points = graph.subscribe("/tref6/influence_point", PointStamped, LATCHED_QOS)
-    status = graph.subscribe("/infer_node/status", String, LATCHED_QOS)
+    status = graph.subscribe("/infer_node/status", String, STATUS_QOS)
     assert graph.wait_for_subscriber(pub), node.output()
     return pub, points, status
 

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray, String
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg, joint_state_to_arrays
 from msg_adapters.path import path_to_arrays
 from tref6_ros.bags import BagReader
-from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, STATUS_QOS
 
 
 @pytest.fixture(scope="module")
@@ -131,12 +131,14 @@ def test_stop_publishes_the_latched_path_and_snapshot(graph, replay, recorder):
 
 def test_ctrl_c_while_recording_keeps_the_bag(graph, replay, recorder):
     proc, out = recorder
-    status = graph.subscribe("/record_node/status", String, LATCHED_QOS)
+    status = graph.subscribe("/record_node/status", String, STATUS_QOS)
     seen = joint_states_seen(graph)
     assert seen.wait_count(10)
     assert proc.wait_for_output("receiving /joint_states"), proc.output()
+    assert status.wait_count(1), proc.output()  # the last lines (STATUS_QOS keeps ten) are in
+    start = len(status.snapshot())
     assert graph.trigger("/record_node/start").success
-    assert status.wait_for(lambda m: status_of(m)["state"] == "recording") is not None
+    assert status.wait_for(lambda m: status_of(m)["state"] == "recording", start=start)
     n0 = len(seen.snapshot())
     assert seen.wait_count(n0 + 50)
     assert proc.stop() == 0

@@ -26,7 +26,7 @@ from msg_adapters.compressed import compressed_depth_to_metres
 from msg_adapters.image import image_to_numpy
 from msg_adapters.joint_state import joint_state_to_arrays
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS, STATUS_QOS
 
 TOPICS = {
     "/joint_states": (JointState, DEFAULT_QOS),
@@ -51,7 +51,7 @@ def graph():
 
 def subscribe_all(graph, node_name):
     inboxes = {t: graph.subscribe(t, cls, qos) for t, (cls, qos) in TOPICS.items()}
-    status = graph.subscribe(f"/{node_name}/status", String, LATCHED_QOS)
+    status = graph.subscribe(f"/{node_name}/status", String, STATUS_QOS)
     return inboxes, status
 
 
@@ -203,7 +203,7 @@ def test_params_file_loads(graph):
 
 
 def test_loop_plays_the_bag_again(graph, bag):
-    status = graph.subscribe("/replay_loop/status", String, LATCHED_QOS)
+    status = graph.subscribe("/replay_loop/status", String, STATUS_QOS)
     node = NodeProcess(
         "replay_node",
         {
@@ -256,7 +256,7 @@ def test_second_subscriber_gets_the_first_message(graph, bag):
     line = listener.stdout.readline().split()
     assert line == ["subscribed", os.environ["ROS_DOMAIN_ID"]], line
     first = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
-    status = graph.subscribe("/replay_match/status", String, LATCHED_QOS)
+    status = graph.subscribe("/replay_match/status", String, STATUS_QOS)
     # As in the pipeline: the node is up (peers discovered) and ~/play creates the publishers.
     node = NodeProcess(
         "replay_node",

@@ -73,7 +73,7 @@ INTERFACES = """\
 topics:
   subscribes  <trajectory_topic>  trajectory_msgs/JointTrajectory (reliable, volatile)
   publishes   <joint_states_topic>  sensor_msgs/JointState at `rate` Hz (reliable, volatile)
-  publishes   ~/status  std_msgs/String, JSON status lines (latched): counts, final error"""
+  publishes   ~/status  std_msgs/String, JSON status lines (last 10 latched): counts, final error"""
 
 
 class ArmSimNode(Node):

@@ -146,7 +146,7 @@ topics (remap with -r):
   subscribes  /joint_states  sensor_msgs/JointState (reliable, volatile)
   publishes   /tref6/rollout  nav_msgs/Path, the validated motion's tool path (latched)
   publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)"""
 

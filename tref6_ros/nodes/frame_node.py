@@ -89,7 +89,7 @@ topics:
   publishes   <markers_topic>  visualization_msgs/MarkerArray (reliable, transient-local)
   publishes   <transforms_topic>  geometry_msgs/TransformStamped (reliable, transient-local)
   publishes   /tf_static  tf2_msgs/TFMessage, where tf2_ros is installed
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)"""
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)"""
 
 
 class FrameNode(Node):

@@ -190,7 +190,7 @@ topics (remap with -r, e.g. -r /camera/depth/image_raw:=/camera/depth_registered
   publishes   /tref6/interaction_point  geometry_msgs/PointStamped, same stamp (latched)
   publishes   /tref6/debug_image  sensor_msgs/Image rgb8: masks, points, frame axes (latched)
   publishes   /tref6/vlm/{trajectory_image,point_image}  sensor_msgs/Image (publish_vlm_images)
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/ground_scene  std_srvs/Trigger: ground the newest camera frame received after the
                   demonstration's grounding (waits up to scene_wait s for one)

@@ -103,7 +103,7 @@ topics:
   subscribes  <path_topic>  nav_msgs/Path (reliable, transient-local)
   subscribes  <gripper_topic>  std_msgs/Float64MultiArray, optional (reliable, transient-local)
   publishes   <output_topic>  geometry_msgs/PointStamped (reliable, transient-local)
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/infer  std_srvs/Trigger: re-run inference on the last path with the current parameters"""
 

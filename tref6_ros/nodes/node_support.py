@@ -5,18 +5,21 @@
   set at run time is refused with a reason, and a bad value at start-up stops the node with a
   clear message.
 - :class:`StatusReporter` publishes JSON status lines on ``~/status`` (std_msgs/String,
-  latched) and mirrors them to the logger.
+  :data:`STATUS_QOS`: reliable, the last ten kept for late joiners) and mirrors them to the
+  logger.
 - :func:`run_node` parses ``--help`` with argparse *before* rclpy is initialised (so
   ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
-  MultiThreadedExecutor and shuts down cleanly on Ctrl-C.
+  MultiThreadedExecutor and shuts down cleanly on Ctrl-C; SIGUSR1 prints every thread's stack.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import faulthandler
 import functools
 import json
+import signal
 import sys
 import threading
 import time
@@ -39,6 +42,15 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 """Reliable, transient-local, depth 1: paths, points, frames (late joiners get the last one)."""
+STATUS_QOS = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Reliable, transient-local, depth 10: ``~/status`` lines. A burst of reports (grounded, then
+waiting for the scene) all reach a subscriber; depth 1 would replace an unacknowledged line;
+a late joiner gets the last ten."""
 SENSOR_QOS = qos_profile_sensor_data
 """Best-effort, volatile, depth 5: camera streams."""
 DEFAULT_QOS = QoSProfile(
@@ -157,7 +169,7 @@ def declare_parameters(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
 
 
 class StatusReporter:
-    """Publish node status as JSON on ``~/status`` (std_msgs/String, latched) and to the log.
+    """Publish node status as JSON on ``~/status`` (std_msgs/String, STATUS_QOS) and to the log.
 
     Each report is ``{"node", "level", "state", "message", ...extra fields}``; ``level`` is
     ``info``, ``warn`` or ``error``.
@@ -168,7 +180,7 @@ class StatusReporter:
 
         self._node = node
         self._string = String
-        self._pub = node.create_publisher(String, topic, LATCHED_QOS)
+        self._pub = node.create_publisher(String, topic, STATUS_QOS)
 
     def report(self, level: str, state: str, message: str, **fields: Any) -> None:
         """Log ``message`` at ``level`` and publish the status line (no-op once shut down)."""
@@ -326,10 +338,22 @@ def run_node(
         SingleThreadedExecutor,
     )
 
+    # `kill -USR1 <pid>` prints every thread's Python stack: how a hung node tells where it is.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    # Ctrl-C ends the spin through rclpy's own handler, which shuts the context down. Python's
+    # default handler would also raise KeyboardInterrupt wherever the main thread is; raised
+    # inside the executor's start of a worker thread, it leaves a worker that interpreter exit
+    # never wakes, and the node hangs on exit. rclpy chains to this no-op handler instead.
+    signal.signal(signal.SIGINT, _context_shutdown_ends_the_spin)
     rclpy.init(args=argv)
     node = None
     try:
-        node = node_factory()
+        try:
+            node = node_factory()
+        except Exception:
+            if rclpy.ok():
+                raise
+            return 0  # Ctrl-C during start-up: the context went away under the constructor
         spinner = (
             MultiThreadedExecutor(num_threads=num_threads)
             if executor == "multi"
@@ -338,6 +362,9 @@ def run_node(
         spinner.add_node(node)
         try:
             spinner.spin()
+        except RuntimeError:  # RCLError: the context was shut down under a wait set
+            if rclpy.ok():
+                raise
         finally:
             spinner.shutdown(timeout_sec=2.0)
     except (InvalidParameterValueException, ParameterException) as exc:
@@ -350,6 +377,10 @@ def run_node(
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _context_shutdown_ends_the_spin(signum: int, frame: Any) -> None:
+    """Python's part of SIGINT: nothing (rclpy's handler has shut the context down)."""
 
 
 def ros_param_args(params: dict[str, Any]) -> list[str]:

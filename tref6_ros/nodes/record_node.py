@@ -118,7 +118,7 @@ topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
   publishes   <path_topic>  nav_msgs/Path on stop (latched)
   publishes   <gripper_topic>  std_msgs/Float64MultiArray on stop (latched; with a gripper joint)
   publishes   <snapshot_prefix>/{joint_states,color/image_raw,depth/image_raw,...} on stop (latched)
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/start  std_srvs/Trigger: open a new bag and start recording
   ~/stop   std_srvs/Trigger: add the end-effector path, close the bag, publish path + snapshot"""

@@ -167,7 +167,7 @@ class ReplayBench:
         if not self.params.wait_for_services(timeout_sec=60.0):
             raise RuntimeError(f"replay_node did not come up; its log:\n{self.child.tail()}")
         self.status = self.receiver.node.create_subscription(
-            _string(), "/replay_node/status", self._on_status, _latched())
+            _string(), "/replay_node/status", self._on_status, _status_qos())
         self._statuses: list[tuple[int, dict]] = []
 
     def _on_status(self, msg) -> None:
@@ -266,10 +266,10 @@ def _string() -> type:
     return String
 
 
-def _latched():
-    from tref6_ros.nodes.node_support import LATCHED_QOS
+def _status_qos():
+    from tref6_ros.nodes.node_support import STATUS_QOS
 
-    return LATCHED_QOS
+    return STATUS_QOS
 
 
 def _wait(predicate, timeout: float, what: str):

@@ -154,7 +154,7 @@ INTERFACES = """\
 topics:
   publishes   every topic of the bag (or of `topics`), with its recorded type
   publishes   /clock  rosgraph_msgs/Clock when publish_clock is true
-  publishes   ~/status  std_msgs/String, JSON status lines (latched)
+  publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/play  std_srvs/Trigger: (re)start playback from start_offset with the current parameters
   ~/stop  std_srvs/Trigger: stop playback"""
