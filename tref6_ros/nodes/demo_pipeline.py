@@ -69,6 +69,7 @@ REPO = Path(__file__).resolve().parents[2]
 TASKS = ("door", "peg", "wiping")
 CAMERAS = ("fixed", "wrist")
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
+MATCH_SETTLE = 0.5  # s a new service client waits after it sees the server, before calling
 NODE_MODULES = {  # process name -> module of tref6_ros.nodes
     "record_node": "record_node",
     "infer_node": "infer_node",
@@ -449,6 +450,7 @@ class Observer:
             rclpy.init(context=self.context, domain_id=int(domain_id))
             self.node = rclpy.create_node(f"tref6_demo_{os.getpid()}", context=self.context)
         self._lock = threading.Lock()
+        self._clients: dict[str, Any] = {}
         self.writer = BagWriter(bag_path)
         self.record_joint_states = False
         self.keep_joint_states = False
@@ -549,25 +551,40 @@ class Observer:
         """Call a std_srvs/Trigger service; ``(success, message)``, (False, why) on timeout."""
         from std_srvs.srv import Trigger
 
-        client = self.node.create_client(Trigger, service)
-        try:
-            if not client.wait_for_service(timeout_sec=timeout):
-                return False, f"service {service} not available after {timeout:.0f} s"
-            future = client.call_async(Trigger.Request())
-            deadline = time.monotonic() + timeout
-            while not future.done() and time.monotonic() < deadline:
-                time.sleep(0.02)
-            if not future.done():
-                return False, f"service {service} did not answer within {timeout:.0f} s"
-            response = future.result()
-            return bool(response.success), str(response.message)
-        finally:
-            self.node.destroy_client(client)
+        fresh = service not in self._clients
+        client = self._client(service)
+        if not client.wait_for_service(timeout_sec=timeout):
+            return False, f"service {service} not available after {timeout:.0f} s"
+        if fresh:
+            time.sleep(MATCH_SETTLE)  # the server's side of the match may lag the client's
+        future = client.call_async(Trigger.Request())
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if not future.done():
+            return False, f"service {service} did not answer within {timeout:.0f} s"
+        response = future.result()
+        return bool(response.success), str(response.message)
 
     def service_ready(self, service: str) -> bool:
-        """True once ``service`` is offered by some node."""
-        names = {name for name, _ in self.node.get_service_names_and_types()}
-        return service in names
+        """True once the runner's client of ``service`` is matched with a server."""
+        return self._client(service).service_is_ready()
+
+    def _client(self, service: str) -> Any:
+        """The one Trigger client of ``service``, made on first use and kept.
+
+        A client made just before its call races discovery: the server can take the request
+        before it has matched the client's response reader, and the response is dropped
+        ("failed to send response (timeout)"). The start-up stage waits on these clients, so
+        both directions are matched long before a call.
+        """
+        from std_srvs.srv import Trigger
+
+        with self._lock:
+            client = self._clients.get(service)
+            if client is None:
+                client = self._clients[service] = self.node.create_client(Trigger, service)
+        return client
 
     def close(self) -> None:
         """Stop spinning, close the bag, shut the context down."""

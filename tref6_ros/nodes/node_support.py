@@ -53,6 +53,8 @@ waiting for the scene) all reach a subscriber; depth 1 would replace an unacknow
 a late joiner gets the last ten."""
 SENSOR_QOS = qos_profile_sensor_data
 """Best-effort, volatile, depth 5: camera streams."""
+SPIN_PERIOD = 0.25
+"""s, longest a node's spin loop waits before it looks at Ctrl-C again (rclpy also wakes it)."""
 DEFAULT_QOS = QoSProfile(
     depth=10,
     history=HistoryPolicy.KEEP_LAST,
@@ -340,18 +342,20 @@ def run_node(
 
     # `kill -USR1 <pid>` prints every thread's Python stack: how a hung node tells where it is.
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    # Ctrl-C ends the spin through rclpy's own handler, which shuts the context down. Python's
-    # default handler would also raise KeyboardInterrupt wherever the main thread is; raised
-    # inside the executor's start of a worker thread, it leaves a worker that interpreter exit
-    # never wakes, and the node hangs on exit. rclpy chains to this no-op handler instead.
-    signal.signal(signal.SIGINT, _context_shutdown_ends_the_spin)
+    # Ctrl-C sets an event that the spin loop checks. Python's default handler would raise
+    # KeyboardInterrupt wherever the main thread is: inside the executor's start of a worker
+    # thread it leaves a worker that interpreter exit never wakes (the node hangs on exit);
+    # rclpy's own handler wakes the executor but may shut the context down only after the
+    # executor has gone back to waiting. rclpy chains its handler to this one.
+    interrupted = threading.Event()
+    signal.signal(signal.SIGINT, lambda signum, frame: interrupted.set())
     rclpy.init(args=argv)
     node = None
     try:
         try:
             node = node_factory()
         except Exception:
-            if rclpy.ok():
+            if rclpy.ok() and not interrupted.is_set():
                 raise
             return 0  # Ctrl-C during start-up: the context went away under the constructor
         spinner = (
@@ -361,26 +365,23 @@ def run_node(
         )
         spinner.add_node(node)
         try:
-            spinner.spin()
+            while rclpy.ok() and not interrupted.is_set():
+                spinner.spin_once(timeout_sec=SPIN_PERIOD)
         except RuntimeError:  # RCLError: the context was shut down under a wait set
-            if rclpy.ok():
+            if rclpy.ok() and not interrupted.is_set():
                 raise
         finally:
             spinner.shutdown(timeout_sec=2.0)
     except (InvalidParameterValueException, ParameterException) as exc:
         print(f"{parser.prog}: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
-
-def _context_shutdown_ends_the_spin(signum: int, frame: Any) -> None:
-    """Python's part of SIGINT: nothing (rclpy's handler has shut the context down)."""
 
 
 def ros_param_args(params: dict[str, Any]) -> list[str]:
