@@ -19,6 +19,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
 from tref6_ros.nodes.node_support import ros_param_args
 
 REPO = Path(__file__).resolve().parents[1]
@@ -29,6 +31,11 @@ MATCH_SETTLE = 0.5  # s a new service client waits after it sees the server, bef
 # process and the node processes must agree, so both read os.environ.
 os.environ.setdefault("ROS_DOMAIN_ID", "42")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+RECORDER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+"""Reliable, depth 1000: a reader that counts deliveries, as a recorder's would. With depth 10
+a test process stalled for 100 ms on a loaded machine drops some of a 100 Hz stream."""
 
 
 def node_env(extra: dict[str, str] | None = None) -> dict[str, str]:

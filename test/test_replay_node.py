@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from nav_msgs.msg import Path
 from ros_helpers import (
+    RECORDER_QOS,
     REPO,
     GraphClient,
     NodeProcess,
@@ -29,7 +30,7 @@ from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS, STATUS_QOS
 
 TOPICS = {
-    "/joint_states": (JointState, DEFAULT_QOS),
+    "/joint_states": (JointState, RECORDER_QOS),
     "/camera/color/image_raw": (Image, SENSOR_QOS),
     "/camera/color/camera_info": (CameraInfo, SENSOR_QOS),
     "/camera/depth/image_raw/compressedDepth": (CompressedImage, SENSOR_QOS),
@@ -77,7 +78,7 @@ def test_bag_messages_arrive_with_types_content_and_clock(graph, bag):
         report = status_of(done)
         assert report["messages"] == bag["joint_count"] + 3 * bag["frames"] + 1
         # Reliable joint states arrive in order, mapped by name, with their recorded stamps.
-        # (KEEP_LAST 10 may drop a few if this process stalls 100 ms on a loaded machine.)
+        # (The replaying writer keeps 10, as recorded: a few may still go on a loaded machine.)
         n = bag["joint_count"]
         assert inboxes["/joint_states"].wait_count(int(0.9 * n)), node.output()
         joints = inboxes["/joint_states"].snapshot()
@@ -228,12 +229,11 @@ def test_loop_plays_the_bag_again(graph, bag):
 LISTENER = """
 import json, sys, time
 sys.path.insert(0, sys.argv[1])
-from ros_helpers import GraphClient
+from ros_helpers import RECORDER_QOS, GraphClient
 from sensor_msgs.msg import JointState
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.nodes.node_support import DEFAULT_QOS
 client = GraphClient("replay_listener")
-inbox = client.subscribe("/joint_states", JointState, DEFAULT_QOS)
+inbox = client.subscribe("/joint_states", JointState, RECORDER_QOS)
 import os
 print("subscribed", os.environ.get("ROS_DOMAIN_ID"), flush=True)
 inbox.wait_count(int(sys.argv[2]), timeout=float(sys.argv[3]))
@@ -255,7 +255,7 @@ def test_second_subscriber_gets_the_first_message(graph, bag):
     )
     line = listener.stdout.readline().split()
     assert line == ["subscribed", os.environ["ROS_DOMAIN_ID"]], line
-    first = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
+    first = graph.subscribe("/joint_states", JointState, RECORDER_QOS)
     status = graph.subscribe("/replay_match/status", String, STATUS_QOS)
     # As in the pipeline: the node is up (peers discovered) and ~/play creates the publishers.
     node = NodeProcess(
