@@ -229,6 +229,15 @@ def test_help_needs_no_ros_graph():
         assert text in result.stdout
 
 
+def test_node_loads_open3d_without_plotly_and_dash():
+    # open3d.visualization would load plotly, dash and flask (~20 MB) for drawing nobody does.
+    code = ("import sys, tref6_ros.nodes.ground_node, open3d; "
+            "print(sorted(m for m in ('open3d', 'plotly', 'dash', 'flask') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["['open3d']"]
+
+
 def test_key_env_names_split_and_never_echo_a_key():
     assert ground_node.key_env_names(" A_KEY, OPENAI_API_KEY ") == ["A_KEY", "OPENAI_API_KEY"]
     with pytest.raises(ValueError, match="environment variable NAMES") as info:

@@ -65,6 +65,7 @@ from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_t
 from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
 from msg_adapters.skill_io import features_msg, gripper_signal_to_array
 from msg_adapters.time import to_nanoseconds
+from tref6_ros.nodes import lean_open3d  # noqa: F401 - before open3d: no plotly/dash
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
