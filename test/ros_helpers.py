@@ -21,12 +21,11 @@ from typing import Any
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from tref6_ros.nodes.node_support import ros_param_args
+from tref6_ros.nodes.node_support import ros_param_args, wait_for_server
 
 REPO = Path(__file__).resolve().parents[1]
 FASTDDS_PROFILE = REPO / "config" / "fastdds_profile.xml"
 TIMEOUT = 30.0
-MATCH_SETTLE = 0.5  # s a new service client waits after it sees the server, before calling
 # conftest.py picks the run's domain; these defaults only matter outside pytest. The test
 # process and the node processes must agree, so both read os.environ.
 os.environ.setdefault("ROS_DOMAIN_ID", "42")
@@ -200,20 +199,15 @@ class GraphClient:
         return wait_until(lambda: publisher.get_subscription_count() >= count, timeout)
 
     def call(self, srv_type: type, name: str, request: Any = None, timeout: float = TIMEOUT) -> Any:
-        """Call a service and wait for the response (None on timeout).
-
-        The client of each service is kept: a client made just before its call races
-        discovery (the server may drop the response to a reader it has not matched yet).
-        """
+        """Call a service and wait for the response (None on timeout); one client per service
+        is kept (see node_support.wait_for_server)."""
         key = (srv_type, name)
-        client = self._clients.get(key)
-        fresh = client is None
-        if fresh:
-            client = self._clients[key] = self.node.create_client(srv_type, name)
-        if not client.wait_for_service(timeout_sec=timeout):
+        just_made = key not in self._clients
+        if just_made:
+            self._clients[key] = self.node.create_client(srv_type, name)
+        client = self._clients[key]
+        if not wait_for_server(client, timeout, just_made):
             return None
-        if fresh:
-            time.sleep(MATCH_SETTLE)  # the server's side of the match may lag the client's
         future = client.call_async(request if request is not None else srv_type.Request())
         if not wait_until(future.done, timeout):
             return None

@@ -53,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from tref6_ros.nodes.node_support import ros_param_args
+from tref6_ros.nodes.node_support import ros_param_args, wait_for_server
 from tref6_ros.pipeline.success import (
     door_report,
     frame_errors,
@@ -69,7 +69,6 @@ REPO = Path(__file__).resolve().parents[2]
 TASKS = ("door", "peg", "wiping")
 CAMERAS = ("fixed", "wrist")
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
-MATCH_SETTLE = 0.5  # s a new service client waits after it sees the server, before calling
 NODE_MODULES = {  # process name -> module of tref6_ros.nodes
     "record_node": "record_node",
     "infer_node": "infer_node",
@@ -551,12 +550,10 @@ class Observer:
         """Call a std_srvs/Trigger service; ``(success, message)``, (False, why) on timeout."""
         from std_srvs.srv import Trigger
 
-        fresh = service not in self._clients
+        just_made = service not in self._clients
         client = self._client(service)
-        if not client.wait_for_service(timeout_sec=timeout):
+        if not wait_for_server(client, timeout, just_made):
             return False, f"service {service} not available after {timeout:.0f} s"
-        if fresh:
-            time.sleep(MATCH_SETTLE)  # the server's side of the match may lag the client's
         future = client.call_async(Trigger.Request())
         deadline = time.monotonic() + timeout
         while not future.done() and time.monotonic() < deadline:
@@ -571,12 +568,9 @@ class Observer:
         return self._client(service).service_is_ready()
 
     def _client(self, service: str) -> Any:
-        """The one Trigger client of ``service``, made on first use and kept.
-
-        A client made just before its call races discovery: the server can take the request
-        before it has matched the client's response reader, and the response is dropped
-        ("failed to send response (timeout)"). The start-up stage waits on these clients, so
-        both directions are matched long before a call.
+        """The one Trigger client of ``service``, made on first use and kept (the start-up
+        stage waits on these clients, so both sides are matched long before a call; see
+        :func:`~tref6_ros.nodes.node_support.wait_for_server`).
         """
         from std_srvs.srv import Trigger
 

@@ -53,6 +53,8 @@ waiting for the scene) all reach a subscriber; depth 1 would replace an unacknow
 a late joiner gets the last ten."""
 SENSOR_QOS = qos_profile_sensor_data
 """Best-effort, volatile, depth 5: camera streams."""
+MATCH_SETTLE = 0.5
+"""s a new service client waits after it sees the server, before its first call."""
 SPIN_PERIOD = 0.25
 """s, longest a node's spin loop waits before it looks at Ctrl-C again (rclpy also wakes it)."""
 DEFAULT_QOS = QoSProfile(
@@ -265,6 +267,21 @@ def guarded(callback: Callable[..., None]) -> Callable[..., None]:
     return wrapper
 
 
+def wait_for_server(client: Any, timeout: float, just_made: bool) -> bool:
+    """Wait up to ``timeout`` s for ``client``'s service; False if it never appears.
+
+    A client made just before its call races discovery: the server can take the request
+    before it has matched the client's response reader and drop the response ("failed to
+    send response (timeout)"). Callers keep one client per service, and a ``just_made`` one
+    waits MATCH_SETTLE s more so the server's side of the match catches up.
+    """
+    if not client.wait_for_service(timeout_sec=timeout):
+        return False
+    if just_made:
+        time.sleep(MATCH_SETTLE)
+    return True
+
+
 def publish_unless_shut_down(node: Any, publisher: Any, msg: Any) -> bool:
     """Publish ``msg``; return False instead of raising when the context was shut down (Ctrl-C).
 
@@ -335,7 +352,6 @@ def run_node(
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
     from rclpy.executors import (
-        ExternalShutdownException,
         MultiThreadedExecutor,
         SingleThreadedExecutor,
     )
@@ -349,35 +365,33 @@ def run_node(
     # executor has gone back to waiting. rclpy chains its handler to this one.
     interrupted = threading.Event()
     signal.signal(signal.SIGINT, lambda signum, frame: interrupted.set())
+
+    def running() -> bool:
+        return rclpy.ok() and not interrupted.is_set()
+
     rclpy.init(args=argv)
-    node = None
+    node = spinner = None
     try:
-        try:
-            node = node_factory()
-        except Exception:
-            if rclpy.ok() and not interrupted.is_set():
-                raise
-            return 0  # Ctrl-C during start-up: the context went away under the constructor
+        node = node_factory()
         spinner = (
             MultiThreadedExecutor(num_threads=num_threads)
             if executor == "multi"
             else SingleThreadedExecutor()
         )
         spinner.add_node(node)
-        try:
-            while rclpy.ok() and not interrupted.is_set():
-                spinner.spin_once(timeout_sec=SPIN_PERIOD)
-        except RuntimeError:  # RCLError: the context was shut down under a wait set
-            if rclpy.ok() and not interrupted.is_set():
-                raise
-        finally:
-            spinner.shutdown(timeout_sec=2.0)
+        while running():
+            spinner.spin_once(timeout_sec=SPIN_PERIOD)
     except (InvalidParameterValueException, ParameterException) as exc:
         print(f"{parser.prog}: {exc}", file=sys.stderr)
         return 2
-    except ExternalShutdownException:
-        pass
+    except Exception:
+        # Ctrl-C, start-up included, shut the context down under the constructor or a wait
+        # set (RCLError, ExternalShutdownException): a clean stop. Anything else is a fault.
+        if running():
+            raise
     finally:
+        if spinner is not None:
+            spinner.shutdown(timeout_sec=2.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
