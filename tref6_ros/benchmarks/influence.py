@@ -36,7 +36,9 @@ import numpy as np
 
 from tref6_ros.influence import adam, detect_switches, infer_influence_point, infer_segments
 from tref6_ros.influence.crb import rmse_bound
+from tref6_ros.influence.derivatives import second_difference
 from tref6_ros.influence.scores import SCORES
+from tref6_ros.sim import likelihood
 from tref6_ros.sim.pointmass import observe, simulate, simulate_sequential_2d
 
 NOISE = (0.0, 0.1, 0.3, 0.5, 0.8)
@@ -282,15 +284,36 @@ def authors_sequential_fit(run, fraction: float, rng) -> tuple[np.ndarray, np.nd
     )
 
 
-def _segment_bounds(run, fraction: float) -> list[float]:
-    """Directional Cramer-Rao bound of each point on the samples it drives."""
-    k = run.switches[0]
-    x, m = run.positions[:-1], run.magnitudes
+def _segment_samples(run) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(positions, exact-difference forces) of the samples each point drives."""
+    idx, acc = second_difference(run.positions, run.times)
+    segment = np.searchsorted(np.asarray(run.switches), idx, side="right")
+    return [(run.positions[idx[segment == j]], acc[segment == j]) for j in range(2)]
+
+
+def _segment_bounds(run, simulator: str) -> list[float]:
+    """Directional Cramer-Rao bound of each point on the samples it drives.
+
+    Noise added to the force (the authors' script) makes a sample's direction noise
+    sigma / m_t, so the drawn magnitudes enter; noise proportional to the force (the
+    protocol) leaves it sigma whatever the magnitude.
+    """
     if run.noise == 0:
         return [0.0, 0.0]
+    k = run.switches[0]
+    x = run.positions[:-1]
+    additive = simulator == "authors_2d"
     return [
-        rmse_bound(x[sl], point, run.noise, magnitudes=m[sl])
+        rmse_bound(x[sl], point, run.noise, magnitudes=run.magnitudes[sl] if additive else None)
         for sl, point in zip((slice(1, k), slice(k, None)), run.points, strict=True)
+    ]
+
+
+def _exact_law_points(run, starts: list[np.ndarray]) -> list[np.ndarray]:
+    """Each segment's maximum of the protocol's exact likelihood, from tref6's points."""
+    return [
+        likelihood.maximum_likelihood(x, a, run.noise, start)
+        for (x, a), start in zip(_segment_samples(run), starts, strict=True)
     ]
 
 
@@ -326,7 +349,9 @@ def sequential_task(task: tuple[str, float, float, int]) -> dict:
     out["detected"] = errors([segments[0].point, segments[-1].point])
     out["n_found"] = len(found)
     out["offset"] = abs(found[0] - run.switches[0]) if len(found) == 1 else None
-    out["crb"] = _segment_bounds(run, fraction) if simulator == "authors_2d" else None
+    out["crb"] = _segment_bounds(run, simulator)
+    exact = simulator == "protocol_3d" and sigma > 0
+    out["exact"] = errors(_exact_law_points(run, [e.point for e in known])) if exact else None
     return out
 
 
@@ -599,12 +624,15 @@ def _sequential_rows(results: list[dict], simulator: str) -> list[str]:
             rows = _cell(results, simulator, sigma, fraction)
             pub = PUBLISHED_SEQ[(sigma, fraction)]
             split = f"{int(fraction * 100)} / {int(round((1 - fraction) * 100))}"
-            for method in ("tref6", "paper", "detected"):
+            methods = ["tref6", "paper", "detected"]
+            if rows and rows[0]["exact"] is not None:
+                methods.append("exact")
+            for method in methods:
                 e1 = [r[method][0] for r in rows]
                 e2 = [r[method][1] for r in rows]
                 overall = [(a + b) / 2 for a, b in zip(e1, e2, strict=True)]
                 cells = [cell(e1), cell(e2), cell(overall)]
-                if method == "tref6":
+                if method in ("tref6", "exact"):
                     marks = [
                         " ✓" if stats(v)[0] <= p[0] else " ✗"
                         for v, p in zip((e1, e2, overall), pub, strict=True)
@@ -617,11 +645,12 @@ def _sequential_rows(results: list[dict], simulator: str) -> list[str]:
                     "tref6": "tref6, known switch",
                     "paper": "paper, known switch",
                     "detected": "tref6, detected switches",
+                    "exact": "*exact-law MLE (knows the law and σ)*",
                 }[method]
                 lines.append(
                     f"| {int(sigma * 100)} % | {split} | {label} | " + " | ".join(cells) + " |"
                 )
-            if rows and rows[0]["crb"] is not None:
+            if rows:
                 b1 = np.mean([r["crb"][0] for r in rows])
                 b2 = np.mean([r["crb"][1] for r in rows])
                 m1 = np.median([r["crb"][0] for r in rows])
@@ -656,9 +685,19 @@ def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
     lines = header(command, "Sequential influence: two points, MEDE ± std per point")
     lines += [
         f"Seeds 0-{plan.seq_seeds - 1} per cell. Published cells in parentheses; ✓ when the "
-        "`tref6` cell (known switch) is at or below the published one. `detected` uses "
+        "cell is at or below the published one. `detected` uses "
         "`detect_switches` (0-3 switches, no knowledge of the switch) and takes the first "
         "and last segments' points.",
+        "",
+        "Yardsticks per cell: the *directional CRB* (below each simulator's table) and, on "
+        "the 3-D variant, where the magnitudes also tell distance, the *exact-law MLE* "
+        "(`tref6_ros.sim.likelihood`). That one is not an estimator a demonstration "
+        "allows: it maximises the simulator's own likelihood, knowing how the force "
+        "magnitude is drawn (u ~ U(0, 1)) and the noise σ, from tref6's point on the "
+        "segment's exact-difference samples. It is asymptotically efficient (at 30-70 "
+        "samples close to the best any estimator does), so where even it stays above a "
+        "published cell (✗ on its row), no estimator can be expected to reach that cell on "
+        "this simulator: the published table came from a different one.",
         "",
     ]
     for simulator, (title, text) in SEQ_SIMULATORS.items():
@@ -681,6 +720,14 @@ def sequential_markdown(results: list[dict], plan: Plan, command: str) -> str:
                 "fitter on it (the `paper` rows) lands near or above the bound, not at the "
                 "published numbers, so the published table came from an unpublished variant "
                 "of the script (the paper's text speaks of a 3-D initial velocity).",
+                "",
+            ]
+        else:
+            lines += [
+                "The CRB rows: F = J(σ) Σ (I - u_t u_tᵀ)/r_t² on each segment's samples "
+                "(the direction noise is σ whatever the magnitude). The magnitudes carry "
+                "more (|a_t| grows with r_t), which `tref6` uses through its fitted power "
+                "law and the exact-law MLE fully: both can go below the directional bound.",
                 "",
             ]
         lines += [
