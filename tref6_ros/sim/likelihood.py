@@ -101,6 +101,17 @@ def maximum_likelihood(
     Nelder-Mead (the likelihood is smooth but its gradient is long to write for a
     reference); start from a good estimate, e.g. ``tref6``'s, since the likelihood is not
     concave far from the point.
+
+    Parameters
+    ----------
+    positions, accelerations, sigma
+        As for :func:`log_likelihood`.
+    start : ndarray, shape (D,)
+        Where the search begins.
+
+    Returns
+    -------
+    ndarray, shape (D,)
     """
     start = np.asarray(start, dtype=float)
 
