@@ -1,9 +1,12 @@
 """Test-wide settings: ROS graph isolation for every test run."""
 
 import os
-import random
 
-# One ROS domain per test run, discovery kept on loopback, so parallel runs never see each other.
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
+from tref6_ros.nodes.domain import claim_domain_id
+
+# One ROS domain per test run (one no other run on this machine holds), discovery kept on
+# loopback, so parallel runs never see each other.
+if "ROS_DOMAIN_ID" not in os.environ:
+    os.environ["ROS_DOMAIN_ID"] = str(claim_domain_id())
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -37,7 +37,6 @@ import argparse
 import contextlib
 import json
 import os
-import random
 import shlex
 import shutil
 import signal
@@ -53,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from tref6_ros.nodes.domain import claim_domain_id
 from tref6_ros.nodes.node_support import ros_param_args, wait_for_server
 from tref6_ros.pipeline.success import (
     door_report,
@@ -205,26 +205,6 @@ def resolve_bags(options: DemoOptions, cfg: dict) -> tuple[Path, Path]:
         raise ValueError(f"new-scene bag {scene.name} was taken with the "
                          f"{truth['bag'].get('camera')} camera, not the {options.camera} one")
     return demo, scene
-
-
-def free_domain_id(exclude: Sequence[int] = ()) -> int:
-    """A ROS_DOMAIN_ID in 1..101 whose Fast DDS ports (7400 + 250 d ...) nobody has bound.
-
-    Reads the bound UDP ports from ``/proc/net/udp{,6}``; where those are unreadable, any
-    random domain of the range is returned.
-    """
-    used: set[int] = set()
-    for table in ("/proc/net/udp", "/proc/net/udp6"):
-        try:
-            lines = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            port = int(line.split()[1].rsplit(":", 1)[1], 16)
-            if port >= 7400:
-                used.add((port - 7400) // 250)
-    candidates = [d for d in range(1, 102) if d not in used and d not in set(exclude)]
-    return random.SystemRandom().choice(candidates or list(range(1, 102)))
 
 
 # ============================================================================ child processes
@@ -652,7 +632,7 @@ class DemoRun:
         self.rate = float(options.demo_rate or self.cfg["demo_rate"])
         self.out = options.out.expanduser().resolve()
         self.domain_id = (int(options.domain_id) if options.domain_id is not None else
-                          free_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))]))
+                          claim_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))]))
         self.children: dict[str, NodeProcess] = {}
         self.retired: set[str] = set()  # children stopped on purpose once their job was done
         self.stages: list[StageRecord] = []

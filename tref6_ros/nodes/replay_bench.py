@@ -152,9 +152,10 @@ class ReplayBench:
     def __init__(self, bags: list[Path], log_dir: Path) -> None:
         from rclpy.parameter_client import AsyncParameterClient
 
-        from tref6_ros.nodes.demo_pipeline import NodeProcess, free_domain_id, node_environment
+        from tref6_ros.nodes.demo_pipeline import NodeProcess, node_environment
+        from tref6_ros.nodes.domain import claim_domain_id
 
-        self.domain_id = free_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))])
+        self.domain_id = claim_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))])
         self.topics = playable_topics(bags)
         self.child = NodeProcess(
             "replay_node", "replay_node",
