@@ -16,6 +16,10 @@ vlm:
     search_radius_m: 0.06     # segments farther than this (3D) from the point are not considered
     interaction_index: 0      # trajectory sample taken as where the robot first interacts
 
+depth:                        # tref6_ros.perception.grounding.rgbd.tolerance_scale
+  reference_noise_m: 0.0025   # depth noise at 1 m the depth tolerances below are set for (a D4xx)
+  adapt_to_noise: true        # a frame measured noisier scales every depth tolerance up
+
 segmentation:
   backend: offline            # offline | grounded_sam
   offline:                    # HSV colour + shape words, cut along depth steps

@@ -22,6 +22,7 @@ noise:
   edge_width: 1            # px of occlusion shadow behind an edge
   edge_dropout: 0.5        # probability of losing a shadow pixel
   speckle_dropout: 0.002   # random missing pixels
+  flying_pixels: 0.0       # probability of a mixed-depth reading at a depth edge
   quantisation: 0.001      # m
   min_range: 0.15          # m
   max_range: 6.0           # m

@@ -346,6 +346,7 @@ def test_demonstration_is_grounded_near_the_truth(node, io, demo_scene):
     # The offline stand-in looked for the interaction where the gripper closed, not at the
     # path's first pose (the home pose, 40 cm from anything in the scene).
     assert status["demo"]["interaction_index"] == GRASP_INDEX
+    assert status["demo"]["depth_tolerance_scale"] == 1.0  # the reference sensor's noise
 
 
 def test_new_scene_is_grounded_from_frames_after_the_demo_only(node, io, new_scene):

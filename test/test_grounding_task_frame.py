@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tref6_ros.frames import TaskFrame
-from tref6_ros.perception.depth import depth_to_16uc1
+from tref6_ros.perception.depth import depth_to_16uc1, noise_at_one_metre
 from tref6_ros.perception.grounding import extract_task_frame, overlays
-from tref6_ros.perception.grounding.rgbd import RGBD
+from tref6_ros.perception.grounding.rgbd import RGBD, tolerance_scale
 from tref6_ros.sim.scenes import make_scene
 
 
@@ -306,3 +306,43 @@ def test_vlm_overlays_draw_on_the_projected_points(scenes):
     assert abs(cols.mean() - pu) < 2 and abs(rows.mean() - pv) < 2  # marker centred on it
     with pytest.raises(ValueError, match="outside"):
         overlays.draw_influence_point(scene.rgb, scene.camera, [5.0, 5.0, 0.0])
+
+
+# ---------------------------------------------------------------- noisier sensors
+NOISIER = {"k_range2": 0.006, "sigma0": 0.0015}  # three times the reference sensor's noise
+
+
+def test_noise_estimate_of_a_noisy_slanted_plane():
+    rng = np.random.default_rng(7)
+    v, u = np.mgrid[0:240, 0:320]
+    plane = (0.9 + 0.001 * u + 0.0005 * v).astype(np.float64)  # 0.9-1.34 m, slanted
+    for sigma in (0.001, 0.004, 0.01):
+        noisy = plane + rng.normal(0.0, sigma, plane.shape) * np.maximum(1.0, plane**2)
+        noisy[:, 150:160] += 0.2  # a step: edges are a minority and do not move the median
+        noisy[rng.random(plane.shape) < 0.05] = np.nan
+        assert noise_at_one_metre(noisy) == pytest.approx(sigma, rel=0.08)
+    assert np.isnan(noise_at_one_metre(np.full((5, 5), np.nan)))
+
+
+def test_tolerances_scale_with_the_measured_noise():
+    nominal = make_scene("door", "demo", seed=1)
+    noisier = make_scene("door", "demo", seed=1, noise_params=NOISIER)
+    assert tolerance_scale(nominal.depth) == 1.0  # the reference sensor: tolerances as set
+    assert 2.0 < tolerance_scale(noisier.depth) < 3.2
+    assert tolerance_scale(noisier.depth, adapt_to_noise=False) == 1.0
+    with pytest.raises(ValueError, match="reference_noise_m must be > 0"):
+        tolerance_scale(noisier.depth, reference_noise_m=0.0)
+    image = RGBD.from_images(noisier.rgb, noisier.depth, noisier.camera)
+    assert image.tolerance_scale == tolerance_scale(noisier.depth)
+
+
+def test_a_noisier_sensor_is_grounded_because_tolerances_adapt():
+    # peg, blue rod, seed 1 with three times the noise: fixed tolerances cut the rod into
+    # depth-step fragments and its top lands 35 mm off; scaled ones find it.
+    scene = make_scene("peg", "red_cube-blue_rod", seed=1, noise_params=NOISIER)
+    truth = scene.truth
+    args = (scene.rgb, scene.depth, scene.camera, None, truth.feature, truth.interaction)
+    origin_err, z_err = _errors(extract_task_frame(*args), truth)
+    assert origin_err <= 0.01 and z_err <= 3.0, (origin_err, z_err)
+    origin_fixed, _ = _errors(extract_task_frame(*args, adapt_to_noise=False), truth)
+    assert origin_fixed > 0.02

@@ -296,6 +296,26 @@ def test_noise_quantises_to_millimetres():
     assert np.unique(np.rint(mm)).size > 500
 
 
+def test_flying_pixels_read_between_the_surfaces_of_an_edge():
+    depth = np.full((100, 100), 1.0, np.float32)
+    depth[:, :50] = 0.6  # a near object on the left: columns 49 (near) and 50 (far) are the edge
+    cos = np.ones_like(depth)
+    plain = DepthNoise(speckle_dropout=0.0, edge_dropout=0.0, quantisation=0.0)
+    flying = DepthNoise(**{**plain.__dict__, "flying_pixels": 1.0})
+    base = apply_depth_noise(depth, cos, np.random.default_rng(4), plain)
+    mixed = apply_depth_noise(depth, cos, np.random.default_rng(4), flying)
+    edge = mixed[:, 49:51]
+    assert np.all((edge >= 0.6) & (edge <= 1.0))
+    assert np.mean(edge) == pytest.approx(0.8, abs=0.04)  # uniform over the 0.4 m gap
+    assert np.std(edge) == pytest.approx(0.4 / np.sqrt(12), rel=0.2)
+    # away from the edge nothing changes: the feature draws after the axial noise
+    np.testing.assert_array_equal(mixed[:, :48], base[:, :48])
+    np.testing.assert_array_equal(mixed[:, 52:], base[:, 52:])
+    assert np.all(np.abs(base[:, 49:51] - depth[:, 49:51]) < 0.02)
+    with pytest.raises(ValueError, match="flying_pixels"):
+        DepthNoise.from_dict({"flying_pixels": 1.5})
+
+
 def test_dropouts_at_depth_edges_and_grazing_angles():
     model = DepthNoise(speckle_dropout=0.0)
     depth = np.full((100, 100), 1.0, np.float32)

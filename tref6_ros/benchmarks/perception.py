@@ -45,6 +45,10 @@ ORIGIN_TARGET_M = 0.01
 ANGLE_TARGET_DEG = 3.0
 SUCCESS_TARGET = 0.95
 TIME_TARGET_S = 0.100
+#: A noisier sensor than the model's reference (three times the axial noise) with a flying
+#: pixel at every depth edge: reported beside the nominal runs, without a target.
+STRESS_NOISE = {"sigma0": 0.0015, "k_range2": 0.006, "flying_pixels": 1.0}
+STRESS_MODES = ("inferred", "new scene")
 
 
 def default_out_dir() -> Path:
@@ -79,9 +83,12 @@ def _stand_in_demo(truth) -> np.ndarray:
 
 
 def evaluate(
-    scene, mode: str, rng: np.random.Generator, point_error_m: float
+    scene, mode: str, rng: np.random.Generator, point_error_m: float, **options: object
 ) -> tuple[Run, object]:
-    """Extract the frame of one scene in one mode; (run record, result or None)."""
+    """Extract the frame of one scene in one mode; (run record, result or None).
+
+    ``options`` go to ``extract_task_frame`` (e.g. ``adapt_to_noise``).
+    """
     truth = scene.truth
     run = Run(scene.task, scene.variation, "", scene.seed, mode)
     point = (
@@ -100,7 +107,7 @@ def evaluate(
             )
             feature, interaction = words.feature, words.interaction
         result = extract_task_frame(
-            scene.rgb, scene.depth, scene.camera, point, feature, interaction
+            scene.rgb, scene.depth, scene.camera, point, feature, interaction, **options
         )
     except ValueError as err:
         run.reason = f"{type(err).__name__}: {err}"
@@ -169,7 +176,13 @@ def _overlays(examples: list[tuple[str, np.ndarray]], path: Path) -> None:
     plt.close(fig)
 
 
-def _summary_rows(runs: list[Run], key) -> list[str]:
+def _stat(function, values: np.ndarray, decimals: int) -> str:
+    """``function(values)`` formatted, or "-" when no run gave a value."""
+    return f"{function(values):.{decimals}f}" if values.size else "-"
+
+
+def _summary_rows(runs: list[Run], key, target: bool = True) -> list[str]:
+    """One table row per group of runs; ``target`` False leaves the verdict column empty."""
     lines = []
     groups: dict[tuple, list[Run]] = {}
     for r in runs:
@@ -179,10 +192,11 @@ def _summary_rows(runs: list[Run], key) -> list[str]:
         o = np.array([r.origin_mm for r in sel if np.isfinite(r.origin_mm)])
         a = np.array([r.angle_deg for r in sel if np.isfinite(r.angle_deg)])
         rate = float(np.mean(ok))
-        verdict = "PASS" if rate >= SUCCESS_TARGET else "FAIL"
+        verdict = ("PASS" if rate >= SUCCESS_TARGET else "FAIL") if target else "-"
         lines.append(
             f"| {' | '.join(map(str, name))} | {len(sel)} | {100 * rate:.1f} % | {verdict} "
-            f"| {np.median(o):.1f} | {np.max(o):.1f} | {np.median(a):.2f} | {np.max(a):.2f} |"
+            f"| {_stat(np.median, o, 1)} | {_stat(np.max, o, 1)} | {_stat(np.median, a, 2)} "
+        f"| {_stat(np.max, a, 2)} |"
         )
     return lines
 
@@ -248,6 +262,18 @@ def main(argv: list[str] | None = None) -> int:
                     )
                 )
 
+    stress: list[Run] = []
+    for task, variation, cam, seed in tqdm(jobs, desc="noisier sensor"):
+        scene = make_scene(
+            task, variation, seed=seed, noise=True, camera=cam, noise_params=STRESS_NOISE
+        )
+        for adapt in (True, False):
+            for mode in STRESS_MODES:
+                run, _ = evaluate(scene, mode, rng, args.point_error_m, adapt_to_noise=adapt)
+                run.camera = cam
+                run.mode = f"{mode}, {'adaptive' if adapt else 'fixed'} tolerances"
+                stress.append(run)
+
     _figure(runs, args.out / "perception.png")
     _overlays(examples, args.out / "perception_overlays.png")
     times = np.array([r.seconds for r in runs if np.isfinite(r.seconds)])
@@ -310,7 +336,21 @@ def main(argv: list[str] | None = None) -> int:
         ]
     else:
         lines.append("None.")
+    noise_words = ", ".join(f"{k} {v:g}" for k, v in STRESS_NOISE.items())
     lines += [
+        "",
+        "## A noisier sensor (no target)",
+        "",
+        f"The same scenes with three times the axial depth noise and a flying pixel at every "
+        f"depth edge (`noise_params` {noise_words}; the reference sensor has sigma0 0.0005, "
+        "k_range2 0.002, no flying pixels), modes `inferred` and `new scene`. `adaptive`: "
+        "grounding measures each frame's depth noise and scales its depth tolerances "
+        "(grounding.yaml `depth`, the default); `fixed`: the tolerances as set for the "
+        "reference sensor.",
+        "",
+        "| task | mode " + header,
+        "|---|---" + rule,
+        *_summary_rows(stress, lambda r: (r.task, r.mode), target=False),
         "",
         "## Per variation (all cameras, seeds and modes)",
         "",

@@ -777,6 +777,7 @@ class GroundNode(Node):
             "refined_point": result.refined_point.round(4).tolist(),
             "interaction_point": result.interaction_point.round(4).tolist(),
             "feature_shape": result.feature_shape,
+            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
             "stamp_ns": stamp_ns,
             "vlm_backend": descriptions.backend,
             "interaction_index": interaction_index,
@@ -901,6 +902,7 @@ class GroundNode(Node):
             "z_axis": _z_axis(result.frame),
             "interaction_point": result.interaction_point.round(4).tolist(),
             "feature_shape": result.feature_shape,
+            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
             "stamp_ns": stamp_ns,
             "trigger": trigger,
         }

@@ -16,6 +16,7 @@ __all__ = [
     "depth_to_16uc1",
     "depth_to_32fc1",
     "encode_depth",
+    "noise_at_one_metre",
     "to_metres",
 ]
 
@@ -109,3 +110,22 @@ def encode_depth(depth_m: np.ndarray, encoding: str) -> np.ndarray:
     if encoding == "32FC1":
         return depth_to_32fc1(depth_m)
     raise ValueError(f"unsupported depth encoding {encoding!r}; handled: {ENCODINGS}")
+
+
+def noise_at_one_metre(depth_m: np.ndarray) -> float:
+    """Robust estimate of a depth image's noise (m), scaled to 1 m by range squared.
+
+    Stereo depth noise grows with the square of range, so each pixel's noise is divided by
+    max(1, z^2) (the rule every depth tolerance of grounding follows). The estimate is the
+    median absolute three-point second difference along rows and columns over pixels with
+    three readings: on smooth surfaces it is noise alone (variance 6 sigma^2), and depth
+    edges, a minority of pixels, do not move a median. NaN when fewer than 100 such triples.
+    """
+    depth = _check_image(depth_m, "depth").astype(np.float64)
+    scale = np.maximum(1.0, np.nan_to_num(depth, nan=0.0) ** 2)
+    rows = (depth[:, 2:] - 2.0 * depth[:, 1:-1] + depth[:, :-2]) / scale[:, 1:-1]
+    cols = (depth[2:, :] - 2.0 * depth[1:-1, :] + depth[:-2, :]) / scale[1:-1, :]
+    second = np.abs(np.concatenate([rows[np.isfinite(rows)], cols[np.isfinite(cols)]]))
+    if second.size < 100:
+        return float("nan")
+    return float(1.4826 * np.median(second) / np.sqrt(6.0))

@@ -121,7 +121,8 @@ def rod_top(segment: Segment, image: RGBD, params: RefineParams) -> np.ndarray:
     t = (segment.points - point) @ direction
     ranked = np.sort(t)
     high = ranked[-min(3, len(ranked))]
-    return point + float(np.median(t[t >= high - params.rod_top_band_m])) * direction
+    band = params.rod_top_band_m * image.tolerance_scale
+    return point + float(np.median(t[t >= high - band])) * direction
 
 
 def anchor_point(
@@ -174,7 +175,7 @@ def _surface_support(
     radius = params.normal_radius_m
     u, v = image.pixel_of(anchor, "refined point")
     z = max(float(image.camera.to_camera(anchor)[0, 2]), 1e-3)
-    inlier = params.plane_inlier_m * max(1.0, z * z)
+    inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
     half = int(np.ceil(radius * max(image.camera.fx, image.camera.fy) / z)) + 2
     box = image.box_mask(round(u) - half, round(v) - half, round(u) + half + 1, round(v) + half + 1)
     points, index = image.points_of(box)

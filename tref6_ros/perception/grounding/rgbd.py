@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from tref6_ros.perception.depth import to_metres
+from tref6_ros.perception.depth import noise_at_one_metre, to_metres
+from tref6_ros.perception.grounding.config import section
 
 if TYPE_CHECKING:
     from tref6_ros.perception.camera import PinholeCamera
@@ -21,15 +22,30 @@ class RGBD:
     """An RGB image, its depth in metres (NaN = no reading) and the camera that took both.
 
     Build with :meth:`from_images`, which accepts either ROS depth encoding.
+    ``tolerance_scale`` (>= 1) multiplies every depth tolerance of grounding (depth steps,
+    plane inlier distances): grounding.yaml's tolerances are set for a sensor of its
+    ``depth.reference_noise_m``, and a frame measured noisier scales them up.
     """
 
     rgb: np.ndarray
     depth: np.ndarray
     camera: PinholeCamera
+    tolerance_scale: float = 1.0
 
     @classmethod
-    def from_images(cls, rgb: np.ndarray, depth: np.ndarray, camera: PinholeCamera) -> RGBD:
-        """Check shapes and convert depth (float metres with NaN, or uint16 millimetres).
+    def from_images(
+        cls,
+        rgb: np.ndarray,
+        depth: np.ndarray,
+        camera: PinholeCamera,
+        *,
+        adapt_to_noise: bool | None = None,
+    ) -> RGBD:
+        """Check and convert the images, and measure the frame's depth noise.
+
+        Depth may be float metres with NaN or uint16 millimetres; the noise sets
+        ``tolerance_scale`` (:func:`tolerance_scale`; ``adapt_to_noise`` None keeps
+        grounding.yaml's choice, False fixes the scale at 1).
 
         Raises
         ------
@@ -48,7 +64,8 @@ class RGBD:
                 f"camera is {camera.width}x{camera.height}, images are "
                 f"{depth_m.shape[1]}x{depth_m.shape[0]}"
             )
-        return cls(rgb, depth_m, camera)
+        choice = {} if adapt_to_noise is None else {"adapt_to_noise": bool(adapt_to_noise)}
+        return cls(rgb, depth_m, camera, tolerance_scale(depth_m, **choice))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -111,6 +128,23 @@ class RGBD:
     def pixel_of(self, point: np.ndarray, what: str) -> tuple[float, float]:
         """Pixel (u, v) of a base-frame point (see :func:`pixel_of`)."""
         return pixel_of(self.camera, point, what)
+
+
+def tolerance_scale(depth_m: np.ndarray, **overrides: Any) -> float:
+    """How much noisier than the reference sensor a depth image is (>= 1).
+
+    max(1, measured noise at 1 m / ``reference_noise_m``) with grounding.yaml's ``depth``
+    section (``overrides`` replace its keys); 1 when ``adapt_to_noise`` is off or the image
+    has too little depth to measure.
+    """
+    cfg = section("depth", overrides)
+    reference = float(cfg["reference_noise_m"])
+    if reference <= 0:
+        raise ValueError(f"depth.reference_noise_m must be > 0, got {reference}")
+    if not cfg["adapt_to_noise"]:
+        return 1.0
+    measured = noise_at_one_metre(depth_m)
+    return max(1.0, measured / reference) if np.isfinite(measured) else 1.0
 
 
 def pixel_of(camera: PinholeCamera, point: np.ndarray, what: str) -> tuple[float, float]:

@@ -171,9 +171,8 @@ class OfflineSegmenter:
             m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, _kernel(self.close_px))
         if self.open_px > 0:
             m8 = cv2.morphologyEx(m8, cv2.MORPH_OPEN, _kernel(self.open_px))
-        edges = image.memo(
-            ("depth_edges", self.depth_edge_m), lambda: depth_edges(image.depth, self.depth_edge_m)
-        )
+        jump = self.depth_edge_m * image.tolerance_scale
+        edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
         m8[~image.valid | edges] = 0
         count, labels, stats, _ = cv2.connectedComponentsWithStats(m8, connectivity=4)
         keep = [i for i in range(1, count) if stats[i, cv2.CC_STAT_AREA] >= self.min_component_px]
@@ -182,14 +181,15 @@ class OfflineSegmenter:
     def _split_off_plane(self, image: RGBD, segment: Segment) -> list[np.ndarray]:
         """Masks of the parts standing in front of the segment's dominant plane."""
         points = segment.points[:: max(1, len(segment.points) // 4000)]
-        on_plane = dominant_plane(points, self.plane_split_m)
+        inlier = self.plane_split_m * image.tolerance_scale
+        on_plane = dominant_plane(points, inlier)
         centre = points[on_plane].mean(axis=0)
         normal = pca(points[on_plane])[1][:, 0]
         if normal @ (image.camera.position - centre) < 0:
             normal = -normal
         height = (segment.points - centre) @ normal
         front = np.zeros(image.shape, dtype=bool)
-        front.ravel()[segment.index[height > 2.0 * self.plane_split_m]] = True
+        front.ravel()[segment.index[height > 2.0 * inlier]] = True
         return self._components(image, front)
 
     def candidates(self, image: RGBD, colour: str) -> list[Candidate]:

@@ -14,7 +14,7 @@ A :class:`Segment` is a pixel mask with the base-frame points of its valid depth
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import cv2
@@ -164,7 +164,8 @@ def make_segment(
             selected = np.zeros(mask.shape, dtype=bool)
             selected.ravel()[index[:: -(-len(index) // max_points)]] = True
     points, index = image.points_of(selected)
-    return Segment(mask, points, index, colour, *stand_out_fractions(mask, image.depth, params))
+    scaled = replace(params, jump_m=params.jump_m * image.tolerance_scale)
+    return Segment(mask, points, index, colour, *stand_out_fractions(mask, image.depth, scaled))
 
 
 def classify(segment: Segment, params: ShapeParams) -> str:

@@ -54,6 +54,8 @@ class TaskFrameResult:
     feature_shape : shape class the refinement rule was chosen by (``rod``, ``strip``...).
     timings_s : seconds spent per step (``segment_feature``, ``segment_interaction``,
         ``geometry``, ``total``).
+    depth_tolerance_scale : how much the depth tolerances were widened for this frame's
+        measured depth noise (1 = the reference sensor's or quieter).
     """
 
     frame: TaskFrame
@@ -65,6 +67,7 @@ class TaskFrameResult:
     influence_point: np.ndarray | None
     feature_shape: str
     timings_s: dict[str, float] = field(default_factory=dict)
+    depth_tolerance_scale: float = 1.0
 
     def debug_image(
         self,
@@ -120,6 +123,7 @@ def extract_task_frame(
     interaction: str,
     *,
     segmenter: str | Segmenter = "offline",
+    adapt_to_noise: bool | None = None,
     **params: Any,
 ) -> TaskFrameResult:
     """Build the task frame of one RGB-D frame.
@@ -136,6 +140,9 @@ def extract_task_frame(
     feature, interaction : descriptions of the influence feature and of where the robot
         interacts ("thin blue seam", "little metal door handle").
     segmenter : ``"offline"``, ``"grounded_sam"`` or a :class:`Segmenter` instance.
+    adapt_to_noise : scale the depth tolerances by the frame's measured depth noise
+        (:func:`~tref6_ros.perception.grounding.rgbd.tolerance_scale`); None keeps
+        grounding.yaml's ``depth.adapt_to_noise``.
     **params : keys of :class:`~tref6_ros.perception.grounding.refine.RefineParams` override
         grounding.yaml's ``refine`` section; any other key goes to the segmenter's constructor.
 
@@ -152,7 +159,7 @@ def extract_task_frame(
     if isinstance(segmenter, str):
         seg_params = {k: v for k, v in params.items() if k not in _REFINE_KEYS}
         segmenter = make_segmenter(segmenter, **seg_params)
-    image = RGBD.from_images(rgb, depth, camera)
+    image = RGBD.from_images(rgb, depth, camera, adapt_to_noise=adapt_to_noise)
     point = None
     if influence_point is not None:
         point = np.asarray(influence_point, dtype=float).reshape(-1)
@@ -200,4 +207,5 @@ def extract_task_frame(
         point,
         shape,
         timings,
+        image.tolerance_scale,
     )

@@ -10,6 +10,10 @@ Applied to an exact rendered depth image:
   ``grazing_start_deg`` to 1 at ``grazing_full_deg``), on the far side of depth edges
   (occlusion shadows, ``edge_width`` pixels wide, probability ``edge_dropout``), randomly
   (``speckle_dropout``) and outside ``[min_range, max_range]``;
+- flying pixels: with probability ``flying_pixels``, a pixel at a depth edge (within
+  ``edge_width`` of a jump larger than ``edge_jump``, on either side) reads a depth drawn
+  uniformly between the nearest and farthest surface around it, as mixed returns along
+  silhouettes do (0 by default: the shipped bags do not have them);
 - quantisation to ``quantisation`` metres (1 mm, the 16UC1 step).
 
 Colour gets Gaussian sensor noise of ``rgb_sigma`` levels.
@@ -38,6 +42,7 @@ class DepthNoise:
     edge_width: int = 1
     edge_dropout: float = 0.5
     speckle_dropout: float = 0.002
+    flying_pixels: float = 0.0
     quantisation: float = 0.001
     min_range: float = 0.15
     max_range: float = 6.0
@@ -57,7 +62,7 @@ class DepthNoise:
         for name in ("sigma0", "k_range2", "k_angle", "edge_jump", "quantisation", "rgb_sigma"):
             if getattr(noise, name) < 0:
                 raise ValueError(f"depth-noise parameter {name} must be >= 0")
-        for name in ("edge_dropout", "speckle_dropout"):
+        for name in ("edge_dropout", "speckle_dropout", "flying_pixels"):
             if not 0.0 <= getattr(noise, name) <= 1.0:
                 raise ValueError(f"depth-noise parameter {name} must be a probability in [0, 1]")
         if not noise.grazing_start_deg < noise.grazing_full_deg <= 90.0:
@@ -126,9 +131,27 @@ def apply_depth_noise(
     keep = valid & (rng.random(z.shape) < p_keep)
     keep &= (noisy >= noise.min_range) & (noisy <= noise.max_range)
 
+    if noise.flying_pixels > 0:  # no draws otherwise: the default noise stays as it was
+        noisy = _flying_pixels(depth, noisy, rng, noise)
     if noise.quantisation > 0:
         noisy = np.rint(noisy / noise.quantisation) * noise.quantisation
     return np.where(keep, noisy, np.nan).astype(np.float32)
+
+
+def _flying_pixels(
+    depth: np.ndarray, noisy: np.ndarray, rng: np.random.Generator, noise: DepthNoise
+) -> np.ndarray:
+    """``noisy`` with some edge pixels moved to a depth between the surfaces around them."""
+    kernel = np.ones((2 * noise.edge_width + 1, 2 * noise.edge_width + 1), np.uint8)
+    valid = np.isfinite(depth)
+    near = cv2.erode(np.where(valid, depth, 1e6).astype(np.float32), kernel,
+                     borderType=cv2.BORDER_REPLICATE)
+    far = cv2.dilate(np.where(valid, depth, 0.0).astype(np.float32), kernel,
+                     borderType=cv2.BORDER_REPLICATE)
+    edge = valid & (far - near > noise.edge_jump)
+    flying = edge & (rng.random(depth.shape) < noise.flying_pixels)
+    mix = rng.random(depth.shape)
+    return np.where(flying, near + mix * (far - near), noisy)
 
 
 def apply_rgb_noise(rgb: np.ndarray, rng: np.random.Generator, sigma: float) -> np.ndarray:
