@@ -127,3 +127,24 @@ def test_description_without_colour_needs_a_hint(scenes):
 def test_unknown_backend_is_rejected():
     with pytest.raises(ValueError, match="unknown segmenter 'sam3'"):
         make_segmenter("sam3")
+
+
+def test_a_part_stands_out_even_when_its_silhouette_reads_the_background():
+    from tref6_ros.perception.grounding.shapes import ShapeParams, stand_out_fractions
+
+    depth = np.full((60, 60), 1.0, np.float32)  # a wall 1 m away
+    mask = np.zeros(depth.shape, dtype=bool)
+    mask[20:40, 25:35] = True
+    depth[mask] = 0.95  # a handle 5 cm in front of it
+    params = ShapeParams()
+    assert stand_out_fractions(mask, depth, params)[0] > 0.9
+    # flying pixels: the handle's outline reads the wall's depth (mixed returns)
+    outline = mask & ~np.pad(mask[1:-1, 1:-1] & mask[:-2, 1:-1] & mask[2:, 1:-1]
+                             & mask[1:-1, :-2] & mask[1:-1, 2:], 1)
+    depth[outline] = 0.999
+    assert stand_out_fractions(mask, depth, params)[0] > 0.9
+    # a part too thin to have an interior is judged by all its pixels
+    thin = np.zeros(depth.shape, dtype=bool)
+    thin[10:50, 5] = True
+    depth[thin] = 0.95
+    assert stand_out_fractions(thin, depth, params)[0] > 0.9
