@@ -130,9 +130,10 @@ def stand_out_fractions(
     ring = cv2.dilate(m8, _disk(outer)).astype(bool) & ~cv2.dilate(m8, _disk(inner)).astype(bool)
     # the silhouette's own pixels may read the background (flying pixels): the interior
     # decides how far the segment reaches, unless the segment is too thin to have one
-    inside = cv2.erode(m8, np.ones((3, 3), np.uint8)).astype(bool) & np.isfinite(d)
-    body = inside if np.count_nonzero(inside) >= 3 else m
-    seg_depth = np.where(body & np.isfinite(d), d, 0.0).astype(np.float32)
+    seen = m & np.isfinite(d)
+    inside = cv2.erode(m8, np.ones((3, 3), np.uint8)).astype(bool) & seen
+    body = inside if np.count_nonzero(inside) >= 3 else seen
+    seg_depth = np.where(body, d, 0.0).astype(np.float32)
     near_seg = cv2.dilate(seg_depth, _disk(outer + 1))
     valid = ring & np.isfinite(d) & (near_seg > 0)
     if not np.any(valid):
