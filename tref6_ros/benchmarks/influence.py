@@ -284,11 +284,13 @@ def authors_sequential_fit(run, fraction: float, rng) -> tuple[np.ndarray, np.nd
     )
 
 
-def _segment_samples(run) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(positions, exact-difference forces) of the samples each point drives."""
+def _segment_samples(run) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(sample indices, positions, exact-difference forces) of the samples each point drives."""
     idx, acc = second_difference(run.positions, run.times)
     segment = np.searchsorted(np.asarray(run.switches), idx, side="right")
-    return [(run.positions[idx[segment == j]], acc[segment == j]) for j in range(2)]
+    return [
+        (idx[segment == j], run.positions[idx[segment == j]], acc[segment == j]) for j in range(2)
+    ]
 
 
 def _segment_bounds(run, simulator: str) -> list[float]:
@@ -300,12 +302,10 @@ def _segment_bounds(run, simulator: str) -> list[float]:
     """
     if run.noise == 0:
         return [0.0, 0.0]
-    k = run.switches[0]
-    x = run.positions[:-1]
     additive = simulator == "authors_2d"
     return [
-        rmse_bound(x[sl], point, run.noise, magnitudes=run.magnitudes[sl] if additive else None)
-        for sl, point in zip((slice(1, k), slice(k, None)), run.points, strict=True)
+        rmse_bound(x, point, run.noise, magnitudes=run.magnitudes[idx] if additive else None)
+        for (idx, x, _), point in zip(_segment_samples(run), run.points, strict=True)
     ]
 
 
@@ -313,7 +313,7 @@ def _exact_law_points(run, starts: list[np.ndarray]) -> list[np.ndarray]:
     """Each segment's maximum of the protocol's exact likelihood, from tref6's points."""
     return [
         likelihood.maximum_likelihood(x, a, run.noise, start)
-        for (x, a), start in zip(_segment_samples(run), starts, strict=True)
+        for (_, x, a), start in zip(_segment_samples(run), starts, strict=True)
     ]
 
 

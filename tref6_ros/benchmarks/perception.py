@@ -196,7 +196,7 @@ def _summary_rows(runs: list[Run], key, target: bool = True) -> list[str]:
         lines.append(
             f"| {' | '.join(map(str, name))} | {len(sel)} | {100 * rate:.1f} % | {verdict} "
             f"| {_stat(np.median, o, 1)} | {_stat(np.max, o, 1)} | {_stat(np.median, a, 2)} "
-        f"| {_stat(np.max, a, 2)} |"
+            f"| {_stat(np.max, a, 2)} |"
         )
     return lines
 

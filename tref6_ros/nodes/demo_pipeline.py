@@ -632,7 +632,7 @@ class DemoRun:
         self.rate = float(options.demo_rate or self.cfg["demo_rate"])
         self.out = options.out.expanduser().resolve()
         self.domain_id = (int(options.domain_id) if options.domain_id is not None else
-                          claim_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))]))
+                          claim_domain_id())
         self.children: dict[str, NodeProcess] = {}
         self.retired: set[str] = set()  # children stopped on purpose once their job was done
         self.stages: list[StageRecord] = []

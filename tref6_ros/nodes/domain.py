@@ -47,8 +47,11 @@ def _lock(domain: int) -> bool:
     return True
 
 
-def claim_domain_id(exclude: Sequence[int] = ()) -> int:
+def claim_domain_id(exclude: Sequence[int] | None = None) -> int:
     """A domain in 1..101 that nobody has bound ports on and no other claimant holds.
+
+    ``exclude`` defaults to this process's own ROS_DOMAIN_ID (a runner's children get a
+    domain of their own).
 
     The claim is an exclusive lock on a file in the temporary directory, held until the
     process exits (its children inherit the domain through the environment): two runs
@@ -56,6 +59,8 @@ def claim_domain_id(exclude: Sequence[int] = ()) -> int:
     domains. When every domain is taken, a random unbound one (or any) is returned rather
     than none.
     """
+    if exclude is None:
+        exclude = [int(os.environ.get("ROS_DOMAIN_ID", "0"))]
     ids = [d for d in DOMAIN_IDS if d not in set(exclude)] or list(DOMAIN_IDS)
     random.SystemRandom().shuffle(ids)
     bound = bound_domain_ids()

@@ -155,7 +155,7 @@ class ReplayBench:
         from tref6_ros.nodes.demo_pipeline import NodeProcess, node_environment
         from tref6_ros.nodes.domain import claim_domain_id
 
-        self.domain_id = claim_domain_id(exclude=[int(os.environ.get("ROS_DOMAIN_ID", "0"))])
+        self.domain_id = claim_domain_id()
         self.topics = playable_topics(bags)
         self.child = NodeProcess(
             "replay_node", "replay_node",

@@ -121,10 +121,10 @@ def noise_at_one_metre(depth_m: np.ndarray) -> float:
     three readings: on smooth surfaces it is noise alone (variance 6 sigma^2), and depth
     edges, a minority of pixels, do not move a median. NaN when fewer than 100 such triples.
     """
-    depth = _check_image(depth_m, "depth").astype(np.float64)
-    scale = np.maximum(1.0, np.nan_to_num(depth, nan=0.0) ** 2)
-    rows = (depth[:, 2:] - 2.0 * depth[:, 1:-1] + depth[:, :-2]) / scale[:, 1:-1]
-    cols = (depth[2:, :] - 2.0 * depth[1:-1, :] + depth[:-2, :]) / scale[1:-1, :]
+    depth = np.asarray(_check_image(depth_m, "depth"), dtype=np.float32)
+    scale = np.maximum(np.float32(1.0), np.nan_to_num(depth * depth, nan=1.0))
+    rows = (depth[:, 2:] - 2 * depth[:, 1:-1] + depth[:, :-2]) / scale[:, 1:-1]
+    cols = (depth[2:, :] - 2 * depth[1:-1, :] + depth[:-2, :]) / scale[1:-1, :]
     second = np.abs(np.concatenate([rows[np.isfinite(rows)], cols[np.isfinite(cols)]]))
     if second.size < 100:
         return float("nan")

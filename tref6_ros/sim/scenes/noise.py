@@ -85,9 +85,13 @@ def depth_edges(depth: np.ndarray, jump: float, width: int = 1) -> np.ndarray:
     ``jump``; pixels without depth count as infinitely far.
     """
     filled = np.where(np.isfinite(depth), depth, np.float32(1e6)).astype(np.float32)
+    return np.isfinite(depth) & (filled - _neighbourhood(filled, width, cv2.erode) > jump)
+
+
+def _neighbourhood(depth: np.ndarray, width: int, operation) -> np.ndarray:
+    """Nearest (``cv2.erode``) or farthest (``cv2.dilate``) depth within ``width`` pixels."""
     kernel = np.ones((2 * width + 1, 2 * width + 1), np.uint8)
-    nearest = cv2.erode(filled, kernel, borderType=cv2.BORDER_REPLICATE)
-    return np.isfinite(depth) & (filled - nearest > jump)
+    return operation(depth.astype(np.float32), kernel, borderType=cv2.BORDER_REPLICATE)
 
 
 def apply_depth_noise(
@@ -142,12 +146,9 @@ def _flying_pixels(
     depth: np.ndarray, noisy: np.ndarray, rng: np.random.Generator, noise: DepthNoise
 ) -> np.ndarray:
     """``noisy`` with some edge pixels moved to a depth between the surfaces around them."""
-    kernel = np.ones((2 * noise.edge_width + 1, 2 * noise.edge_width + 1), np.uint8)
     valid = np.isfinite(depth)
-    near = cv2.erode(np.where(valid, depth, 1e6).astype(np.float32), kernel,
-                     borderType=cv2.BORDER_REPLICATE)
-    far = cv2.dilate(np.where(valid, depth, 0.0).astype(np.float32), kernel,
-                     borderType=cv2.BORDER_REPLICATE)
+    near = _neighbourhood(np.where(valid, depth, 1e6), noise.edge_width, cv2.erode)
+    far = _neighbourhood(np.where(valid, depth, 0.0), noise.edge_width, cv2.dilate)
     edge = valid & (far - near > noise.edge_jump)
     flying = edge & (rng.random(depth.shape) < noise.flying_pixels)
     mix = rng.random(depth.shape)
