@@ -69,3 +69,12 @@ def _parsed(path: str, mtime_ns: int) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a YAML mapping at the top level")
     return data
+
+
+def task_label(task: str) -> str:
+    """A task's label, the paper's task name (``task_label`` in ``config/scenes.yaml``).
+
+    What the offline VLM stand-in answers as the task (it cannot infer one), for the chain
+    and ``tref6-demo`` alike.
+    """
+    return str(load_yaml("scenes.yaml")[task]["task_label"])

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from tref6_ros.config import task_label
 from tref6_ros.frames import TaskFrame
 from tref6_ros.influence import infer_influence_point
 from tref6_ros.perception.grounding import (
@@ -36,16 +37,9 @@ from tref6_ros.perception.grounding import (
     make_segmenter,
     make_vlm,
 )
+from tref6_ros.pipeline.evaluation import judge_poses
 from tref6_ros.pipeline.motion import Motion, MotionRefused, plan_motion
-from tref6_ros.pipeline.success import (
-    door_report,
-    frame_errors,
-    load_criteria,
-    peg_report,
-    phase_window,
-    report_line,
-    wiping_report,
-)
+from tref6_ros.pipeline.success import frame_errors, load_criteria, report_line
 from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
 from tref6_ros.sim.scenes import Scene, make_scene
@@ -63,12 +57,6 @@ REASONS = {
 #: A grounded frame this far off the truth is the wrong segment / a bad normal.
 WRONG_SEGMENT_M = 0.03
 BAD_NORMAL_DEG = 10.0
-#: The task labels the offline VLM stand-in answers (it cannot infer a task).
-TASK_LABELS = {
-    "door": "open the cabinet door",
-    "peg": "drop the object onto the rod",
-    "wiping": "wipe the stain off the whiteboard",
-}
 #: Where the new scene's task frame comes from: grounding in the image, or the ground truth.
 PERCEPTION = ("grounded", "truth")
 #: Planning settings, as dmp_node's defaults (config/dmp_node.yaml).
@@ -159,7 +147,7 @@ def learn_demo(
     clock["influence"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     closed = np.flatnonzero(demo.gripper >= 0.5)
-    vlm = make_vlm("offline", task_label=TASK_LABELS[task],
+    vlm = make_vlm("offline", task_label=task_label(task),
                    **({"interaction_index": int(closed[0])} if closed.size else {}))
     try:
         descriptions = describe(scene.rgb, scene.camera, demo.positions, estimate.point,
@@ -266,29 +254,22 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
 
     The plan has one joint point per rollout pose (time parameterisation only retimes), so
     the rollout's task-start index is the plan's; wiping is judged over the demonstrated
-    stroke's share of the task phase (:func:`~tref6_ros.pipeline.success.phase_window`).
+    stroke's share of the task phase (:func:`~tref6_ros.pipeline.evaluation.task_window`).
     """
     poses = np.asarray(model.fk(motion.plan.positions, TOOL_FRAME)).reshape(-1, 4, 4)
     if len(poses) != len(motion.trajectory.times):
         raise ValueError(f"the plan has {len(poses)} points for {len(motion.trajectory.times)} "
                          "rollout poses: cannot find its task phase")
-    lo = motion.trajectory.task_start_index or 0
-    window = slice(lo, len(poses))
+    stroke: dict[str, Any] = {}
     if learnt.task == "wiping":
         demo = learnt.recording
         wipe = demo.phases["wipe"]
-        a, b = phase_window((wipe.start, wipe.stop), learnt.skill.demo_info["task_start_index"],
-                            len(demo.demonstration), lo, len(poses))
-        window = slice(a, b)
-    task_poses = poses[window]
-    if learnt.task == "door":
-        report = door_report(task_poses[:, :3, 3], truth, criteria)
-    elif learnt.task == "peg":
-        report = peg_report(task_poses[:, :3, 3], truth, criteria)
-    else:
-        height = float(learnt.recording.geometry["brush_height"])
-        report = wiping_report(task_poses, truth, height, criteria)
-    return report, task_poses
+        stroke = {"wipe": (wipe.start, wipe.stop),
+                  "demo_task_start": learnt.skill.demo_info["task_start_index"],
+                  "demo_samples": len(demo.demonstration),
+                  "brush_height": float(demo.geometry["brush_height"])}
+    return judge_poses(learnt.task, poses, truth, criteria,
+                       task_start=motion.trajectory.task_start_index or 0, **stroke)
 
 
 __all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation"]

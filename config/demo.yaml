@@ -1,4 +1,4 @@
-# Defaults of tref6-demo (tref6_ros.nodes.demo_pipeline), the whole system on the shipped bags.
+# Defaults of tref6-demo (tref6_ros.system.demo), the whole system on the shipped bags.
 # The nodes themselves take their defaults from config/<node>.yaml; the runner overrides only
 # what the run needs (bag paths, output folders, the camera mounting, the arm's start state).
 
@@ -19,13 +19,6 @@ scenes:
     door: door_hinge_top-frontal_wrist
     peg: peg_red_cube-purple_rod_wrist
     wiping: wiping_black_stain-tilt_90_wrist
-
-# What the offline VLM stand-in answers as the task label (it cannot infer a task); the
-# paper's task names.
-task_labels:
-  door: open the cabinet door
-  peg: drop the object onto the rod
-  wiping: wipe the stain off the whiteboard
 
 demo_rate: 1.0              # replay speed of the demonstration bag (1 = real time)
 timeout: 480.0              # s, the whole run
