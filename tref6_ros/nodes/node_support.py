@@ -35,6 +35,8 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
+from tref6_ros.jsonable import jsonable
+
 LATCHED_QOS = QoSProfile(
     depth=1,
     history=HistoryPolicy.KEEP_LAST,
@@ -206,7 +208,7 @@ class StatusReporter:
             **fields,
         }
         publish_unless_shut_down(
-            self._node, self._pub, self._string(data=json.dumps(payload, default=_jsonable))
+            self._node, self._pub, self._string(data=json.dumps(payload, default=jsonable))
         )
 
 
@@ -294,11 +296,6 @@ def publish_unless_shut_down(node: Any, publisher: Any, msg: Any) -> bool:
         if node.context.ok():
             raise
         return False
-
-
-def _jsonable(value: Any) -> Any:
-    tolist = getattr(value, "tolist", None)
-    return tolist() if callable(tolist) else str(value)
 
 
 def help_parser(

@@ -49,6 +49,7 @@ from msg_adapters.image import depth_to_image
 from msg_adapters.joint_state import joint_state_msg
 from msg_adapters.types import MessageFactory, rosbags_factory
 from tref6_ros.bags import BagWriter
+from tref6_ros.jsonable import jsonable
 from tref6_ros.perception.mounting import (
     T_CAMERA_LINK_COLOR,
     T_CAMERA_LINK_DEPTH,
@@ -59,7 +60,7 @@ from tref6_ros.robot import EE_FRAME, Gen3
 from tref6_ros.sim.demos import CAMERAS, DemoRecording, load_demo_config, make_demo
 from tref6_ros.sim.demos import start_joint_state as arm_start_state
 from tref6_ros.sim.demos.config import number
-from tref6_ros.sim.demos.truth_io import jsonable, truth_to_dict
+from tref6_ros.sim.demos.truth_io import truth_to_dict
 from tref6_ros.sim.scenes import Scene, list_variations, make_scene
 
 __all__ = ["BagSpec", "bag_specs", "main", "mounting_transforms", "write_bag"]

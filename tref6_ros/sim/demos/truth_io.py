@@ -9,25 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from tref6_ros.jsonable import jsonable
 from tref6_ros.sim.scenes import Constraint, SceneTruth
 
-__all__ = ["jsonable", "truth_from_dict", "truth_to_dict"]
+__all__ = ["truth_from_dict", "truth_to_dict"]
 
 _VECTORS = ("influence_point", "surface_normal", "interaction_point")
 _TEXTS = ("task_label", "feature", "interaction", "feature_part", "interaction_part")
-
-
-def jsonable(value: object) -> object:
-    """``value`` with numpy arrays and scalars turned into lists and Python numbers."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 def truth_to_dict(truth: SceneTruth) -> dict:
