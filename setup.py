@@ -19,7 +19,7 @@ NODES = [
 TOOLS = {
     "tref6-bench": "tref6_ros.benchmarks.__main__:main",
     "tref6-make-bags": "tref6_ros.tools.make_bags:main",
-    "tref6-demo": "tref6_ros.nodes.demo_pipeline:main",
+    "tref6-demo": "tref6_ros.system.demo:main",
 }
 
 setup(

@@ -2,7 +2,7 @@
 
 import os
 
-from tref6_ros.nodes.domain import claim_domain_id
+from tref6_ros.system.processes import claim_domain_id
 
 # One ROS domain per test run (one no other run on this machine holds), discovery kept on
 # loopback, so parallel runs never see each other.

@@ -1,4 +1,4 @@
-"""Choosing the run's ROS_DOMAIN_ID (tref6_ros.nodes.domain): no two runs share one."""
+"""Choosing the run's ROS_DOMAIN_ID (tref6_ros.system.processes): no two runs share one."""
 
 import socket
 import subprocess
@@ -6,13 +6,13 @@ import sys
 
 import pytest
 
-from tref6_ros.nodes import domain
+from tref6_ros.system import processes as domain
 
 # Ids outside 1..101, so these claims never meet the test run's own domain.
 IDS = range(150, 152)
 HOLDER = (
     "import sys, time\n"
-    "from tref6_ros.nodes import domain\n"
+    "from tref6_ros.system import processes as domain\n"
     "domain.DOMAIN_IDS = range(150, 152)\n"
     "domain.bound_domain_ids = set\n"
     "print(domain.claim_domain_id(), flush=True)\n"

@@ -43,14 +43,11 @@ from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays, joint_st
 from msg_adapters.path import point_stamped_to_array
 from msg_adapters.trajectory import joint_trajectory_to_plan
 from tref6_ros.bags import BagReader
-from tref6_ros.nodes.demo_pipeline import (
-    DemoOptions,
-    bags_dir,
-    run_demo,
-)
 from tref6_ros.pipeline.success import door_report, load_criteria, peg_report, wiping_report
 from tref6_ros.robot import TOOL_FRAME, Gen3, JointTrajectoryPlan, validate_trajectory
 from tref6_ros.sim.demos.truth_io import truth_from_dict
+from tref6_ros.system.demo import run_demo
+from tref6_ros.system.options import DemoOptions, bags_dir
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
@@ -198,7 +195,7 @@ def test_timeout_fails_a_stage_and_stops_every_node(tmp_path):
 
 def test_ctrl_c_stops_every_node(tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "tref6_ros.nodes.demo_pipeline", "--out",
+    proc = subprocess.Popen([sys.executable, "-m", "tref6_ros.system.demo", "--out",
                              str(out)], cwd=REPO_ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 60

@@ -1,6 +1,6 @@
 """tref6-bench system's report: targets judged on both memory columns (no ROS graph)."""
 
-from tref6_ros.nodes.system_bench import report
+from tref6_ros.benchmarks.system import report
 
 
 def _summary(resident, private, total, ok=True):
