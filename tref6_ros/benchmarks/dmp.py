@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.benchmarks import default_out_dir
 from tref6_ros.dmp import PoseDMP
 from tref6_ros.skill import synthetic
 
@@ -32,11 +33,6 @@ MOTIONS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]] = {
 }
 N_SAMPLES = 1000
 DURATION = 3.0
-
-
-def default_out_dir() -> Path:
-    """``bench/results`` of the source checkout."""
-    return Path(__file__).resolve().parents[2] / "bench" / "results"
 
 
 def reproduction_error(

@@ -36,6 +36,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from tref6_ros.benchmarks import default_out_dir  # noqa: E402
 from tref6_ros.perception.grounding import describe, extract_task_frame  # noqa: E402
 from tref6_ros.sim.scenes import list_variations, make_scene  # noqa: E402
 
@@ -49,11 +50,6 @@ TIME_TARGET_S = 0.100
 #: pixel at every depth edge: reported beside the nominal runs, without a target.
 STRESS_NOISE = {"sigma0": 0.0015, "k_range2": 0.006, "flying_pixels": 1.0}
 STRESS_MODES = ("inferred", "new scene")
-
-
-def default_out_dir() -> Path:
-    """``bench/results`` of the source checkout."""
-    return Path(__file__).resolve().parents[2] / "bench" / "results"
 
 
 @dataclass

@@ -34,16 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
+from tref6_ros.benchmarks import default_out_dir
+
 RATES = (1.0, 10.0, 0.0)
 KEEP_UP_P95_MS = 20.0
 QUICK_BAGS = ("door_demo_fixed", "wiping_demo_fixed", "peg_red_cube-purple_rod_fixed")
 READER_DEPTH = 5000
 SETTLE_S = 0.5  # after replay_node reports the pass done, late deliveries still count
-
-
-def default_out_dir() -> Path:
-    """``bench/results`` of the source checkout."""
-    return Path(__file__).resolve().parents[2] / "bench" / "results"
 
 
 @dataclass
