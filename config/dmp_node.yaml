@@ -11,7 +11,6 @@ dmp_node:
     trajectory_topic: /joint_trajectory_controller/joint_trajectory
     skill_file: ""          # YAML file: loaded at start-up if it exists, each learned skill saved there
     base_frame: base_link   # frame of demo path, task frames and interaction point (no tf lookup)
-    path_frame: end_effector_link  # frame the demo path's poses are of (record_node: end_effector_link)
     settle_time: 0.3        # s, learn once the demonstration inputs were unchanged this long
     switch_max_samples: 100 # without a gripper signal: detect_switches on at most this many poses
     max_joint_state_age: 0.5    # s, plan only from a /joint_states received less than this ago (0.01 .. 60)

@@ -16,7 +16,6 @@ ground_node:
     camera_mount: fixed           # fixed (config/cameras.yaml) | wrist (FK of the joint state + Kinova mounting)
     camera_name: ""               # fixed: entry of config/cameras.yaml ("" = its default)
     base_frame: base_link         # frame of influence point, demo path and all outputs (no tf lookup)
-    path_frame: end_effector_link # frame the demo path holds (record_node: end_effector_link; tool offset of robot.yaml applied)
     auto_ground_scene: true       # ground the first camera frame that arrives after each demo grounding
     continuous: false             # keep grounding newer frames (at most once per scene_period)
     scene_period: 1.0             # s, shortest interval between automatic scene groundings

@@ -10,5 +10,4 @@ infer_node:
     default_frame: base_link
     gripper_topic: /tref6/demo/gripper
     task_phase_only: true         # fit only the poses while the gripper is closed
-    grip_threshold: 0.5
     settle_time: 0.3              # s, wait for path and gripper signal to be both there

@@ -80,6 +80,33 @@ def camera_info_to_camera(msg: Any, T_base_camera: np.ndarray) -> Any:
     )
 
 
+def camera_from_info(
+    msg: Any, mount: str, *, camera_name: str = "", joints: Any = None, robot: Any = None
+) -> tuple[Any, str]:
+    """The PinholeCamera of a colour CameraInfo at its mounting's pose in base_link, and a note.
+
+    Parameters
+    ----------
+    msg : sensor_msgs/CameraInfo of the colour stream (intrinsics and size are taken from it).
+    mount : ``"fixed"`` or ``"wrist"`` (:func:`tref6_ros.perception.mounting.camera_mounting`).
+    camera_name : fixed mount: camera entry of config/cameras.yaml ('' = its default).
+    joints : sensor_msgs/JointState of the arm when the image was taken (wrist only).
+    robot : object with ``fk(q, frame)``; a ``tref6_ros.robot.Gen3`` by default.
+
+    Returns
+    -------
+    camera, note : ``note`` says when the CameraInfo's frame differs from the mounting's
+        (the mounting's pose is used all the same); empty otherwise.
+    """
+    from msg_adapters.joint_state import joint_state_to_arrays
+    from tref6_ros.perception.mounting import camera_mounting
+
+    q = None if joints is None or mount != "wrist" else joint_state_to_arrays(joints).positions
+    mounting = camera_mounting(mount, camera_name=camera_name, q=q, robot=robot)
+    camera = camera_info_to_camera(msg, mounting.T_base_camera)
+    return camera, mounting.frame_note(camera.frame_id)
+
+
 def camera_to_camera_info(
     camera: Any,
     *,

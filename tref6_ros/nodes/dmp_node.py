@@ -79,8 +79,9 @@ from tref6_ros.nodes.node_support import (
     run_node,
 )
 from tref6_ros.pipeline.motion import MODES, Motion, plan_motion, switch_task_start
-from tref6_ros.robot import EE_FRAME, TOOL_FRAME, Gen3
-from tref6_ros.skill import Skill
+from tref6_ros.robot import Gen3
+from tref6_ros.skill import Demonstration, Skill
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "dmp_node"
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
@@ -118,9 +119,6 @@ PARAMS = (
     ParamSpec("base_frame", "base_link", "frame of the arm's base; demo path, frames and "
               "interaction point must be in it (no tf lookup)", read_only=True,
               check=lambda v: None if v and not v.startswith("/") else "must be a tf frame name"),
-    ParamSpec("path_frame", EE_FRAME, "robot frame whose poses the demo path holds; "
-              "end_effector_link paths get the tool offset of config/robot.yaml applied",
-              choices=(EE_FRAME, TOOL_FRAME)),
     ParamSpec("settle_time", 0.3, "learn once the demonstration inputs were unchanged this "
               "long (s), so a path and its gripper signal are learned together",
               min_value=0.0, max_value=10.0),
@@ -412,16 +410,17 @@ class DmpNode(Node):
         self, path: Any, gripper: np.ndarray | None, frame: TaskFrame, features: dict
     ) -> tuple[Skill, str]:
         base = self.params["base_frame"]
-        offset = None if self.params["path_frame"] == TOOL_FRAME else self._model.tool_offset
-        if gripper is not None and len(gripper) != len(path.poses):
-            self._report("warn", "learning", f"gripper signal has {len(gripper)} values for "
-                         f"{len(path.poses)} path poses: ignored, phases from detect_switches")
-            gripper = None
-        demo, frame_id = path_to_demonstration(path, gripper, tool_offset=offset)
+        demo, frame_id = path_to_demonstration(path)
+        reading = read_demonstration(demo.positions, demo.quaternions, gripper)
+        if reading.note:
+            self._report("warn", "learning", f"{reading.note}: ignored, phases from "
+                         "detect_switches")
         if (frame_id or base) != base:
             raise ValueError(f"the demo path is in frame {frame_id!r}, the arm plans in {base!r}")
-        if gripper is not None:
-            return Skill.learn(demo, frame, features=features), "gripper close"
+        if reading.gripper is not None:
+            demo = Demonstration(demo.times, demo.positions, demo.quaternions, reading.gripper)
+            return (Skill.learn(demo, frame, task_start_index=reading.close, features=features),
+                    "gripper close")
         if self._switch_cache is None or self._switch_cache[0] is not path:
             index = switch_task_start(demo, int(self.params["switch_max_samples"]))
             self._switch_cache = (path, index)

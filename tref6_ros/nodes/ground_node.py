@@ -12,11 +12,11 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
   ``/tref6/demo_frame`` and the debug image. A change of any of those inputs (a new
   demonstration) grounds again. With ``match_influence_stamp`` the influence point is used
   only when its stamp equals the path's header stamp (infer_node stamps it so), so a new path
-  is never grounded with the previous demonstration's point. The path is drawn for the VLM as
-  the tool's path (``path_frame``; record_node records ``end_effector_link``, which gets the
-  tool offset of config/robot.yaml). The offline stand-in takes the interaction start from the
-  pose where the gripper signal (``/tref6/demo/gripper``, optional) first closes; without one,
-  from the path's first pose (grounding.yaml's ``interaction_index``).
+  is never grounded with the previous demonstration's point. The path (tool poses, record_node's
+  convention) is drawn for the VLM. The offline stand-in takes the interaction start from the
+  pose where the gripper signal (``/tref6/demo/gripper``, optional) first closes
+  (:func:`tref6_ros.skill.reading.read_demonstration`); without one, from the path's first
+  pose (grounding.yaml's ``interaction_index``).
 - New scenes: after the demonstration is grounded, the live camera stream is grounded with the
   demonstration's descriptions (``influence_point=None``: the feature's own anchor point) and
   ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared stamp (the
@@ -39,12 +39,10 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
 
 from __future__ import annotations
 
-import re
 import threading
 import time
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,10 +55,10 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from msg_adapters.camera_info import camera_info_to_camera
+from msg_adapters.camera_info import camera_from_info
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.image import numpy_to_image
-from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays
+from msg_adapters.joint_state import ARM_JOINTS
 from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_to_array
 from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
 from msg_adapters.skill_io import features_msg, gripper_signal_to_array
@@ -79,6 +77,7 @@ from tref6_ros.nodes.node_support import (
     publish_unless_shut_down,
     run_node,
 )
+from tref6_ros.perception.frame_buffer import FrameBuffer, Incomplete, Received, closest
 from tref6_ros.perception.grounding import (
     describe,
     extract_task_frame,
@@ -86,14 +85,12 @@ from tref6_ros.perception.grounding import (
     make_vlm,
     overlays,
 )
-from tref6_ros.perception.mounting import fixed_camera, wrist_camera_pose
+from tref6_ros.perception.grounding.vlm import key_env_names
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
 SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for a running grounding (VLM request)
 WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
-GRIPPER_CLOSED = 0.5  # gripper signal (0 open .. 1 closed) at which the grasp counts as made
-PATH_FRAMES = ("end_effector_link", "tool_frame")
-ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 LIVE_TOPICS = {
     "colour": ("/camera/color/image_raw", Image),
     "colour_compressed": ("/camera/color/image_raw/compressed", CompressedImage),
@@ -145,9 +142,6 @@ PARAMS = (
               "default)"),
     ParamSpec("base_frame", "base_link", "frame of the arm's base: the influence point, the "
               "demo path and every output are in it (no tf lookup)", read_only=True),
-    ParamSpec("path_frame", "end_effector_link", "robot frame whose poses the demo path holds; "
-              "end_effector_link paths get the tool offset of config/robot.yaml applied",
-              choices=PATH_FRAMES),
     ParamSpec("auto_ground_scene", True, "ground the first new camera frame that arrives after "
               "each demonstration grounding without waiting for ~/ground_scene"),
     ParamSpec("continuous", False, "with auto_ground_scene: keep grounding newer frames, at "
@@ -199,163 +193,8 @@ services:
 
 
 # ---------------------------------------------------------------------- ROS-free helpers
-@dataclass(frozen=True)
-class Received:
-    """A message, when it arrived (monotonic s) and its header stamp (ns)."""
-
-    msg: Any
-    arrival: float
-    stamp_ns: int
-
-
-class Incomplete(ValueError):
-    """No complete RGB-D frame yet; ``missing`` names what is lacking."""
-
-    def __init__(self, missing: list[str], reason: str) -> None:
-        self.missing = missing
-        super().__init__(reason)
-
-
-class FrameBuffer:
-    """The last few live colour, depth and camera_info messages; picks a matching set.
-
-    A set is the newest colour image that arrived after ``colour_after`` with the depth image
-    and the camera_info closest to it in stamp (within ``tolerance_ns``) that arrived after
-    ``others_after``. When the newest colour image has no partners yet, an older one is taken
-    only if it arrived at most ``FRESH_S`` before the newest (depth may lag colour a little;
-    an older set is stale). A zero stamp matches any stamp (the stream is not stamped).
-    """
-
-    KINDS = ("colour", "depth", "info")
-    FRESH_S = 0.5
-
-    def __init__(self, size: int = 10) -> None:
-        self._streams = {k: deque(maxlen=size) for k in self.KINDS}
-        self._lock = threading.Lock()
-
-    def add(self, kind: str, item: Received) -> None:
-        """Keep ``item`` as the newest message of ``kind``."""
-        with self._lock:
-            self._streams[kind].append(item)
-
-    def pick(
-        self, colour_after: float, others_after: float, tolerance_ns: int
-    ) -> tuple[Received, Received, Received]:
-        """The newest complete (colour, depth, info) set; :class:`Incomplete` if there is none."""
-        with self._lock:
-            colours = [c for c in self._streams["colour"] if c.arrival > colour_after]
-            depths = [d for d in self._streams["depth"] if d.arrival > others_after]
-            infos = [i for i in self._streams["info"] if i.arrival > others_after]
-        missing = [
-            name
-            for name, items in (("colour image", colours), ("depth image", depths),
-                                ("camera_info", infos))
-            if not items
-        ]
-        if missing:
-            raise Incomplete(missing, f"no new {', '.join(missing)} received")
-        fresh = [c for c in colours if c.arrival >= colours[-1].arrival - self.FRESH_S]
-        for colour in reversed(fresh):
-            depth = _closest(depths, colour.stamp_ns, tolerance_ns)
-            info = _closest(infos, colour.stamp_ns, tolerance_ns)
-            if depth is not None and info is not None:
-                return colour, depth, info
-        newest = colours[-1]
-        lacking = [
-            name
-            for name, items in (("depth image", depths), ("camera_info", infos))
-            if _closest(items, newest.stamp_ns, tolerance_ns) is None
-        ]
-        raise Incomplete(
-            lacking,
-            f"no {' or '.join(lacking)} within {tolerance_ns * 1e-9:.3f} s of the newest colour "
-            f"image's stamp {newest.stamp_ns * 1e-9:.3f} s",
-        )
-
-
-def _closest(items: list[Received], stamp_ns: int, tolerance_ns: int) -> Received | None:
-    """The item nearest ``stamp_ns`` within ``tolerance_ns`` (zero stamps match anything)."""
-    best, best_gap = None, None
-    for item in items:
-        gap = 0 if (item.stamp_ns == 0 or stamp_ns == 0) else abs(item.stamp_ns - stamp_ns)
-        if gap <= tolerance_ns and (best_gap is None or gap <= best_gap):
-            best, best_gap = item, gap
-    return best
-
-
-def camera_from_info(
-    info: Any,
-    mount: str,
-    *,
-    camera_name: str = "",
-    joints: Any = None,
-    robot: Any = None,
-) -> tuple[Any, str]:
-    """The PinholeCamera of a colour CameraInfo at its pose in base_link, and a note.
-
-    Parameters
-    ----------
-    info : sensor_msgs/CameraInfo of the colour stream (intrinsics and size are taken from it).
-    mount : ``"fixed"`` (pose of ``camera_name`` in config/cameras.yaml) or ``"wrist"``
-        (forward kinematics of ``joints`` and Kinova's mounting, colour optical frame).
-    joints : sensor_msgs/JointState of the arm when the image was taken (wrist only).
-    robot : object with ``fk(q, frame)``; a ``tref6_ros.robot.Gen3`` by default.
-
-    Returns
-    -------
-    camera, note : ``note`` says when the CameraInfo's frame differs from the mounting's
-        (the mounting's pose is used all the same); empty otherwise.
-    """
-    if mount == "fixed":
-        configured = fixed_camera(camera_name or None)
-        T_base_camera, expected = configured.T_base_camera, configured.frame_id
-        source = f"config/cameras.yaml camera {camera_name or '(default)'!r}"
-    elif mount == "wrist":
-        if joints is None:
-            raise ValueError("wrist camera: no joint state for this image")
-        q = joint_state_to_arrays(joints, ARM_JOINTS).positions
-        if robot is None:
-            from tref6_ros.robot import Gen3
-
-            robot = Gen3()
-        T_base_camera = wrist_camera_pose(np.asarray(robot.fk(q, "end_effector_link")), "color")
-        expected, source = "camera_color_frame", "the wrist mounting"
-    else:
-        raise ValueError(f"camera_mount must be 'fixed' or 'wrist', got {mount!r}")
-    camera = camera_info_to_camera(info, T_base_camera)
-    note = ""
-    if camera.frame_id and camera.frame_id != expected:
-        note = (
-            f"camera_info frame {camera.frame_id!r} differs from {expected!r} of {source}: "
-            f"using the pose of {source} for these images"
-        )
-    return camera, note
-
-
-def key_env_names(value: str) -> list[str]:
-    """The environment variable names of ``vlm_api_key_env`` (comma-separated).
-
-    Raises
-    ------
-    ValueError
-        If an entry is not a variable name; the value is not repeated, since a key put into
-        the parameter by mistake must not reach the log.
-    """
-    names = [n.strip() for n in str(value).split(",") if n.strip()]
-    if not names or not all(ENV_NAME.fullmatch(n) for n in names):
-        raise ValueError(
-            "vlm_api_key_env must hold environment variable NAMES, comma-separated (value not "
-            "shown: it may be a key; the key belongs in the variable, never in a parameter)"
-        )
-    return names
-
-
 def _stamp_or_now(stamp_ns: int, node: Node) -> int:
     return stamp_ns if stamp_ns else node.get_clock().now().nanoseconds
-
-
-def _z_axis(frame: Any) -> list[float]:
-    return np.asarray(frame.rotation)[:, 2].round(4).tolist()
 
 
 # ---------------------------------------------------------------------- the node
@@ -578,7 +417,7 @@ class GroundNode(Node):
         if stamp_ns == 0:
             return joints[-1].msg
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        best = _closest(joints, stamp_ns, tolerance)
+        best = closest(joints, stamp_ns, tolerance)
         if best is None:
             nearest = min(joints, key=lambda j: abs(j.stamp_ns - stamp_ns))
             raise ValueError(
@@ -771,17 +610,8 @@ class GroundNode(Node):
                 publish(key, numpy_to_image(image, "rgb8", frame_id=camera.frame_id,
                                             stamp_ns=stamp_ns))
         self._save_png("debug_demo.png", debug)
-        summary = {
-            "origin": result.frame.origin.round(4).tolist(),
-            "z_axis": _z_axis(result.frame),
-            "refined_point": result.refined_point.round(4).tolist(),
-            "interaction_point": result.interaction_point.round(4).tolist(),
-            "feature_shape": result.feature_shape,
-            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
-            "stamp_ns": stamp_ns,
-            "vlm_backend": descriptions.backend,
-            "interaction_index": interaction_index,
-        }
+        summary = {**result.summary(), "stamp_ns": stamp_ns, "vlm_backend": descriptions.backend,
+                   "interaction_index": interaction_index}
         with self._lock:
             self._features, self._demo_summary = features, summary
             self._grounded_at = time.monotonic()
@@ -808,8 +638,12 @@ class GroundNode(Node):
                              "a trajectory of at least 2")
         if (arrays.frame_id or base) != base:
             raise ValueError(f"the demo path is in frame {arrays.frame_id!r}, not {base!r}")
-        positions = self._tool_positions(arrays)
-        interaction_index = self._interaction_index(demo.get("gripper"), len(positions))
+        reading = read_demonstration(arrays.positions, arrays.quaternions,
+                                     self._gripper_signal(demo.get("gripper")))
+        if reading.note:
+            self._report("warn", "grounding_demo", f"/tref6/demo/gripper ignored: {reading.note} "
+                         "(another demonstration's?)")
+        positions, interaction_index = reading.positions, reading.close
         _, point, _ = point_stamped_to_array(demo["point"].msg)
         if not np.all(np.isfinite(point)):
             raise ValueError(f"influence point {point.tolist()} is not finite")
@@ -836,31 +670,15 @@ class GroundNode(Node):
         stamp_ns = _stamp_or_now(demo["colour"].stamp_ns, self)
         return descriptions, result, camera, frame.rgb, positions, stamp_ns, interaction_index
 
-    def _tool_positions(self, arrays: Any) -> np.ndarray:
-        """The demo path's tool positions (N, 3): the tool offset applied to an EE path."""
-        if self.params["path_frame"] == "tool_frame":
-            return arrays.positions
-        from tref6_ros.robot.config import load_robot_config
-        from tref6_ros.skill.trajectory import pose_matrices
-
-        offset = load_robot_config().tool_offset
-        return (pose_matrices(arrays.positions, arrays.quaternions) @ offset)[:, :3, 3]
-
-    def _interaction_index(self, gripper: Received | None, n_poses: int) -> int | None:
-        """The path pose where the gripper first closes (None: no usable gripper signal)."""
+    def _gripper_signal(self, gripper: Received | None) -> np.ndarray | None:
+        """The demonstration's gripper signal (None: none, or one that cannot be read)."""
         if gripper is None:
             return None
         try:
-            values = gripper_signal_to_array(gripper.msg)
+            return gripper_signal_to_array(gripper.msg)
         except ValueError as exc:
             self._report("warn", "grounding_demo", f"/tref6/demo/gripper ignored: {exc}")
             return None
-        if len(values) != n_poses:
-            self._report("warn", "grounding_demo", f"/tref6/demo/gripper has {len(values)} "
-                         f"values for {n_poses} path poses (another demonstration's?): ignored")
-            return None
-        closed = np.flatnonzero(values >= GRIPPER_CLOSED)
-        return int(closed[0]) if closed.size else None
 
     # ------------------------------------------------------------------ new scene
     def _ground_scene(self, frame_set: tuple[Received, Received, Received], trigger: str
@@ -897,15 +715,7 @@ class GroundNode(Node):
         self._publish("debug_image", numpy_to_image(debug, "rgb8", frame_id=camera.frame_id,
                                                     stamp_ns=stamp_ns))
         self._save_png("debug_scene.png", debug)
-        self._last_scene = {
-            "origin": result.frame.origin.round(4).tolist(),
-            "z_axis": _z_axis(result.frame),
-            "interaction_point": result.interaction_point.round(4).tolist(),
-            "feature_shape": result.feature_shape,
-            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
-            "stamp_ns": stamp_ns,
-            "trigger": trigger,
-        }
+        self._last_scene = {**result.summary(), "stamp_ns": stamp_ns, "trigger": trigger}
         text = (f"{trigger}: scene grounded in {time.perf_counter() - started:.2f} s (image "
                 f"stamp {stamp_ns} ns): task "
                 f"frame at {self._last_scene['origin']} z {self._last_scene['z_axis']}, "

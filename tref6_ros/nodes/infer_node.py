@@ -3,9 +3,12 @@
 Input: ``/tref6/demo/path`` (nav_msgs/Path, reliable transient-local) or the last Path of a bag
 given by ``bag_path``, and the optional gripper signal ``/tref6/demo/gripper`` (one closure value
 per pose, 0 open .. 1 closed). As the authors do, only the task phase is fitted: the poses from
-the gripper's close to its reopening (``task_phase_only``); without a gripper signal, the whole
-path. Inference waits ``settle_time`` after the last input so a path and its gripper signal are
-used together, in whichever order they arrive.
+the gripper's close to its reopening (``task_phase_only``; read by
+:func:`tref6_ros.skill.reading.read_demonstration`, threshold in config/dmp.yaml); without a
+gripper signal, the whole path. The path holds tool poses (record_node's convention), so the
+influence point is fitted on the tool's path, as ``chain.learn_demo`` does. Inference waits
+``settle_time`` after the last input so a path and its gripper signal are used together, in
+whichever order they arrive.
 
 Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable transient-local), in
 the path's frame and with the path's stamp. Service ``~/infer`` (std_srvs/Trigger) re-runs the
@@ -40,6 +43,7 @@ from tref6_ros.nodes.node_support import (
     help_parser,
     run_node,
 )
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "infer_node"
 METHODS = tuple(INFLUENCE_METHODS)
@@ -82,13 +86,6 @@ PARAMS = (
         True,
         "fit only the poses while the gripper is closed (the task phase), when a gripper "
         "signal of the path's length is there",
-    ),
-    ParamSpec(
-        "grip_threshold",
-        0.5,
-        "gripper closure at and above which the gripper counts as closed",
-        min_value=0.01,
-        max_value=1.0,
     ),
     ParamSpec(
         "settle_time",
@@ -260,26 +257,6 @@ class InferNode(Node):
         )
         return True, text
 
-    def _task_phase(self, n_poses: int, gripper: np.ndarray | None) -> tuple[slice, str]:
-        """The poses to fit: while the gripper is closed, or all of them (and why)."""
-        if not self.params["task_phase_only"] or gripper is None:
-            return slice(None), "whole path, no gripper signal" if gripper is None else "whole path"
-        if len(gripper) != n_poses:
-            self._status.report(
-                "warn",
-                "ok",
-                f"gripper signal has {len(gripper)} values for {n_poses} poses: "
-                "fitting the whole path",
-            )
-            return slice(None), "whole path, gripper signal of another length"
-        closed = gripper >= float(self.params["grip_threshold"])
-        if not closed.any():
-            return slice(None), "whole path, the gripper never closes"
-        start = int(np.argmax(closed))
-        reopened = np.flatnonzero(~closed[start:])
-        stop = start + int(reopened[0]) if reopened.size else n_poses
-        return slice(start, stop), f"task phase, poses {start}..{stop - 1}"
-
     def _estimate(
         self, msg: Any, gripper: np.ndarray | None
     ) -> tuple[np.ndarray, str, int, Any, str]:
@@ -289,9 +266,15 @@ class InferNode(Node):
         times = arrays.times_from_start()
         if np.all(times == 0.0):
             times = None  # unstamped path: the estimator uses unit spacing / arc length
-        phase, phase_note = self._task_phase(len(arrays.positions), gripper)
+        phase_only = bool(self.params["task_phase_only"])
+        reading = read_demonstration(arrays.positions, arrays.quaternions,
+                                     gripper if phase_only else None)
+        if reading.note:
+            self._status.report("warn", "ok", f"{reading.note}: fitting the whole path")
+        phase = reading.task_phase
+        phase_note = reading.phase_note() if phase_only or gripper is None else "whole path"
         est = infer_influence_point(
-            arrays.positions[phase],
+            reading.positions[phase],
             None if times is None else times[phase],
             method=self.params["method"],
             parameterization=self.params["parameterization"],

@@ -23,6 +23,7 @@ thing; see that file.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +40,8 @@ __all__ = [
     "T_CAMERA_LINK_DEPTH",
     "T_COLOR_FRAME_OPTICAL",
     "T_EE_CAMERA_LINK",
+    "Mounting",
+    "camera_mounting",
     "config_file",
     "fixed_camera",
     "fixed_camera_from_dict",
@@ -192,6 +195,57 @@ def wrist_camera_at_joints(
         robot = Gen3()
     T = np.asarray(robot.fk(np.asarray(q, dtype=np.float64), frame="end_effector_link"))
     return wrist_camera(T, intrinsics, stream)
+
+
+@dataclass(frozen=True)
+class Mounting:
+    """Where a camera's images are taken from: the optical frame's pose and the frame it names.
+
+    ``frame_id`` is the optical frame the mounting expects the images to be stamped with and
+    ``source`` says where the pose comes from (for messages).
+    """
+
+    T_base_camera: np.ndarray
+    frame_id: str
+    source: str
+
+    def frame_note(self, frame_id: str) -> str:
+        """A note when images stamped ``frame_id`` name another frame ('' when they agree)."""
+        if not frame_id or frame_id == self.frame_id:
+            return ""
+        return (f"camera_info frame {frame_id!r} differs from {self.frame_id!r} of {self.source}: "
+                f"using the pose of {self.source} for these images")
+
+
+def camera_mounting(
+    mount: str, *, camera_name: str = "", q: np.ndarray | None = None, robot: object | None = None
+) -> Mounting:
+    """The colour camera's :class:`Mounting`: ``"fixed"`` or ``"wrist"``.
+
+    ``fixed``: the pose of ``camera_name`` in config/cameras.yaml ('' = its default).
+    ``wrist``: forward kinematics of the arm's joint positions ``q`` (rad) through ``robot``
+    (an object with ``fk(q, frame)``; ``tref6_ros.robot.Gen3`` by default) and Kinova's
+    mounting of the colour stream.
+
+    Raises
+    ------
+    ValueError
+        On another ``mount``, or a wrist camera without joint positions.
+    """
+    if mount == "fixed":
+        configured = fixed_camera(camera_name or None)
+        return Mounting(configured.T_base_camera, configured.frame_id,
+                        f"config/cameras.yaml camera {camera_name or '(default)'!r}")
+    if mount != "wrist":
+        raise ValueError(f"camera_mount must be 'fixed' or 'wrist', got {mount!r}")
+    if q is None:
+        raise ValueError("wrist camera: no joint state for this image")
+    if robot is None:
+        from tref6_ros.robot import Gen3  # imported here: the robot package is optional
+
+        robot = Gen3()
+    T_base_camera = wrist_camera_pose(np.asarray(robot.fk(q, "end_effector_link")), "color")
+    return Mounting(T_base_camera, "camera_color_frame", "the wrist mounting")
 
 
 # ---------------------------------------------------------------------- config

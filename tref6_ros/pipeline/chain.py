@@ -4,7 +4,8 @@ The same core calls the ROS nodes make, in the same order, without a ROS graph:
 
 1. :func:`learn_demo`: the task's demonstration (:func:`tref6_ros.sim.demos.make_demo`: Gen3
    joint states through the model, human-like timing, tremor), influence inference on its task
-   phase (as infer_node: the poses while the gripper is closed, arc-length parameterisation),
+   phase (read by :func:`tref6_ros.skill.reading.read`, as every node reads it: the poses while
+   the gripper is closed; arc-length parameterisation, as infer_node),
    the two-phase description and the demo frame on the start image (as ground_node), and
    :meth:`Skill.learn` (as dmp_node).
 2. :func:`run_variation`: the new scene's image, grounding with the demo's descriptions, then
@@ -50,6 +51,7 @@ from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
 from tref6_ros.sim.scenes import Scene, make_scene
 from tref6_ros.skill import Skill
+from tref6_ros.skill.reading import read, task_phase
 
 #: Failure reasons, as the paper groups them.
 REASONS = {
@@ -106,16 +108,6 @@ class Outcome:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def task_phase(gripper: np.ndarray, threshold: float = 0.5) -> slice:
-    """The samples while the gripper is closed: what infer_node fits (the whole path if never)."""
-    closed = np.asarray(gripper) >= threshold
-    if not closed.any():
-        return slice(None)
-    start = int(np.argmax(closed))
-    reopened = np.flatnonzero(~closed[start:])
-    return slice(start, start + int(reopened[0]) if reopened.size else len(closed))
-
-
 def scene_layout(task: str, mode: str) -> str:
     """Where a run's objects stand: the baseline's privileged set-up puts the peg task's objects
     and rods, and the wiping task's brush and board, at the demonstration's places (the paper,
@@ -152,17 +144,17 @@ def learn_demo(
     scene = _scene(task, "demo", camera, seed=seed, noise=noise)
     clock["demo"] = time.perf_counter() - t0
     demo = recording.demonstration
-    phase = task_phase(demo.gripper)
+    reading = read(demo)
+    phase = reading.task_phase
     t0 = time.perf_counter()
-    estimate = infer_influence_point(demo.positions[phase], demo.times[phase], method=estimator,
-                                     parameterization="arc_length", seed=seed)
+    estimate = infer_influence_point(reading.positions[phase], demo.times[phase],
+                                     method=estimator, parameterization="arc_length", seed=seed)
     clock["influence"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    closed = np.flatnonzero(demo.gripper >= 0.5)
     vlm = make_vlm("offline", task_label=TASK_LABELS[task],
-                   **({"interaction_index": int(closed[0])} if closed.size else {}))
+                   **({} if reading.close is None else {"interaction_index": reading.close}))
     try:
-        descriptions = describe(scene.rgb, scene.camera, demo.positions, estimate.point,
+        descriptions = describe(scene.rgb, scene.camera, reading.positions, estimate.point,
                                 depth=scene.depth, vlm=vlm)
         grounding = extract_task_frame(scene.rgb, scene.depth, scene.camera, estimate.point,
                                        descriptions.feature, descriptions.interaction,
@@ -291,4 +283,4 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
     return report, task_poses
 
 
-__all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation"]
+__all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation", "task_phase"]

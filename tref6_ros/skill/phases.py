@@ -13,6 +13,21 @@ from tref6_ros.dmp.linear import MIN_SAMPLES
 from tref6_ros.skill.trajectory import Demonstration
 
 
+def gripper_events(gripper: np.ndarray, threshold: float) -> tuple[int | None, int | None]:
+    """Where the gripper first closes and where it next reopens: ``(close, reopen)``.
+
+    The one gripper rule of the project: a sample is closed when its signal (0 open,
+    1 closed) is at least ``threshold``. ``close`` is the first closed sample, ``reopen`` the
+    first open sample after it; each is ``None`` when it does not happen.
+    """
+    closed = np.asarray(gripper) >= threshold
+    if not closed.any():
+        return None, None
+    close = int(np.argmax(closed))
+    reopened = np.flatnonzero(~closed[close:])
+    return close, (close + int(reopened[0]) if reopened.size else None)
+
+
 def gripper_close_index(gripper: np.ndarray, threshold: float) -> int:
     """First sample at which ``gripper`` reaches ``threshold`` (0 open, 1 closed).
 
@@ -21,11 +36,11 @@ def gripper_close_index(gripper: np.ndarray, threshold: float) -> int:
     ValueError
         If the gripper never closes.
     """
-    closed = np.flatnonzero(gripper >= threshold)
-    if closed.size == 0:
+    close, _ = gripper_events(gripper, threshold)
+    if close is None:
         raise ValueError(f"gripper never closes (never reaches {threshold}); pass "
                          "task_start_index or a demonstration without a gripper signal")
-    return int(closed[0])
+    return close
 
 
 def switch_index(demo: Demonstration) -> int:

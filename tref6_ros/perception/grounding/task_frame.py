@@ -69,6 +69,22 @@ class TaskFrameResult:
     timings_s: dict[str, float] = field(default_factory=dict)
     depth_tolerance_scale: float = 1.0
 
+    def summary(self) -> dict[str, Any]:
+        """The result's numbers for status lines (positions to 0.1 mm, axes to 1e-4).
+
+        ``refined_point`` only when an influence point was given (a demonstration).
+        """
+        out: dict[str, Any] = {
+            "origin": self.frame.origin.round(4).tolist(),
+            "z_axis": np.asarray(self.frame.rotation)[:, 2].round(4).tolist(),
+        }
+        if self.influence_point is not None:
+            out["refined_point"] = self.refined_point.round(4).tolist()
+        out.update(interaction_point=self.interaction_point.round(4).tolist(),
+                   feature_shape=self.feature_shape,
+                   depth_tolerance_scale=round(self.depth_tolerance_scale, 2))
+        return out
+
     def debug_image(
         self,
         rgb: np.ndarray,

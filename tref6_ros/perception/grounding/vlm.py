@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import logging
 import os
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +39,7 @@ if TYPE_CHECKING:
     from tref6_ros.perception.camera import PinholeCamera
 
 _LOG = logging.getLogger(__name__)
+ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 @dataclass
@@ -98,6 +100,24 @@ def png_data_url(image: np.ndarray) -> str:
     if not ok:
         raise ValueError("PNG encoding of the image failed")
     return "data:image/png;base64," + base64.b64encode(png.tobytes()).decode("ascii")
+
+
+def key_env_names(value: str) -> list[str]:
+    """The environment variable names in ``value``, comma-separated (``vlm_api_key_env``).
+
+    Raises
+    ------
+    ValueError
+        If an entry is not a variable name; the value is not repeated, since a key put into
+        the parameter by mistake must not reach the log.
+    """
+    names = [n.strip() for n in str(value).split(",") if n.strip()]
+    if not names or not all(ENV_NAME.fullmatch(n) for n in names):
+        raise ValueError(
+            "vlm_api_key_env must hold environment variable NAMES, comma-separated (value not "
+            "shown: it may be a key; the key belongs in the variable, never in a parameter)"
+        )
+    return names
 
 
 def _api_key(env_names: str | Sequence[str]) -> str:
