@@ -1,4 +1,9 @@
-"""sensor_msgs/JointState <-> name-mapped arrays (joints are mapped by name, never by order)."""
+"""sensor_msgs/JointState <-> name-mapped arrays (joints are mapped by name, never by order).
+
+The arm's joint names are the robot model's (:data:`tref6_ros.robot.ARM_JOINTS`), also
+available here as ``ARM_JOINTS``; they are looked up only when needed, so reading a joint
+state does not load the robot model's kinematics.
+"""
 
 from __future__ import annotations
 
@@ -11,12 +16,22 @@ from msg_adapters.header import header_msg
 from msg_adapters.time import to_seconds
 from msg_adapters.types import RCLPY, MessageFactory
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 8))
-"""The Gen3 7-DoF arm joints, as the Kinova driver names them."""
 GRIPPER_JOINT = "robotiq_85_left_knuckle_joint"
 GRIPPER_CLOSED_POSITION = 0.8
 """Robotiq 2F-85 knuckle joint position when closed (0.0 is open)."""
 """The Robotiq 2F-85 joint on ``/joint_states`` (0.0 open, 0.8 closed)."""
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ARM_JOINTS":
+        return _arm_joints()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _arm_joints() -> tuple[str, ...]:
+    from tref6_ros.robot.model import ARM_JOINTS
+
+    return ARM_JOINTS
 
 
 class JointSample(NamedTuple):
@@ -38,7 +53,9 @@ class JointSeries(NamedTuple):
 
 
 def joint_state_to_arrays(
-    msg: Any, joint_names: Sequence[str] = ARM_JOINTS, gripper_joint: str | None = GRIPPER_JOINT
+    msg: Any,
+    joint_names: Sequence[str] | None = None,
+    gripper_joint: str | None = GRIPPER_JOINT,
 ) -> JointSample:
     """Map a JointState onto ``joint_names`` by name.
 
@@ -48,6 +65,7 @@ def joint_state_to_arrays(
         If a joint of ``joint_names`` is missing, names and positions differ in length, or a
         mapped position is NaN/inf.
     """
+    joint_names = _arm_joints() if joint_names is None else joint_names
     names = [str(n) for n in msg.name]
     position = np.asarray(msg.position, dtype=np.float64)
     if len(position) != len(names):
@@ -71,7 +89,7 @@ def joint_state_to_arrays(
 
 def joint_states_to_arrays(
     msgs: Iterable[Any],
-    joint_names: Sequence[str] = ARM_JOINTS,
+    joint_names: Sequence[str] | None = None,
     gripper_joint: str | None = GRIPPER_JOINT,
 ) -> JointSeries:
     """Stack JointStates into arrays; messages carrying none of the arm joints are skipped.
@@ -79,6 +97,7 @@ def joint_states_to_arrays(
     A message with only some of the arm joints, or with NaN, raises ValueError (a partial arm
     state is a fault, a gripper-only message is not).
     """
+    joint_names = _arm_joints() if joint_names is None else joint_names
     times, rows, grip, skipped = [], [], [], 0
     wanted = set(joint_names)
     for i, msg in enumerate(msgs):

@@ -3,11 +3,15 @@
 Subscribes ``/joint_states`` and the camera topics (colour raw and compressed, depth raw and
 compressedDepth, both camera_info; all remappable with ``-r``). ``~/start`` opens a bag and
 records every message as received (raw CDR, receive-time stamps); ``~/stop`` adds the
-end-effector path (forward kinematics of the recorded joint states through
-``tref6_ros.robot.Gen3``), closes the bag and publishes, latched, the path on
-``/tref6/demo/path`` and the start-state snapshot (the joint state and camera frames current
-when recording started) under ``/tref6/demo/snapshot/``. Messages are written as they arrive,
-so bad input (a malformed joint state, a camera without info) never loses what is recorded.
+end-effector path, closes the bag and publishes, latched, the path on ``/tref6/demo/path`` and
+the start-state snapshot (the joint state and camera frames current when recording started)
+under ``/tref6/demo/snapshot/``. Messages are written as they arrive, so bad input (a malformed
+joint state, a camera without info) never loses what is recorded.
+
+The path holds TOOL poses, the convention every consumer of ``/tref6/demo/path`` relies on
+(:mod:`tref6_ros.skill.reading`): the forward kinematics of the recorded joint states through
+``tref6_ros.robot.Gen3`` for ``ee_frame``, then, for ``end_effector_link``, the robot model's
+tool offset (``tool_offset`` of config/robot.yaml; the identity without a gripper).
 """
 
 from __future__ import annotations
@@ -313,15 +317,19 @@ class RecordNode(Node):
         if not rec.joint_positions:
             return None, "no valid joint state recorded: no end-effector path"
         try:
-            from tref6_ros.robot import Gen3
+            from tref6_ros.robot import EE_FRAME, Gen3
+            from tref6_ros.skill.reading import tool_poses
         except ImportError as exc:
             return None, f"robot model unavailable ({exc}): end-effector path left out"
         from scipy.spatial.transform import Rotation
 
         try:
-            poses = np.asarray(Gen3().fk(np.vstack(rec.joint_positions), self.params["ee_frame"]))
+            model = Gen3()
+            poses = np.asarray(model.fk(np.vstack(rec.joint_positions), self.params["ee_frame"]))
         except (ValueError, KeyError) as exc:
             return None, f"forward kinematics failed ({exc}): end-effector path left out"
+        if self.params["ee_frame"] == EE_FRAME:
+            poses = tool_poses(poses, model.tool_offset)
         times = np.asarray(rec.joint_times, dtype=np.int64)  # arrival order, as recorded
         quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
         msg = arrays_to_path(

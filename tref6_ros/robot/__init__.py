@@ -11,7 +11,14 @@ from tref6_ros.robot.cartesian import CartesianReport, cartesian_to_joint
 from tref6_ros.robot.config import RobotConfig, load_robot_config
 from tref6_ros.robot.ik import IKResult, UnreachableError
 from tref6_ros.robot.limits import JointLimits, default_limits
-from tref6_ros.robot.model import BASE_FRAME, EE_FRAME, NAMED_POSES, TOOL_FRAME, Gen3
+from tref6_ros.robot.model import (
+    ARM_JOINTS,
+    BASE_FRAME,
+    EE_FRAME,
+    NAMED_POSES,
+    TOOL_FRAME,
+    Gen3,
+)
 from tref6_ros.robot.timing import time_parameterize
 from tref6_ros.robot.trajectory import JointTrajectoryPlan, ValidatedPlan
 from tref6_ros.robot.validator import (
@@ -23,6 +30,7 @@ from tref6_ros.robot.validator import (
 )
 
 __all__ = [
+    "ARM_JOINTS",
     "BASE_FRAME",
     "EE_FRAME",
     "NAMED_POSES",

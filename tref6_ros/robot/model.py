@@ -17,6 +17,8 @@ from tref6_ros.robot.config import load_robot_config, pose_to_matrix
 from tref6_ros.robot.ik import IKResult, UnreachableError, solve_ik
 from tref6_ros.robot.limits import JointLimits
 
+ARM_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 8))
+"""The Gen3 7-DoF arm joints in model order, as the URDF and the Kinova driver name them."""
 BASE_FRAME = "base_link"
 EE_FRAME = "end_effector_link"
 TOOL_FRAME = "tool_frame"
