@@ -32,7 +32,6 @@ from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
 from msg_adapters.path import arrays_to_path, point_stamped_msg, point_stamped_to_array
 from msg_adapters.skill_io import features_to_dict, gripper_signal_msg
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.nodes import ground_node
 from tref6_ros.nodes.node_support import LATCHED_QOS, SENSOR_QOS, STATUS_QOS
 from tref6_ros.perception.grounding.prompts import Prompts
 from tref6_ros.sim.scenes import make_scene
@@ -236,59 +235,6 @@ def test_node_loads_open3d_without_plotly_and_dash():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["['open3d']"]
-
-
-def test_key_env_names_split_and_never_echo_a_key():
-    assert ground_node.key_env_names(" A_KEY, OPENAI_API_KEY ") == ["A_KEY", "OPENAI_API_KEY"]
-    with pytest.raises(ValueError, match="environment variable NAMES") as info:
-        ground_node.key_env_names(SECRET)
-    assert SECRET not in str(info.value)
-
-
-def test_fixed_camera_pose_comes_from_config_and_a_foreign_frame_is_named(demo_scene):
-    info = camera_to_camera_info(demo_scene.camera)
-    camera, note = ground_node.camera_from_info(info, "fixed")
-    np.testing.assert_allclose(camera.T_base_camera, demo_scene.camera.T_base_camera)
-    np.testing.assert_allclose(camera.K, demo_scene.camera.K)
-    assert note == ""
-    info.header.frame_id = "some_other_optical_frame"
-    _, note = ground_node.camera_from_info(info, "fixed")
-    assert "'some_other_optical_frame' differs from 'camera_color_optical_frame'" in note
-
-
-def test_wrist_camera_pose_follows_the_joint_state():
-    from tref6_ros.robot import Gen3
-
-    gen3 = Gen3()
-    scene = make_scene("door", "demo", noise=False, camera="wrist", resolution=(64, 48))
-    q = gen3.ik(scene.T_base_ee, gen3.named_pose("home"))
-    joints = joint_state_msg(list(reversed(ARM_JOINTS)), q[::-1])  # mapped by name
-    info = camera_to_camera_info(scene.camera)
-    camera, note = ground_node.camera_from_info(info, "wrist", joints=joints, robot=gen3)
-    np.testing.assert_allclose(camera.T_base_camera, scene.camera.T_base_camera, atol=1e-5)
-    assert note == ""
-    with pytest.raises(ValueError, match="no joint state"):
-        ground_node.camera_from_info(info, "wrist")
-
-
-def test_frame_buffer_pairs_by_stamp_and_respects_the_arrival_cutoff():
-    buf = ground_node.FrameBuffer()
-    rec = ground_node.Received
-    buf.add("colour", rec("c1", 1.0, 100 * SECOND))
-    buf.add("depth", rec("d1", 1.0, 100 * SECOND))
-    buf.add("info", rec("i1", 1.0, 100 * SECOND))
-    with pytest.raises(ground_node.Incomplete) as info:
-        buf.pick(2.0, 2.0, SECOND // 10)  # everything arrived before the cutoff
-    assert info.value.missing == ["colour image", "depth image", "camera_info"]
-    buf.add("colour", rec("c2", 3.0, 200 * SECOND))
-    buf.add("info", rec("i2", 3.0, 200 * SECOND))
-    buf.add("depth", rec("d2", 3.01, 200 * SECOND + SECOND // 20))
-    assert [r.msg for r in buf.pick(2.0, 2.0, SECOND // 10)] == ["c2", "d2", "i2"]
-    buf.add("colour", rec("c3", 10.0, 300 * SECOND))  # its depth never comes
-    buf.add("info", rec("i3", 10.0, 300 * SECOND))
-    with pytest.raises(ground_node.Incomplete, match="no depth image within 0.100 s") as info:
-        buf.pick(2.0, 2.0, SECOND // 10)  # c2 is 7 s older than c3: stale, not taken
-    assert info.value.missing == ["depth image"]
 
 
 # ----------------------------------------------------------------------------- over DDS

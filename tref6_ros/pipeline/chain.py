@@ -50,8 +50,8 @@ from tref6_ros.pipeline.success import (
 from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
 from tref6_ros.sim.scenes import Scene, make_scene
-from tref6_ros.skill import Skill
-from tref6_ros.skill.reading import read, task_phase
+from tref6_ros.skill import Demonstration, Skill
+from tref6_ros.skill.reading import DemoReading, read, task_phase
 
 #: Failure reasons, as the paper groups them.
 REASONS = {
@@ -121,6 +121,20 @@ def _scene(task: str, variation: str, camera: str, *, seed: int, noise: bool,
     return make_scene(task, variation, seed=seed, noise=noise, camera=camera, layout=layout)
 
 
+def demo_influence(demo: Demonstration, *, estimator: str = "tref6", seed: int = 0
+                   ) -> tuple[Any, DemoReading]:
+    """The influence-point estimate of ``demo``'s task phase, and the reading it was fitted on.
+
+    As infer_node fits a demonstration path: the tool poses while the gripper is closed
+    (:func:`~tref6_ros.skill.reading.read`), arc-length parameterisation.
+    """
+    reading = read(demo)
+    phase = reading.task_phase
+    estimate = infer_influence_point(reading.positions[phase], demo.times[phase],
+                                     method=estimator, parameterization="arc_length", seed=seed)
+    return estimate, reading
+
+
 def learn_demo(
     task: str,
     *,
@@ -144,11 +158,8 @@ def learn_demo(
     scene = _scene(task, "demo", camera, seed=seed, noise=noise)
     clock["demo"] = time.perf_counter() - t0
     demo = recording.demonstration
-    reading = read(demo)
-    phase = reading.task_phase
     t0 = time.perf_counter()
-    estimate = infer_influence_point(reading.positions[phase], demo.times[phase],
-                                     method=estimator, parameterization="arc_length", seed=seed)
+    estimate, reading = demo_influence(demo, estimator=estimator, seed=seed)
     clock["influence"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     vlm = make_vlm("offline", task_label=TASK_LABELS[task],
@@ -283,4 +294,5 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
     return report, task_poses
 
 
-__all__ = ["REASONS", "Learnt", "Outcome", "learn_demo", "run_variation", "task_phase"]
+__all__ = ["REASONS", "Learnt", "Outcome", "demo_influence", "learn_demo", "run_variation",
+           "task_phase"]

@@ -1,0 +1,97 @@
+"""ground_node's ROS-free helpers in the core: the live frame buffer, the camera mounting (and
+its CameraInfo adapter, with rosbags message objects), the VLM key variable names.
+
+No ROS graph and no rclpy: message objects come from the rosbags type store.
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from msg_adapters.camera_info import camera_from_info, camera_to_camera_info
+from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
+from msg_adapters.types import rosbags_factory
+from tref6_ros.perception.frame_buffer import FrameBuffer, Incomplete, Received, closest
+from tref6_ros.perception.grounding.vlm import key_env_names
+from tref6_ros.perception.mounting import camera_mounting
+from tref6_ros.sim.scenes import make_scene
+
+SECOND = 1_000_000_000
+SECRET = "sk-test-ground-node-0123456789"
+ROSBAGS = rosbags_factory()
+
+
+def test_the_helpers_import_no_ros():
+    code = ("import sys, tref6_ros.perception.frame_buffer, tref6_ros.perception.mounting, "
+            "tref6_ros.perception.grounding.vlm, tref6_ros.skill.reading; "
+            "print(sorted(m for m in sys.modules if m.startswith(('rclpy', 'sensor_msgs'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["[]"]
+
+
+def test_key_env_names_split_and_never_echo_a_key():
+    assert key_env_names(" A_KEY, OPENAI_API_KEY ") == ["A_KEY", "OPENAI_API_KEY"]
+    with pytest.raises(ValueError, match="environment variable NAMES") as info:
+        key_env_names(SECRET)
+    assert SECRET not in str(info.value)
+
+
+def test_fixed_camera_pose_comes_from_config_and_a_foreign_frame_is_named():
+    scene = make_scene("door", "demo", noise=False, resolution=(64, 48))
+    info = camera_to_camera_info(scene.camera, types=ROSBAGS)
+    camera, note = camera_from_info(info, "fixed")
+    np.testing.assert_allclose(camera.T_base_camera, scene.camera.T_base_camera)
+    np.testing.assert_allclose(camera.K, scene.camera.K)
+    assert note == ""
+    info.header.frame_id = "some_other_optical_frame"
+    _, note = camera_from_info(info, "fixed")
+    assert "'some_other_optical_frame' differs from 'camera_color_optical_frame'" in note
+    with pytest.raises(ValueError, match="'fixed' or 'wrist'"):
+        camera_mounting("ceiling")
+
+
+def test_wrist_camera_pose_follows_the_joint_state():
+    from tref6_ros.robot import Gen3
+
+    gen3 = Gen3()
+    scene = make_scene("door", "demo", noise=False, camera="wrist", resolution=(64, 48))
+    q = gen3.ik(scene.T_base_ee, gen3.named_pose("home"))
+    joints = joint_state_msg(list(reversed(ARM_JOINTS)), q[::-1], types=ROSBAGS)  # by name
+    info = camera_to_camera_info(scene.camera, types=ROSBAGS)
+    camera, note = camera_from_info(info, "wrist", joints=joints, robot=gen3)
+    np.testing.assert_allclose(camera.T_base_camera, scene.camera.T_base_camera, atol=1e-5)
+    assert note == ""
+    mounting = camera_mounting("wrist", q=q, robot=gen3)
+    np.testing.assert_allclose(mounting.T_base_camera, camera.T_base_camera)
+    assert "differs from 'camera_color_frame' of the wrist mounting" in mounting.frame_note("x")
+    with pytest.raises(ValueError, match="no joint state"):
+        camera_from_info(info, "wrist")
+
+
+def test_frame_buffer_pairs_by_stamp_and_respects_the_arrival_cutoff():
+    buf = FrameBuffer()
+    buf.add("colour", Received("c1", 1.0, 100 * SECOND))
+    buf.add("depth", Received("d1", 1.0, 100 * SECOND))
+    buf.add("info", Received("i1", 1.0, 100 * SECOND))
+    with pytest.raises(Incomplete) as info:
+        buf.pick(2.0, 2.0, SECOND // 10)  # everything arrived before the cutoff
+    assert info.value.missing == ["colour image", "depth image", "camera_info"]
+    buf.add("colour", Received("c2", 3.0, 200 * SECOND))
+    buf.add("info", Received("i2", 3.0, 200 * SECOND))
+    buf.add("depth", Received("d2", 3.01, 200 * SECOND + SECOND // 20))
+    assert [r.msg for r in buf.pick(2.0, 2.0, SECOND // 10)] == ["c2", "d2", "i2"]
+    buf.add("colour", Received("c3", 10.0, 300 * SECOND))  # its depth never comes
+    buf.add("info", Received("i3", 10.0, 300 * SECOND))
+    with pytest.raises(Incomplete, match="no depth image within 0.100 s") as info:
+        buf.pick(2.0, 2.0, SECOND // 10)  # c2 is 7 s older than c3: stale, not taken
+    assert info.value.missing == ["depth image"]
+
+
+def test_closest_takes_the_nearest_stamp_within_the_tolerance():
+    items = [Received(name, 0.0, stamp) for name, stamp in (("a", 100), ("b", 160), ("c", 0))]
+    assert closest(items[:2], 150, 20).msg == "b"
+    assert closest(items[:2], 130, 20) is None
+    assert closest(items, 130, 20).msg == "c"  # an unstamped item matches any stamp
