@@ -1,11 +1,13 @@
-"""ground_node's ROS-free helpers in the core: the live frame buffer, the camera mounting (and
-its CameraInfo adapter, with rosbags message objects), the VLM key variable names.
+"""ground_node's ROS-free helpers in the core: the live frame buffer, the demonstration inputs,
+the scene schedule, the camera mounting (and its CameraInfo adapter, with rosbags message
+objects), the VLM and segmenter backends, the VLM key variable names.
 
 No ROS graph and no rclpy: message objects come from the rosbags type store.
 """
 
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -13,7 +15,15 @@ import pytest
 from msg_adapters.camera_info import camera_from_info, camera_to_camera_info
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
 from msg_adapters.types import rosbags_factory
-from tref6_ros.perception.frame_buffer import FrameBuffer, Incomplete, Received, closest
+from tref6_ros.perception.frame_buffer import (
+    FrameBuffer,
+    Incomplete,
+    LatestInputs,
+    Received,
+    SceneSchedule,
+    closest,
+)
+from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
 from tref6_ros.perception.grounding.vlm import key_env_names
 from tref6_ros.perception.mounting import camera_mounting
 from tref6_ros.sim.scenes import make_scene
@@ -95,3 +105,75 @@ def test_closest_takes_the_nearest_stamp_within_the_tolerance():
     assert closest(items[:2], 150, 20).msg == "b"
     assert closest(items[:2], 130, 20) is None
     assert closest(items, 130, 20).msg == "c"  # an unstamped item matches any stamp
+
+
+def test_frame_buffer_waits_for_a_complete_set_then_gives_up():
+    buf = FrameBuffer()
+    buf.add("colour", Received("c", 1.0, 100 * SECOND))
+    buf.add("info", Received("i", 1.0, 100 * SECOND))
+    started = time.monotonic()
+    with pytest.raises(Incomplete, match="no new depth image"):
+        buf.wait_pick(0.0, 0.0, SECOND // 10, timeout=0.2, poll=0.05)
+    assert 0.2 <= time.monotonic() - started < 2.0
+    buf.add("depth", Received("d", 1.0, 100 * SECOND))
+    assert [r.msg for r in buf.wait_pick(0.0, 0.0, SECOND // 10, timeout=0.0)] == ["c", "d", "i"]
+
+
+def test_latest_inputs_name_what_is_missing_and_settle_once():
+    inputs = LatestInputs()
+    needed = [("point", "the point"), ("path", "the path")]
+    assert inputs.missing(needed, match_stamps=True) == ["the point", "the path"]
+    inputs.set("path", Received("p", 1.0, 500), now=1.0)
+    inputs.set("point", Received("x", 1.1, 400), now=1.1)
+    assert inputs.missing(needed, match_stamps=False) == []
+    assert inputs.missing(needed, match_stamps=True) == [
+        "the influence point of the current demo path (stamp 500 ns; the point has 400 ns)"]
+    assert not inputs.settled(0.5, now=1.3)  # changed 0.2 s ago
+    assert inputs.settled(0.5, now=1.7)
+    assert not inputs.settled(0.5, now=2.0)  # once per change
+    inputs.set("point", None, now=3.0)
+    assert inputs.missing(needed, match_stamps=True) == ["the point"]
+    assert inputs.settled(0.0, now=3.0)
+    assert sorted(inputs.items()) == ["path"]
+
+
+def test_scene_schedule_takes_only_frames_after_the_grounding():
+    schedule = SceneSchedule()
+    assert not schedule.due(10.0, continuous=False, period=1.0)
+    schedule.demo_grounded(10.0)
+    assert schedule.due(10.0, continuous=False, period=1.0)
+    assert schedule.colour_after() == 10.0
+    schedule.attempted(colour_arrival=10.5, now=11.0)
+    assert schedule.colour_after() == 10.5  # the next automatic scene is a newer image
+    assert not schedule.due(11.5, continuous=False, period=1.0)  # within the period
+    assert schedule.due(12.0, continuous=False, period=1.0)  # the one-shot is still pending
+    schedule.pending = False
+    assert not schedule.due(20.0, continuous=False, period=1.0)
+    assert schedule.due(20.0, continuous=True, period=1.0)
+
+
+def test_grounding_backends_follow_their_settings_and_keep_the_segmenter():
+    settings = {"vlm_backend": "offline", "task_label": "open the cabinet door",
+                "segmenter": "offline", "vlm_api_key_env": SECRET}
+    backends = GroundingBackends(settings)
+    vlm = backends.vlm(interaction_index=7)
+    assert vlm.name == "offline"
+    segmenter = backends.segmenter()
+    assert backends.segmenter() is segmenter  # built once while the settings stay
+    settings.update(vlm_backend="openai", vlm_base_url="http://localhost:1/v1", vlm_model="m",
+                    vlm_timeout=1.0, vlm_max_retries=0)
+    with pytest.raises(ValueError, match="environment variable NAMES") as info:
+        backends.vlm()
+    assert SECRET not in str(info.value)
+
+
+def test_a_demonstration_grounding_names_the_failing_step():
+    scene = make_scene("door", "demo", noise=False, resolution=(64, 48))
+    backends = GroundingBackends({"vlm_backend": "openai", "vlm_base_url": "http://x/v1",
+                                  "vlm_model": "m", "vlm_timeout": 1.0, "vlm_max_retries": 0,
+                                  "vlm_api_key_env": "not a name", "task_label": "",
+                                  "segmenter": "offline"})
+    path = np.linspace(scene.truth.interaction_point, scene.truth.influence_point, 10)
+    with pytest.raises(ValueError, match=r"describing the demonstration \(openai VLM backend\)"):
+        ground_demonstration(backends, scene.rgb, scene.depth, scene.camera, path,
+                             scene.truth.influence_point)

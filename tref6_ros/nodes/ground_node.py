@@ -77,15 +77,16 @@ from tref6_ros.nodes.node_support import (
     publish_unless_shut_down,
     run_node,
 )
-from tref6_ros.perception.frame_buffer import FrameBuffer, Incomplete, Received, closest
-from tref6_ros.perception.grounding import (
-    describe,
-    extract_task_frame,
-    make_segmenter,
-    make_vlm,
-    overlays,
+from tref6_ros.perception.frame_buffer import (
+    FrameBuffer,
+    Incomplete,
+    LatestInputs,
+    Received,
+    SceneSchedule,
+    closest,
 )
-from tref6_ros.perception.grounding.vlm import key_env_names
+from tref6_ros.perception.grounding import extract_task_frame, overlays
+from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
@@ -210,20 +211,15 @@ class GroundNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for a running grounding
-        # demonstration inputs: key -> Received (written by subscriptions)
-        self._demo: dict[str, Received] = {}
-        self._demo_changed = 0.0  # monotonic time of the last change; 0 = nothing new
+        self._demo = LatestInputs()  # demonstration inputs (written by subscriptions)
         self._waiting_note = ""
         # what the last demonstration grounding gave (None: not grounded)
         self._features: dict[str, str] | None = None
         self._demo_summary: dict[str, Any] | None = None
-        self._grounded_at = 0.0  # monotonic end of the last demonstration grounding
         # scene state
         self._frames = FrameBuffer()
         self._joints: deque[Received] = deque(maxlen=500)
-        self._scene_pending = False  # the automatic one-shot after a demo grounding is due
-        self._last_attempt = -np.inf
-        self._last_colour_arrival = 0.0  # arrival of the last colour image grounded
+        self._schedule = SceneSchedule()
         self._scene_note = ""
         self._last_scene: dict[str, Any] | None = None
         # status bookkeeping
@@ -231,7 +227,7 @@ class GroundNode(Node):
         self._last_error = ""
         self._input_errors: dict[str, float] = {}
         self._frame_notes: set[str] = set()
-        self._segmenter_cache: tuple[tuple, Any] | None = None
+        self._backends = GroundingBackends(self.params)
         self._create_interfaces()
         missing = self._missing_demo()
         self._report("info", "waiting", "waiting for: " + ", ".join(missing), waiting_for=missing)
@@ -308,12 +304,7 @@ class GroundNode(Node):
 
     # ------------------------------------------------------------------ demonstration inputs
     def _set_demo(self, key: str, item: Received | None) -> None:
-        with self._lock:
-            if item is None:
-                self._demo.pop(key, None)
-            else:
-                self._demo[key] = item
-            self._demo_changed = time.monotonic()
+        self._demo.set(key, item, time.monotonic())
 
     def _on_influence_point(self, msg: PointStamped) -> None:
         _, xyz, frame_id = point_stamped_to_array(msg)
@@ -357,11 +348,10 @@ class GroundNode(Node):
     def _invalidate_demo(self) -> None:
         with self._lock:
             self._features, self._demo_summary = None, None
-            self._scene_pending = False
+            self._schedule.pending = False
 
     def _missing_demo(self) -> list[str]:
         """What the demonstration grounding still waits for (empty: ready)."""
-        demo = self._demo
         prefix = self.params["snapshot_prefix"].rstrip("/")
         needed = [
             ("point", "influence point (/tref6/influence_point)"),
@@ -372,20 +362,7 @@ class GroundNode(Node):
         ]
         if self.params["camera_mount"] == "wrist":
             needed.append(("joints", f"demo snapshot joint state ({prefix}/joint_states)"))
-        missing = [text for key, text in needed if key not in demo]
-        point, path = demo.get("point"), demo.get("path")
-        if (
-            self.params["match_influence_stamp"]
-            and point is not None
-            and path is not None
-            and path.stamp_ns != 0
-            and point.stamp_ns != path.stamp_ns
-        ):
-            missing.append(
-                f"the influence point of the current demo path (stamp {path.stamp_ns} ns; the "
-                f"point has {point.stamp_ns} ns)"
-            )
-        return missing
+        return self._demo.missing(needed, self.params["match_influence_stamp"])
 
     # ------------------------------------------------------------------ live inputs
     def _live_callback(self, key: str) -> Any:
@@ -435,11 +412,7 @@ class GroundNode(Node):
 
     @guarded
     def _tick(self) -> None:
-        with self._lock:
-            changed = self._demo_changed
-        if changed and time.monotonic() - changed >= self.params["settle_time"]:
-            with self._lock:
-                self._demo_changed = 0.0
+        if self._demo.settled(self.params["settle_time"], time.monotonic()):
             missing = self._missing_demo()
             if missing:
                 self._invalidate_demo()
@@ -459,15 +432,14 @@ class GroundNode(Node):
         return (
             self._features is not None
             and p["auto_ground_scene"]
-            and (self._scene_pending or p["continuous"])
-            and time.monotonic() - self._last_attempt >= p["scene_period"]
+            and self._schedule.due(time.monotonic(), p["continuous"], p["scene_period"])
         )
 
     def _auto_scene(self) -> None:
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        after = max(self._grounded_at, self._last_colour_arrival)
+        schedule = self._schedule
         try:
-            frame_set = self._frames.pick(after, self._grounded_at, tolerance)
+            frame_set = self._frames.pick(schedule.colour_after(), schedule.grounded_at, tolerance)
         except Incomplete as exc:
             note = f"demonstration grounded; waiting for a new camera frame: {exc}"
             if note != self._scene_note:
@@ -477,7 +449,7 @@ class GroundNode(Node):
         self._scene_note = ""
         ok, _ = self._ground_scene(frame_set, "automatic")
         if ok:
-            self._scene_pending = False
+            self._schedule.pending = False
 
     def _on_ground_scene(self, request: Trigger.Request, response: Trigger.Response
                          ) -> Trigger.Response:
@@ -493,22 +465,18 @@ class GroundNode(Node):
             self._report("error", "error", text)
             return False, text
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        deadline = time.monotonic() + self.params["scene_wait"]
-        while True:
-            try:
-                frame_set = self._frames.pick(self._grounded_at, self._grounded_at, tolerance)
-                break
-            except Incomplete as exc:
-                if time.monotonic() >= deadline:
-                    text = (f"~/ground_scene: no complete RGB-D frame received after the "
-                            f"demonstration's grounding within {self.params['scene_wait']} s: "
-                            f"{exc} (waiting for: {', '.join(exc.missing)})")
-                    self._report("error", "error", text, waiting_for=exc.missing)
-                    return False, text
-            time.sleep(0.05)
+        after = self._schedule.grounded_at
+        try:
+            frame_set = self._frames.wait_pick(after, after, tolerance, self.params["scene_wait"])
+        except Incomplete as exc:
+            text = (f"~/ground_scene: no complete RGB-D frame received after the "
+                    f"demonstration's grounding within {self.params['scene_wait']} s: "
+                    f"{exc} (waiting for: {', '.join(exc.missing)})")
+            self._report("error", "error", text, waiting_for=exc.missing)
+            return False, text
         ok, text = self._ground_scene(frame_set, "~/ground_scene")
         if ok:
-            self._scene_pending = False
+            self._schedule.pending = False
         return ok, text
 
     def _on_ground_demo(self, request: Trigger.Request, response: Trigger.Response
@@ -530,38 +498,6 @@ class GroundNode(Node):
         return response
 
     # ------------------------------------------------------------------ backends
-    def _vlm(self, interaction_index: int | None) -> Any:
-        p = self.params
-        if p["vlm_backend"] == "offline":
-            params = {"task_label": p["task_label"]} if p["task_label"] else {}
-            if interaction_index is not None:
-                params["interaction_index"] = interaction_index
-            return make_vlm("offline", **params)
-        return make_vlm(
-            "openai",
-            base_url=p["vlm_base_url"],
-            model=p["vlm_model"],
-            timeout_s=float(p["vlm_timeout"]),
-            max_retries=int(p["vlm_max_retries"]),
-            api_key_env=key_env_names(p["vlm_api_key_env"]),
-        )
-
-    def _segmenter(self) -> Any:
-        p = self.params
-        if p["segmenter"] == "offline":
-            key, params = ("offline",), {}
-        else:
-            key = ("grounded_sam", p["grounded_sam_dino_path"], p["grounded_sam_sam_path"])
-            params = {"dino_path": key[1], "sam_path": key[2]}
-        if self._segmenter_cache is None or self._segmenter_cache[0] != key:
-            try:
-                segmenter = make_segmenter(key[0], **params)
-            except ImportError as exc:
-                raise ValueError(f"segmenter {key[0]} needs the optional extra "
-                                 f"(pip install -r requirements-grounded-sam.txt): {exc}") from None
-            self._segmenter_cache = (key, segmenter)
-        return self._segmenter_cache[1]
-
     def _camera(self, info: Any, joints: Any) -> Any:
         camera, note = camera_from_info(
             info, self.params["camera_mount"], camera_name=self.params["camera_name"],
@@ -574,8 +510,7 @@ class GroundNode(Node):
 
     # ------------------------------------------------------------------ demonstration
     def _ground_demo(self, trigger: str) -> tuple[bool, str]:
-        with self._lock:
-            demo = dict(self._demo)
+        demo = self._demo.items()
         self._invalidate_demo()
         self._report("info", "grounding_demo", f"{trigger}: grounding the demonstration")
         started = time.perf_counter()
@@ -590,11 +525,7 @@ class GroundNode(Node):
             self._report("error", "error", text)
             return False, text
         descriptions, result, camera, rgb, positions, stamp_ns, interaction_index = outcome
-        features = {
-            "task_label": descriptions.task_label,
-            "feature": descriptions.feature,
-            "interaction": descriptions.interaction,
-        }
+        features = descriptions.features()
         base = self.params["base_frame"]
         debug = result.debug_image(rgb, camera, positions)
         publish = self._publish
@@ -614,10 +545,7 @@ class GroundNode(Node):
                    "interaction_index": interaction_index}
         with self._lock:
             self._features, self._demo_summary = features, summary
-            self._grounded_at = time.monotonic()
-            self._scene_pending = True
-            self._last_colour_arrival = 0.0
-            self._last_attempt = -np.inf
+            self._schedule.demo_grounded(time.monotonic())
         text = (
             f"{trigger}: demonstration grounded in {time.perf_counter() - started:.2f} s "
             f"({descriptions.backend}): task {features['task_label']!r}, feature "
@@ -650,23 +578,9 @@ class GroundNode(Node):
         frame = rgbd_from_msgs(demo["colour"].msg, demo["depth"].msg, demo["info"].msg)
         joints = demo["joints"].msg if "joints" in demo else None
         camera = self._camera(demo["info"].msg, joints)
-        save_dir = self.params["save_dir"] or None
-        try:
-            descriptions = describe(frame.rgb, camera, positions, point, depth=frame.depth,
-                                    vlm=self._vlm(interaction_index), save_dir=save_dir)
-        except ValueError as exc:
-            raise ValueError(f"describing the demonstration ({self.params['vlm_backend']} "
-                             f"VLM backend): {exc}") from None
-        except Exception as exc:  # noqa: BLE001 - transport errors, timeouts of the endpoint
-            raise ValueError(f"VLM ({self.params['vlm_backend']}) request failed: "
-                             f"{type(exc).__name__}: {exc}") from None
-        try:
-            result = extract_task_frame(frame.rgb, frame.depth, camera, point,
-                                        descriptions.feature, descriptions.interaction,
-                                        segmenter=self._segmenter())
-        except ValueError as exc:
-            raise ValueError(f"task frame of {descriptions.feature!r} / "
-                             f"{descriptions.interaction!r}: {exc}") from None
+        descriptions, result = ground_demonstration(
+            self._backends, frame.rgb, frame.depth, camera, positions, point,
+            interaction_index=interaction_index, save_dir=self.params["save_dir"] or None)
         stamp_ns = _stamp_or_now(demo["colour"].stamp_ns, self)
         return descriptions, result, camera, frame.rgb, positions, stamp_ns, interaction_index
 
@@ -686,8 +600,7 @@ class GroundNode(Node):
         colour, depth, info = frame_set
         with self._lock:
             features = self._features
-            self._last_attempt = time.monotonic()
-            self._last_colour_arrival = max(self._last_colour_arrival, colour.arrival)
+            self._schedule.attempted(colour.arrival, time.monotonic())
         started = time.perf_counter()
         try:
             frame = rgbd_from_msgs(colour.msg, depth.msg, info.msg)
@@ -696,7 +609,7 @@ class GroundNode(Node):
             camera = self._camera(info.msg, joints)
             result = extract_task_frame(frame.rgb, frame.depth, camera, None,
                                         features["feature"], features["interaction"],
-                                        segmenter=self._segmenter())
+                                        segmenter=self._backends.segmenter())
         except ValueError as exc:
             text = f"{trigger}: scene grounding failed: {exc}"
             self._report("error", "error", text)

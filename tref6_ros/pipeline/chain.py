@@ -174,9 +174,7 @@ def learn_demo(
         raise ValueError(f"grounding the {task} demonstration: {exc}") from None
     clock["ground_demo"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    features = {"task_label": descriptions.task_label, "feature": descriptions.feature,
-                "interaction": descriptions.interaction}
-    skill = Skill.learn(demo, grounding.frame, features=features)
+    skill = Skill.learn(demo, grounding.frame, features=descriptions.features())
     clock["learn"] = time.perf_counter() - t0
     return Learnt(task, camera, recording, scene, np.asarray(estimate.point), descriptions,
                   grounding, skill, clock)

@@ -76,6 +76,11 @@ class Descriptions:
     trajectory_image: np.ndarray = field(repr=False)
     point_image: np.ndarray = field(repr=False)
 
+    def features(self) -> dict[str, str]:
+        """The words a skill keeps: ``{"task_label", "feature", "interaction"}``."""
+        return {"task_label": self.task_label, "feature": self.feature,
+                "interaction": self.interaction}
+
 
 class VLM(Protocol):
     """A VLM backend: phase 1 (task label) and phase 2 (feature, interaction phrases)."""
