@@ -15,14 +15,7 @@ import pytest
 from msg_adapters.camera_info import camera_from_info, camera_to_camera_info
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
 from msg_adapters.types import rosbags_factory
-from tref6_ros.perception.frame_buffer import (
-    FrameBuffer,
-    Incomplete,
-    LatestInputs,
-    Received,
-    SceneSchedule,
-    closest,
-)
+from tref6_ros.perception import frame_buffer as fb
 from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
 from tref6_ros.perception.grounding.vlm import key_env_names
 from tref6_ros.perception.mounting import camera_mounting
@@ -82,49 +75,49 @@ def test_wrist_camera_pose_follows_the_joint_state():
 
 
 def test_frame_buffer_pairs_by_stamp_and_respects_the_arrival_cutoff():
-    buf = FrameBuffer()
-    buf.add("colour", Received("c1", 1.0, 100 * SECOND))
-    buf.add("depth", Received("d1", 1.0, 100 * SECOND))
-    buf.add("info", Received("i1", 1.0, 100 * SECOND))
-    with pytest.raises(Incomplete) as info:
+    buf = fb.FrameBuffer()
+    buf.add("colour", fb.Received("c1", 1.0, 100 * SECOND))
+    buf.add("depth", fb.Received("d1", 1.0, 100 * SECOND))
+    buf.add("info", fb.Received("i1", 1.0, 100 * SECOND))
+    with pytest.raises(fb.Incomplete) as info:
         buf.pick(2.0, 2.0, SECOND // 10)  # everything arrived before the cutoff
     assert info.value.missing == ["colour image", "depth image", "camera_info"]
-    buf.add("colour", Received("c2", 3.0, 200 * SECOND))
-    buf.add("info", Received("i2", 3.0, 200 * SECOND))
-    buf.add("depth", Received("d2", 3.01, 200 * SECOND + SECOND // 20))
+    buf.add("colour", fb.Received("c2", 3.0, 200 * SECOND))
+    buf.add("info", fb.Received("i2", 3.0, 200 * SECOND))
+    buf.add("depth", fb.Received("d2", 3.01, 200 * SECOND + SECOND // 20))
     assert [r.msg for r in buf.pick(2.0, 2.0, SECOND // 10)] == ["c2", "d2", "i2"]
-    buf.add("colour", Received("c3", 10.0, 300 * SECOND))  # its depth never comes
-    buf.add("info", Received("i3", 10.0, 300 * SECOND))
-    with pytest.raises(Incomplete, match="no depth image within 0.100 s") as info:
+    buf.add("colour", fb.Received("c3", 10.0, 300 * SECOND))  # its depth never comes
+    buf.add("info", fb.Received("i3", 10.0, 300 * SECOND))
+    with pytest.raises(fb.Incomplete, match="no depth image within 0.100 s") as info:
         buf.pick(2.0, 2.0, SECOND // 10)  # c2 is 7 s older than c3: stale, not taken
     assert info.value.missing == ["depth image"]
 
 
 def test_closest_takes_the_nearest_stamp_within_the_tolerance():
-    items = [Received(name, 0.0, stamp) for name, stamp in (("a", 100), ("b", 160), ("c", 0))]
-    assert closest(items[:2], 150, 20).msg == "b"
-    assert closest(items[:2], 130, 20) is None
-    assert closest(items, 130, 20).msg == "c"  # an unstamped item matches any stamp
+    items = [fb.Received(name, 0.0, stamp) for name, stamp in (("a", 100), ("b", 160), ("c", 0))]
+    assert fb.closest(items[:2], 150, 20).msg == "b"
+    assert fb.closest(items[:2], 130, 20) is None
+    assert fb.closest(items, 130, 20).msg == "c"  # an unstamped item matches any stamp
 
 
 def test_frame_buffer_waits_for_a_complete_set_then_gives_up():
-    buf = FrameBuffer()
-    buf.add("colour", Received("c", 1.0, 100 * SECOND))
-    buf.add("info", Received("i", 1.0, 100 * SECOND))
+    buf = fb.FrameBuffer()
+    buf.add("colour", fb.Received("c", 1.0, 100 * SECOND))
+    buf.add("info", fb.Received("i", 1.0, 100 * SECOND))
     started = time.monotonic()
-    with pytest.raises(Incomplete, match="no new depth image"):
+    with pytest.raises(fb.Incomplete, match="no new depth image"):
         buf.wait_pick(0.0, 0.0, SECOND // 10, timeout=0.2, poll=0.05)
     assert 0.2 <= time.monotonic() - started < 2.0
-    buf.add("depth", Received("d", 1.0, 100 * SECOND))
+    buf.add("depth", fb.Received("d", 1.0, 100 * SECOND))
     assert [r.msg for r in buf.wait_pick(0.0, 0.0, SECOND // 10, timeout=0.0)] == ["c", "d", "i"]
 
 
 def test_latest_inputs_name_what_is_missing_and_settle_once():
-    inputs = LatestInputs()
+    inputs = fb.LatestInputs()
     needed = [("point", "the point"), ("path", "the path")]
     assert inputs.missing(needed, match_stamps=True) == ["the point", "the path"]
-    inputs.set("path", Received("p", 1.0, 500), now=1.0)
-    inputs.set("point", Received("x", 1.1, 400), now=1.1)
+    inputs.set("path", fb.Received("p", 1.0, 500), now=1.0)
+    inputs.set("point", fb.Received("x", 1.1, 400), now=1.1)
     assert inputs.missing(needed, match_stamps=False) == []
     assert inputs.missing(needed, match_stamps=True) == [
         "the influence point of the current demo path (stamp 500 ns; the point has 400 ns)"]
@@ -138,7 +131,7 @@ def test_latest_inputs_name_what_is_missing_and_settle_once():
 
 
 def test_scene_schedule_takes_only_frames_after_the_grounding():
-    schedule = SceneSchedule()
+    schedule = fb.SceneSchedule()
     assert not schedule.due(10.0, continuous=False, period=1.0)
     schedule.demo_grounded(10.0)
     assert schedule.due(10.0, continuous=False, period=1.0)
