@@ -55,10 +55,10 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from msg_adapters import joint_state
 from msg_adapters.camera_info import camera_from_info
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.image import numpy_to_image
-from msg_adapters.joint_state import ARM_JOINTS
 from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_to_array
 from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
 from msg_adapters.skill_io import features_msg, gripper_signal_to_array
@@ -380,7 +380,7 @@ class GroundNode(Node):
         return on_message
 
     def _on_joint_state(self, msg: JointState) -> None:
-        if any(name in ARM_JOINTS for name in msg.name):  # not a gripper-only message
+        if any(name in joint_state.ARM_JOINTS for name in msg.name):  # not a gripper-only one
             with self._lock:
                 self._joints.append(Received(msg, time.monotonic(),
                                              to_nanoseconds(msg.header.stamp)))

@@ -8,7 +8,6 @@ parameterisation from the arm's joint state, and the validator. A refusal names 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +24,7 @@ from tref6_ros.robot import (
     time_parameterize,
 )
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
+from tref6_ros.skill.phases import switch_index
 from tref6_ros.skill.reach import minimum_jerk
 
 MODES = ("tref6", "baseline")
@@ -58,20 +58,14 @@ class Motion:
 def switch_task_start(demo: Demonstration, max_samples: int) -> int:
     """First task-phase sample of a demonstration without gripper signal.
 
-    ``detect_switches`` runs on every k-th pose, k = ceil(len(demo) / max_samples) (its search
-    grows with the square of the samples); its first switch is mapped back to the full
-    demonstration. No switch (or a path it cannot judge, such as a straight line) gives 0:
-    the whole demonstration is the task phase.
+    The first switch of :func:`~tref6_ros.skill.phases.switch_index` on at most
+    ``max_samples`` poses; a path it cannot judge (such as a straight line) gives 0: the whole
+    demonstration is the task phase.
     """
-    from tref6_ros.influence import detect_switches
-
-    stride = max(1, math.ceil(len(demo) / max_samples))
-    index = np.arange(0, len(demo), stride)
     try:
-        switches = detect_switches(demo.positions[index], demo.times[index])
+        return switch_index(demo, max_samples)
     except ValueError:
         return 0
-    return int(index[switches[0]]) if len(switches) else 0
 
 
 def plan_motion(

@@ -7,6 +7,8 @@ task phase. Without a gripper signal, the first switch found by the influence en
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tref6_ros.dmp.linear import MIN_SAMPLES
@@ -43,13 +45,18 @@ def gripper_close_index(gripper: np.ndarray, threshold: float) -> int:
     return close
 
 
-def switch_index(demo: Demonstration) -> int:
+def switch_index(demo: Demonstration, max_samples: int | None = None) -> int:
     """First switch of ``detect_switches`` (0 when it finds none).
+
+    With ``max_samples``, ``detect_switches`` runs on every k-th pose, k = ceil(len(demo) /
+    max_samples) (its search grows with the square of the samples), and its first switch is
+    mapped back to the full demonstration.
 
     Raises
     ------
     ValueError
-        When ``tref6_ros.influence.detect_switches`` is not available.
+        When ``tref6_ros.influence.detect_switches`` is not available, or cannot judge the
+        path (such as a straight line).
     """
     try:
         from tref6_ros.influence import detect_switches
@@ -57,8 +64,12 @@ def switch_index(demo: Demonstration) -> int:
         raise ValueError("the demonstration has no gripper signal and "
                          "tref6_ros.influence.detect_switches is not available; pass "
                          "task_start_index") from exc
-    switches = np.atleast_1d(np.asarray(detect_switches(demo.positions, demo.times)))
-    return int(switches[0]) if switches.size else 0
+    stride = 1 if max_samples is None else max(1, math.ceil(len(demo) / max_samples))
+    index = np.arange(0, len(demo), stride)
+    positions, times = ((demo.positions, demo.times) if stride == 1
+                        else (demo.positions[index], demo.times[index]))
+    switches = np.atleast_1d(np.asarray(detect_switches(positions, times)))
+    return int(index[switches[0]]) if switches.size else 0
 
 
 def task_start_index(demo: Demonstration, threshold: float, index: int | None = None) -> int:
