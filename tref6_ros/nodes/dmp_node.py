@@ -5,10 +5,11 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
 - Learning: once the demonstration path (``/tref6/demo/path``) and its task frame
   (``/tref6/demo_frame``) are both there, and no demonstration input changed for
   ``settle_time`` s, ``Skill.learn`` fits the skill (with the optional gripper signal and
-  features). The task phase starts where the gripper closes; without a gripper signal, at the
-  first switch of ``tref6_ros.influence.detect_switches`` on the path downsampled to at most
-  ``switch_max_samples`` poses (every k-th pose, k = ceil(poses / switch_max_samples): the
-  switch search grows with the square of the samples).
+  features). The path holds tool poses (record_node's convention). The task phase starts where
+  the gripper closes (:func:`tref6_ros.skill.reading.read_demonstration`, as every node reads
+  it); without a gripper signal, at the first switch of ``tref6_ros.influence.detect_switches``
+  on the path downsampled to at most ``switch_max_samples`` poses (every k-th pose,
+  k = ceil(poses / switch_max_samples): the switch search grows with the square of the samples).
 - Motion: for each new task frame (``/tref6/task_frame``, when ``auto_execute``) or on
   ``~/execute``: generalise from the tool pose of the latest ``/joint_states`` (FK, tool offset
   of ``config/robot.yaml``), IK along the path (``cartesian_to_joint``), time-parameterise
