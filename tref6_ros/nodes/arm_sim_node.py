@@ -26,7 +26,6 @@ from msg_adapters.time import to_seconds
 from msg_adapters.trajectory import joint_trajectory_to_plan
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -36,39 +35,12 @@ from tref6_ros.nodes.node_support import (
 from tref6_ros.robot.limits import default_limits
 from tref6_ros.robot.model import NAMED_POSES
 from tref6_ros.robot.validator import Violation
-from tref6_ros.sim.arm import ACCEPTANCE, SimulatedController, Verdict
+from tref6_ros.sim.arm import SimulatedController, Verdict
 
 NAME = "arm_sim_node"
 NS = 1_000_000_000
 
 
-def _seven_finite(value: Any) -> str | None:
-    q = list(value)
-    if len(q) != 7 or not np.all(np.isfinite(np.asarray(q, dtype=float))):
-        return f"needs 7 finite joint angles (rad), got {len(q)} values"
-    return None
-
-
-PARAMS = (
-    ParamSpec("rate", 100.0, "rate of /joint_states and of the interpolation (Hz)",
-              min_value=1.0, max_value=1000.0, read_only=True),
-    ParamSpec("initial_pose", "home", "start-up joint state: a named Kinova pose, or 'custom' "
-              "for initial_positions", choices=(*sorted(NAMED_POSES), "custom"), read_only=True),
-    ParamSpec("initial_positions", [float(v) for v in NAMED_POSES["home"]],
-              "joint_1..joint_7 at start-up (rad) when initial_pose is 'custom'",
-              read_only=True, check=_seven_finite),
-    ParamSpec("acceptance", "all", "which rules reject a trajectory: 'all' (the JTC's plus the "
-              "package's joint limits) or 'controller' (only the JTC's own, as the real arm; "
-              "the others are logged as warnings)", choices=ACCEPTANCE),
-    ParamSpec("gripper_position", 0.0, "Robotiq 2F-85 joint position on /joint_states "
-              "(0.0 open, 0.8 closed)", min_value=0.0, max_value=0.8),
-    ParamSpec("publish_gripper", True, "include robotiq_85_left_knuckle_joint in /joint_states",
-              read_only=True),
-    ParamSpec("joint_states_topic", "/joint_states", "topic of sensor_msgs/JointState",
-              read_only=True),
-    ParamSpec("trajectory_topic", "/joint_trajectory_controller/joint_trajectory",
-              "topic of trajectory_msgs/JointTrajectory commands", read_only=True),
-)
 INTERFACES = """\
 topics:
   subscribes  <trajectory_topic>  trajectory_msgs/JointTrajectory (reliable, volatile)
@@ -82,8 +54,7 @@ class ArmSimNode(Node):
     def __init__(self) -> None:
         super().__init__(NAME)
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME, on_change=self._on_parameters_set)
         pose = self.params["initial_pose"]
         q0 = self.params["initial_positions"] if pose == "custom" else NAMED_POSES[pose]
         limits = default_limits()
@@ -113,11 +84,9 @@ class ArmSimNode(Node):
     def _report(self, level: str, state: str, message: str, **fields: Any) -> None:
         self._status.report(level, state, message, **self._counts, **self._last, **fields)
 
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
-            if p.name == "acceptance":
-                self._arm.acceptance = p.value
+    def _on_parameters_set(self, changed: dict[str, Any]) -> None:
+        if "acceptance" in changed:
+            self._arm.acceptance = changed["acceptance"]
 
     # ------------------------------------------------------------------ callbacks
     def _tick(self) -> None:
@@ -180,7 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run tref6_ros arm_sim_node``."""
     parser = help_parser(NAME, "Stand-in Kinova Gen3 behind a joint_trajectory_controller: "
                          "checks and executes JointTrajectory messages, publishes /joint_states.",
-                         PARAMS, INTERFACES)
+                         INTERFACES)
     return run_node(ArmSimNode, parser, argv)
 
 

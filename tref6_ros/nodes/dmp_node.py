@@ -64,13 +64,11 @@ from msg_adapters.skill_io import (
 )
 from msg_adapters.time import to_nanoseconds
 from msg_adapters.trajectory import plan_to_joint_trajectory
-from tref6_ros.dmp.params import GOAL_SCALINGS
 from tref6_ros.frames import TaskFrame
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
     CallbackGuard,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     guarded,
@@ -78,8 +76,8 @@ from tref6_ros.nodes.node_support import (
     publish_unless_shut_down,
     run_node,
 )
-from tref6_ros.pipeline.motion import MODES, Motion, plan_motion, switch_task_start
-from tref6_ros.robot import EE_FRAME, TOOL_FRAME, Gen3
+from tref6_ros.pipeline.motion import Motion, plan_motion, switch_task_start
+from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.skill import Skill
 
 NAME = "dmp_node"
@@ -88,51 +86,6 @@ SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for running callbacks (IK,
 RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
 
 
-def _topic_check(value: str) -> str | None:
-    return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
-
-
-PARAMS = (
-    ParamSpec("dry_run", False, "plan, validate and publish the rollout Path, but never send "
-              "the JointTrajectory"),
-    ParamSpec("auto_execute", True, "plan and send on every new task frame (false: only on "
-              "~/execute)"),
-    ParamSpec("mode", "tref6", "tref6: the skill in the new task frame; baseline: the paper's "
-              "baseline DMP (the demonstration shifted to the new task start, never rotated)",
-              choices=MODES),
-    ParamSpec("goal_scaling", "anchored", "anchored: the task motion's goal and its last part "
-              "stay where they were in the task frame; paper: scale the task motion by "
-              "|p* - x0_new| / |p* - x0_demo|; none: plain relative DMP",
-              choices=GOAL_SCALINGS),
-    ParamSpec("dt", 0.01, "sample interval of the generalised Cartesian path (s)",
-              min_value=0.002, max_value=0.5),
-    ParamSpec("velocity_fraction", 0.8, "every segment stays below this fraction of the joint "
-              "velocity limits", min_value=0.01, max_value=1.0),
-    ParamSpec("max_duration", 120.0, "longest acceptable trajectory after time "
-              "parameterisation (s); longer is refused", min_value=1.0, max_value=3600.0),
-    ParamSpec("trajectory_topic", "/joint_trajectory_controller/joint_trajectory",
-              "trajectory_msgs/JointTrajectory topic of the arm's controller", read_only=True,
-              check=_topic_check),
-    ParamSpec("skill_file", "", "YAML file: a skill there is loaded at start-up, each learned "
-              "skill is saved there ('' = no persistence)", read_only=True),
-    ParamSpec("base_frame", "base_link", "frame of the arm's base; demo path, frames and "
-              "interaction point must be in it (no tf lookup)", read_only=True,
-              check=lambda v: None if v and not v.startswith("/") else "must be a tf frame name"),
-    ParamSpec("path_frame", EE_FRAME, "robot frame whose poses the demo path holds; "
-              "end_effector_link paths get the tool offset of config/robot.yaml applied",
-              choices=(EE_FRAME, TOOL_FRAME)),
-    ParamSpec("settle_time", 0.3, "learn once the demonstration inputs were unchanged this "
-              "long (s), so a path and its gripper signal are learned together",
-              min_value=0.0, max_value=10.0),
-    ParamSpec("switch_max_samples", 100, "without a gripper signal, the path is downsampled to "
-              "at most this many poses for detect_switches", min_value=20, max_value=2000),
-    ParamSpec("max_joint_state_age", 0.5, "plan only from a /joint_states message received "
-              "less than this long ago (s): an older one may not be where the arm is",
-              min_value=0.01, max_value=60.0),
-    ParamSpec("fresh_joint_state_wait", 2.0, "a pending task frame waits this long (s) for a "
-              "fresh /joint_states, then it is dropped with an error", min_value=0.0,
-              max_value=60.0),
-)
 INTERFACES = """\
 topics (remap with -r):
   subscribes  /tref6/demo/path  nav_msgs/Path, the demonstration (reliable, transient-local)
@@ -159,8 +112,7 @@ class DmpNode(Node):
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._model = Gen3()
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for running callbacks
@@ -223,10 +175,6 @@ class DmpNode(Node):
         """Refuse new callbacks, wait (at most SHUTDOWN_WAIT s) for running ones, destroy."""
         self._guard.close(SHUTDOWN_WAIT, RESPONSE_GRACE)
         super().destroy_node()
-
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ inputs
     @guarded
@@ -561,7 +509,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Learn the TReF-6 skill of a demonstration and send its generalised, validated motion "
         "to the Kinova Gen3's joint_trajectory_controller.",
-        PARAMS,
         INTERFACES,
     )
     return run_node(DmpNode, parser, argv)

@@ -30,7 +30,6 @@ from msg_adapters.markers import frame_markers, marker_array_msg
 from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -42,47 +41,6 @@ TF_MISSING = ("tf2_ros is not installed: task frames are published as "
               "geometry_msgs/TransformStamped on {topic} only (no /tf_static)")
 
 
-def _names_check(kind: str, topics: bool) -> Any:
-    """A ParamSpec check for a non-empty list of distinct, well-formed names."""
-
-    def check(value: Any) -> str | None:
-        names = list(value)
-        if not names:
-            return f"needs at least one {kind}"
-        if len(set(names)) != len(names):
-            return f"{kind}s must be distinct"
-        for name in names:
-            if not name or any(c.isspace() for c in name):
-                return f"{kind} {name!r} is empty or contains whitespace"
-            if not topics and name.startswith("/"):
-                return f"tf frame names have no leading '/', got {name!r}"
-        return None
-
-    return check
-
-
-PARAMS = (
-    ParamSpec("frame_topics", ["/tref6/task_frame", "/tref6/demo_frame"],
-              "geometry_msgs/PoseStamped topics of the task frames (one per frame)",
-              read_only=True, check=_names_check("topic", topics=True)),
-    ParamSpec("child_frames", ["tref6_task_frame", "tref6_demo_frame"],
-              "tf child frame name of each entry of frame_topics (same length)",
-              read_only=True, check=_names_check("frame name", topics=False)),
-    ParamSpec("markers_topic", "/tref6/frame_markers", "topic of the RViz MarkerArray",
-              read_only=True),
-    ParamSpec("transforms_topic", "/tref6/frame_transforms",
-              "topic of the geometry_msgs/TransformStamped of each frame", read_only=True),
-    ParamSpec("publish_tf_static", True,
-              "also broadcast the frames on /tf_static (needs tf2_ros, i.e. a ROS 2 install)",
-              read_only=True),
-    ParamSpec("default_frame", "base_link", "parent frame used when a pose's header has none"),
-    ParamSpec("axis_length", 0.1, "length of the axis arrows (m)", min_value=0.001,
-              max_value=10.0),
-    ParamSpec("axis_diameter", 0.008, "shaft diameter of the axis arrows (m)",
-              min_value=0.0001, max_value=1.0),
-    ParamSpec("text_height", 0.025, "height of the frame labels (m)", min_value=0.001,
-              max_value=1.0),
-)
 INTERFACES = """\
 topics:
   subscribes  <frame_topics>  geometry_msgs/PoseStamped (reliable, transient-local)
@@ -98,7 +56,7 @@ class FrameNode(Node):
     def __init__(self) -> None:
         super().__init__(NAME)
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
+        self.params = declare_parameters(self, NAME, on_change=self._on_parameters_set)
         topics, children = self.params["frame_topics"], self.params["child_frames"]
         if len(topics) != len(children):
             from rclpy.exceptions import InvalidParameterValueException
@@ -109,7 +67,6 @@ class FrameNode(Node):
                 "(one name per topic)")
         self._order = list(children)
         self._frames: dict[str, tuple[Any, Any]] = {}  # child -> (TaskFrame, TransformStamped)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
         self._markers_pub = self.create_publisher(MarkerArray, self.params["markers_topic"],
                                                   LATCHED_QOS)
         history = QoSProfile(depth=len(children), history=LATCHED_QOS.history,
@@ -138,9 +95,7 @@ class FrameNode(Node):
         return StaticTransformBroadcaster(self)
 
     # ------------------------------------------------------------------ callbacks
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
+    def _on_parameters_set(self, changed: dict[str, Any]) -> None:
         if self._frames:
             self._publish_markers()
 
@@ -189,7 +144,7 @@ class FrameNode(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run tref6_ros frame_node``."""
     parser = help_parser(NAME, "Publishes TReF-6 task frames as RViz markers, "
-                         "TransformStamped and /tf_static.", PARAMS, INTERFACES)
+                         "TransformStamped and /tf_static.", INTERFACES)
     return run_node(FrameNode, parser, argv)
 
 

@@ -71,7 +71,6 @@ from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
     SENSOR_QOS,
     CallbackGuard,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     guarded,
@@ -92,7 +91,6 @@ NAME = "ground_node"
 SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for a running grounding (VLM request)
 WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
 GRIPPER_CLOSED = 0.5  # gripper signal (0 open .. 1 closed) at which the grasp counts as made
-PATH_FRAMES = ("end_effector_link", "tool_frame")
 ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 LIVE_TOPICS = {
     "colour": ("/camera/color/image_raw", Image),
@@ -112,66 +110,6 @@ SNAPSHOT_TOPICS = {
 }
 
 
-def _topic_check(value: str) -> str | None:
-    return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
-
-
-PARAMS = (
-    ParamSpec("vlm_backend", "offline", "offline: a stand-in that names the segment under the "
-              "point by colour and shape (not a VLM); openai: an OpenAI-compatible "
-              "chat-completions endpoint with image input", choices=("offline", "openai")),
-    ParamSpec("vlm_base_url", "https://api.openai.com/v1", "openai backend: endpoint base URL "
-              "(e.g. http://localhost:11434/v1 for Ollama, :8000/v1 for vLLM)"),
-    ParamSpec("vlm_model", "gpt-4o", "openai backend: model name"),
-    ParamSpec("vlm_timeout", 60.0, "openai backend: timeout of each request (s)",
-              min_value=0.1, max_value=600.0),
-    ParamSpec("vlm_max_retries", 1, "openai backend: retries of a failed or timed-out request "
-              "(the one retry of a malformed answer is separate)", min_value=0, max_value=5),
-    ParamSpec("vlm_api_key_env", "TREF6_VLM_API_KEY,OPENAI_API_KEY", "openai backend: NAME(s) "
-              "of the environment variable(s) holding the API key, comma-separated, tried in "
-              "order; the key itself is never logged or stored"),
-    ParamSpec("task_label", "", "offline backend: the task label it answers ('' = "
-              "config/grounding.yaml's vlm.offline.task_label)"),
-    ParamSpec("segmenter", "offline", "offline: HSV colour + shape words + depth connectivity; "
-              "grounded_sam: GroundingDINO + SAM (optional extra, local weights)",
-              choices=("offline", "grounded_sam")),
-    ParamSpec("grounded_sam_dino_path", "", "grounded_sam: local directory of the GroundingDINO "
-              "checkpoint"),
-    ParamSpec("grounded_sam_sam_path", "", "grounded_sam: local directory of the SAM checkpoint"),
-    ParamSpec("camera_mount", "fixed", "fixed: static pose of config/cameras.yaml; wrist: "
-              "Kinova wrist camera posed by the forward kinematics of the arm's joint state",
-              choices=("fixed", "wrist"), read_only=True),
-    ParamSpec("camera_name", "", "fixed mount: camera entry of config/cameras.yaml ('' = its "
-              "default)"),
-    ParamSpec("base_frame", "base_link", "frame of the arm's base: the influence point, the "
-              "demo path and every output are in it (no tf lookup)", read_only=True),
-    ParamSpec("path_frame", "end_effector_link", "robot frame whose poses the demo path holds; "
-              "end_effector_link paths get the tool offset of config/robot.yaml applied",
-              choices=PATH_FRAMES),
-    ParamSpec("auto_ground_scene", True, "ground the first new camera frame that arrives after "
-              "each demonstration grounding without waiting for ~/ground_scene"),
-    ParamSpec("continuous", False, "with auto_ground_scene: keep grounding newer frames, at "
-              "most once per scene_period (false: once per demonstration grounding)"),
-    ParamSpec("scene_period", 1.0, "shortest interval between automatic scene groundings (s)",
-              min_value=0.0, max_value=3600.0),
-    ParamSpec("scene_wait", 5.0, "~/ground_scene waits this long for a complete RGB-D frame "
-              "(s)", min_value=0.0, max_value=120.0),
-    ParamSpec("sync_tolerance", 0.1, "colour, depth, camera_info (and, for the wrist camera, "
-              "the joint state) belong together when their stamps differ by at most this (s)",
-              min_value=0.0, max_value=10.0),
-    ParamSpec("settle_time", 0.5, "ground the demonstration once its inputs were unchanged "
-              "this long (s), so that a path and its snapshot are grounded together",
-              min_value=0.0, max_value=10.0),
-    ParamSpec("match_influence_stamp", True, "use the influence point only when its stamp "
-              "equals the demo path's header stamp (as infer_node stamps it); a path with a "
-              "zero stamp is not checked"),
-    ParamSpec("publish_vlm_images", False, "also publish the two images sent to the VLM on "
-              "/tref6/vlm/trajectory_image and /tref6/vlm/point_image (latched)"),
-    ParamSpec("save_dir", "", "directory for PNGs of the VLM images and the debug images ('' = "
-              "none)"),
-    ParamSpec("snapshot_prefix", "/tref6/demo/snapshot", "namespace of record_node's "
-              "start-state snapshot", read_only=True, check=_topic_check),
-)
 INTERFACES = """\
 topics (remap with -r, e.g. -r /camera/depth/image_raw:=/camera/depth_registered/image_rect):
   subscribes  /tref6/influence_point  geometry_msgs/PointStamped (latched)
@@ -367,8 +305,7 @@ class GroundNode(Node):
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for a running grounding
         # demonstration inputs: key -> Received (written by subscriptions)
@@ -462,10 +399,6 @@ class GroundNode(Node):
         if now - self._input_errors.get(key + message, -np.inf) >= 5.0:
             self._input_errors[key + message] = now
             self._report("error", "error", message)
-
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ demonstration inputs
     def _set_demo(self, key: str, item: Received | None) -> None:
@@ -933,7 +866,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Ground the demonstration's influence point with a VLM and segmentation (TReF-6) and "
         "find the same feature's task frame in new scenes.",
-        PARAMS,
         INTERFACES,
     )
     return run_node(GroundNode, parser, argv, num_threads=3)

@@ -30,11 +30,9 @@ from std_srvs.srv import Trigger
 from msg_adapters.path import path_to_arrays, point_stamped_msg
 from msg_adapters.skill_io import gripper_signal_to_array
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.influence import METHODS as INFLUENCE_METHODS
 from tref6_ros.influence import infer_influence_point
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -42,62 +40,6 @@ from tref6_ros.nodes.node_support import (
 )
 
 NAME = "infer_node"
-METHODS = tuple(INFLUENCE_METHODS)
-PARAMS = (
-    ParamSpec(
-        "method", "tref6", "influence-point estimator (tref6_ros.influence)", choices=METHODS
-    ),
-    ParamSpec(
-        "parameterization",
-        "arc_length",
-        "differentiate over recorded time, or over arc length (human demonstrations: "
-        "the shape is reliable, the timing is not)",
-        choices=("time", "arc_length"),
-    ),
-    ParamSpec("seed", 0, "random seed of the estimator", min_value=0, max_value=2**31 - 1),
-    ParamSpec(
-        "bag_path",
-        "",
-        "rosbag2 bag to read the demonstration path from ('' = none; "
-        "setting it at run time loads the bag and infers)",
-    ),
-    ParamSpec(
-        "path_topic",
-        "/tref6/demo/path",
-        "topic of the demonstration nav_msgs/Path, live and inside bag_path",
-        read_only=True,
-    ),
-    ParamSpec(
-        "output_topic", "/tref6/influence_point", "topic of the inferred point", read_only=True
-    ),
-    ParamSpec("default_frame", "base_link", "frame used when the path's header has none"),
-    ParamSpec(
-        "gripper_topic",
-        "/tref6/demo/gripper",
-        "topic of the gripper closure per path pose (std_msgs/Float64MultiArray, optional)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "task_phase_only",
-        True,
-        "fit only the poses while the gripper is closed (the task phase), when a gripper "
-        "signal of the path's length is there",
-    ),
-    ParamSpec(
-        "grip_threshold",
-        0.5,
-        "gripper closure at and above which the gripper counts as closed",
-        min_value=0.01,
-        max_value=1.0,
-    ),
-    ParamSpec(
-        "settle_time",
-        0.3,
-        "infer once path and gripper signal were unchanged this long (s)",
-        min_value=0.0,
-        max_value=10.0,
-    ),
-)
 INTERFACES = """\
 topics:
   subscribes  <path_topic>  nav_msgs/Path (reliable, transient-local)
@@ -115,8 +57,7 @@ class InferNode(Node):
         super().__init__(NAME)
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME, on_change=self._on_parameters_set)
         self._last_path: Any = None
         self._last_gripper: np.ndarray | None = None
         self._last_source = ""
@@ -139,11 +80,9 @@ class InferNode(Node):
             self._schedule_bag_load()
 
     # ------------------------------------------------------------------ parameters
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
-            if p.name == "bag_path" and p.value:
-                self._schedule_bag_load()
+    def _on_parameters_set(self, changed: dict[str, Any]) -> None:
+        if changed.get("bag_path"):
+            self._schedule_bag_load()
 
     def _schedule_bag_load(self) -> None:
         """Load the bag in the work group (not in the parameter service's callback)."""
@@ -310,7 +249,7 @@ class InferNode(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run tref6_ros infer_node``."""
     parser = help_parser(
-        NAME, "Influence-point inference (TReF-6) on a demonstration path.", PARAMS, INTERFACES
+        NAME, "Influence-point inference (TReF-6) on a demonstration path.", INTERFACES
     )
     return run_node(InferNode, parser, argv)
 

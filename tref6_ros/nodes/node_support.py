@@ -1,14 +1,15 @@
 """What every tref6_ros node shares: QoS profiles, declared parameters, status, the main loop.
 
-- :class:`ParamSpec` declares a parameter with a ParameterDescriptor (description, range,
-  allowed values); :func:`declare_parameters` installs a validation callback so a bad value
-  set at run time is refused with a reason, and a bad value at start-up stops the node with a
-  clear message.
+- :func:`declare_parameters` declares a node's parameters from its schema
+  (``config/schema/<node>.yaml``, read by :mod:`tref6_ros.parameters`) with ParameterDescriptors
+  (description, range, allowed values), a validation callback (a bad value set at run time is
+  refused with a reason, a bad value at start-up stops the node with a clear message) and the
+  one post-set callback that keeps the node's parameter dict current.
 - :class:`StatusReporter` publishes JSON status lines on ``~/status`` (std_msgs/String,
   :data:`STATUS_QOS`: reliable, the last ten kept for late joiners) and mirrors them to the
   logger.
-- :func:`run_node` parses ``--help`` with argparse *before* rclpy is initialised (so
-  ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
+- :func:`run_node` parses ``--help`` and ``--print-params`` with argparse *before* rclpy is
+  initialised (so ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
   MultiThreadedExecutor and shuts down cleanly on Ctrl-C; SIGUSR1 prints every thread's stack.
 """
 
@@ -24,7 +25,6 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from rclpy.qos import (
@@ -34,6 +34,8 @@ from rclpy.qos import (
     ReliabilityPolicy,
     qos_profile_sensor_data,
 )
+
+from tref6_ros.parameters import ParamSpec, node_specs, params_file_text
 
 LATCHED_QOS = QoSProfile(
     depth=1,
@@ -66,91 +68,47 @@ DEFAULT_QOS = QoSProfile(
 """Reliable, volatile, depth 10: joint states and everything else."""
 
 
-@dataclass(frozen=True)
-class ParamSpec:
-    """One node parameter: name, default (its type is the parameter's type), description, limits.
+def descriptor(spec: ParamSpec) -> Any:
+    """The ParameterDescriptor of ``spec``: description, read-only flag, range, choices."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-    Parameters
-    ----------
-    name, default, description
-        As declared; ``default`` fixes the type (write ``30.0`` for a float).
-    choices
-        Allowed values of a string parameter.
-    min_value, max_value
-        Inclusive range of a numeric parameter (enforced by rclpy through the descriptor).
-    read_only
-        Settable only at start-up (``-p`` or ``--params-file``).
-    check
-        Extra validation: returns a reason string for a bad value, None for a good one.
-    """
-
-    name: str
-    default: Any
-    description: str
-    choices: tuple[str, ...] | None = None
-    min_value: float | None = None
-    max_value: float | None = None
-    read_only: bool = False
-    check: Callable[[Any], str | None] | None = None
-
-    def descriptor(self) -> Any:
-        """The rcl_interfaces ParameterDescriptor of this parameter."""
-        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-
-        constraints = f"one of {', '.join(self.choices)}" if self.choices else ""
-        desc = ParameterDescriptor(
-            description=self.description,
-            read_only=self.read_only,
-            additional_constraints=constraints,
-        )
-        if self.min_value is not None or self.max_value is not None:
-            lo = self.min_value if self.min_value is not None else -sys.float_info.max
-            hi = self.max_value if self.max_value is not None else sys.float_info.max
-            if isinstance(self.default, bool):
-                pass
-            elif isinstance(self.default, int):
-                desc.integer_range = [
-                    IntegerRange(
-                        from_value=int(max(lo, -(2**63))), to_value=int(min(hi, 2**63 - 1)), step=0
-                    )
-                ]
-            elif isinstance(self.default, float):
-                desc.floating_point_range = [
-                    FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
-                ]
-        return desc
-
-    def reason_to_refuse(self, value: Any) -> str | None:
-        """Why ``value`` is not acceptable (None if it is): choices and the extra check."""
-        if self.choices is not None and value not in self.choices:
-            return f"{self.name}={value!r} refused: must be one of {', '.join(self.choices)}"
-        if self.check is not None:
-            reason = self.check(value)
-            if reason:
-                return f"{self.name}={value!r} refused: {reason}"
-        return None
-
-    def help_line(self) -> str:
-        """One line for ``--help``."""
-        extra = []
-        if self.choices:
-            extra.append("{" + "|".join(self.choices) + "}")
-        if self.min_value is not None or self.max_value is not None:
-            extra.append(f"range [{self.min_value}, {self.max_value}]")
-        if self.read_only:
-            extra.append("start-up only")
-        suffix = f" ({'; '.join(extra)})" if extra else ""
-        return f"  {self.name} (default {self.default!r}){suffix}: {self.description}"
+    constraints = f"one of {', '.join(spec.choices)}" if spec.choices else ""
+    desc = ParameterDescriptor(
+        description=spec.description,
+        read_only=spec.read_only,
+        additional_constraints=constraints,
+    )
+    if spec.min_value is not None or spec.max_value is not None:
+        lo = spec.min_value if spec.min_value is not None else -sys.float_info.max
+        hi = spec.max_value if spec.max_value is not None else sys.float_info.max
+        if spec.type == "int":
+            desc.integer_range = [
+                IntegerRange(
+                    from_value=int(max(lo, -(2**63))), to_value=int(min(hi, 2**63 - 1)), step=0
+                )
+            ]
+        elif spec.type == "double":
+            desc.floating_point_range = [
+                FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+            ]
+    return desc
 
 
-def declare_parameters(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
-    """Declare ``specs`` on ``node`` with validation; return the values in effect.
+def declare_parameters(
+    node: Any, schema: str, on_change: Callable[[dict[str, Any]], None] | None = None
+) -> dict[str, Any]:
+    """Declare the parameters of ``config/schema/<schema>.yaml`` on ``node``; return their values.
+
+    A validation callback refuses a bad value with its reason. The returned dict is kept up to
+    date by one post-set callback, which then calls ``on_change`` with the parameters just set
+    (name -> value), for a node's own reaction to a change.
 
     Raises
     ------
     rclpy.exceptions.InvalidParameterValueException
         If a start-up override (``-p``/``--params-file``) is refused.
     """
+    specs = node_specs(schema)
     by_name = {s.name: s for s in specs}
 
     def validate(params: list) -> Any:
@@ -168,8 +126,18 @@ def declare_parameters(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
 
     node.add_on_set_parameters_callback(validate)
     for spec in specs:
-        node.declare_parameter(spec.name, spec.default, spec.descriptor())
-    return {s.name: node.get_parameter(s.name).value for s in specs}
+        node.declare_parameter(spec.name, spec.default, descriptor(spec))
+    values = {s.name: node.get_parameter(s.name).value for s in specs}
+
+    def update(params: list) -> None:
+        changed = {p.name: p.value for p in params}
+        values.update(changed)
+        if on_change is not None:
+            on_change(changed)
+
+    # After the declarations: rclpy calls post-set callbacks for declared parameters too.
+    node.add_post_set_parameters_callback(update)
+    return values
 
 
 class StatusReporter:
@@ -301,24 +269,40 @@ def _jsonable(value: Any) -> Any:
     return tolist() if callable(tolist) else str(value)
 
 
-def help_parser(
-    prog: str, description: str, specs: Sequence[ParamSpec], interfaces: str = ""
-) -> argparse.ArgumentParser:
-    """An argparse parser whose ``--help`` documents the node's parameters and interfaces."""
+class _PrintParams(argparse.Action):
+    """``--print-params``: print the node's params file of defaults and exit."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        sys.stdout.write(params_file_text(parser.prog))
+        parser.exit()
+
+
+def help_parser(prog: str, description: str, interfaces: str = "") -> argparse.ArgumentParser:
+    """An argparse parser whose ``--help`` documents the parameters of ``prog``'s schema and
+    its interfaces, with ``--print-params`` to print a params file of the defaults.
+    """
     epilog = "parameters (set with --ros-args -p name:=value or --params-file FILE):\n"
-    epilog += "\n".join(s.help_line() for s in specs)
+    epilog += "\n".join(s.help_line() for s in node_specs(prog))
     if interfaces:
         epilog += "\n\n" + interfaces.strip("\n")
     epilog += (
         "\n\nROS arguments follow --ros-args, e.g.\n"
-        f"  {prog} --ros-args --params-file config/{prog}.yaml -r __ns:=/robot"
+        f"  {prog} --print-params > {prog}.yaml  # the defaults, to edit\n"
+        f"  {prog} --ros-args --params-file {prog}.yaml -r __ns:=/robot"
     )
-    return argparse.ArgumentParser(
+    parser = argparse.ArgumentParser(
         prog=prog,
         description=description,
         epilog=epilog,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument(
+        "--print-params",
+        nargs=0,
+        action=_PrintParams,
+        help="print a --params-file YAML of the parameters' defaults and exit",
+    )
+    return parser
 
 
 def run_node(

@@ -37,7 +37,6 @@ from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
     SENSOR_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -77,37 +76,6 @@ STREAMS: dict[str, tuple[str, type, str, str]] = {
     ),
 }
 CAMERA_KEYS = ("color", "color_compressed", "color_info", "depth", "depth_compressed", "depth_info")
-PARAMS = (
-    ParamSpec("output_dir", "out/demos", "directory for the recorded bags (created if missing)"),
-    ParamSpec(
-        "bag_prefix",
-        "demo",
-        "bag name prefix; a timestamp is appended",
-        check=lambda v: None if v and "/" not in v else "must be a non-empty name without '/'",
-    ),
-    ParamSpec("record_camera", True, "subscribe and record the camera topics", read_only=True),
-    ParamSpec("base_frame", "base_link", "frame of the end-effector path"),
-    ParamSpec("ee_frame", "end_effector_link", "robot model frame whose path is recorded"),
-    ParamSpec(
-        "path_topic",
-        "/tref6/demo/path",
-        "topic of the demonstration path (bag and live)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "gripper_topic",
-        "/tref6/demo/gripper",
-        "topic of the gripper closure per path pose (0 open .. 1 closed), published on stop",
-        read_only=True,
-    ),
-    ParamSpec(
-        "snapshot_prefix",
-        "/tref6/demo/snapshot",
-        "namespace of the start-state snapshot",
-        read_only=True,
-    ),
-    ParamSpec("autostart", False, "start recording at start-up (else on ~/start)"),
-)
 INTERFACES = """\
 topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
   subscribes  /joint_states  sensor_msgs/JointState (reliable, depth 200)
@@ -148,8 +116,7 @@ class RecordNode(Node):
         super().__init__(NAME)
         self._group = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._lock = threading.Lock()
         self._recording: Recording | None = None
         self._latest: dict[str, bytes] = {}
@@ -176,10 +143,6 @@ class RecordNode(Node):
             ok, text = self.start()
             if not ok:
                 self._status.report("error", "error", text)
-
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ incoming messages
     def _callback(self, key: str) -> Any:
@@ -363,7 +326,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Record a kinesthetic demonstration (joint states, RGB-D, "
         "end-effector path) into an MCAP bag.",
-        PARAMS,
         INTERFACES,
     )
     return run_node(RecordNode, parser, argv, executor="single")

@@ -49,7 +49,6 @@ from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
     SENSOR_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -77,79 +76,6 @@ LATCHED_TYPES = frozenset(
 )
 MAX_BURST_DEPTH = 10_000
 """Deepest publisher history used at rate 0 (messages per topic)."""
-PARAMS = (
-    ParamSpec("bag_path", "", "rosbag2 bag (directory or .mcap) to play"),
-    ParamSpec(
-        "rate",
-        1.0,
-        "playback speed factor: 1 real time, >1 faster, 0 as fast as possible",
-        min_value=0.0,
-        max_value=1000.0,
-    ),
-    ParamSpec("loop", False, "start over at the end of the bag"),
-    ParamSpec(
-        "start_offset",
-        0.0,
-        "skip this many seconds from the start of the bag",
-        min_value=0.0,
-        max_value=1e6,
-    ),
-    ParamSpec("topics", "", "comma-separated topics to play ('' = all topics of the bag)"),
-    ParamSpec("publish_clock", False, "publish /clock (rosgraph_msgs/Clock) with the bag's time"),
-    ParamSpec(
-        "clock_rate",
-        100.0,
-        "maximum /clock publication rate (Hz)",
-        min_value=1.0,
-        max_value=10000.0,
-    ),
-    ParamSpec(
-        "start_delay",
-        1.0,
-        "seconds to wait after creating publishers (discovery)",
-        min_value=0.0,
-        max_value=60.0,
-    ),
-    ParamSpec(
-        "wait_for_subscribers",
-        False,
-        "after start_delay, also wait until every played topic has a subscriber",
-    ),
-    ParamSpec(
-        "subscriber_timeout",
-        30.0,
-        "longest wait for subscribers (s); then play anyway",
-        min_value=0.0,
-        max_value=3600.0,
-    ),
-    ParamSpec(
-        "match_timeout",
-        5.0,
-        "longest wait (s, after start_delay and wait_for_subscribers) until every publisher "
-        "has matched all the subscriptions the graph reports on its topic; 0 = do not wait",
-        min_value=0.0,
-        max_value=3600.0,
-    ),
-    ParamSpec(
-        "match_settle",
-        0.5,
-        "matched and graph subscription counts must agree, unchanged, this long (s)",
-        min_value=0.0,
-        max_value=60.0,
-    ),
-    ParamSpec(
-        "restamp",
-        False,
-        "publish messages whose first field is a std_msgs/Header with header.stamp moved by "
-        "one constant offset per pass (the node's clock at the start of the pass minus the "
-        "bag time the pass starts at): equal recorded stamps stay equal, the recorded "
-        "spacing is kept, and at rate 1 the stamps track the clock; zero stamps stay zero",
-    ),
-    ParamSpec("autostart", True, "start playing at start-up (else on ~/play)"),
-    ParamSpec(
-        "status_period", 1.0, "seconds between status reports", min_value=0.05, max_value=3600.0
-    ),
-)
 INTERFACES = """\
 topics:
   publishes   every topic of the bag (or of `topics`), with its recorded type
@@ -255,8 +181,7 @@ class ReplayNode(Node):
     def __init__(self) -> None:
         super().__init__(NAME)
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._topic_pubs: dict[str, Any] = {}
         self._topic_depth: dict[str, int] = {}
         self._header_cls: dict[str, type | None] = {}
@@ -275,10 +200,6 @@ class ReplayNode(Node):
                     "idle",
                     "no bag_path set: nothing to play (set bag_path, then call ~/play)",
                 )
-
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ services
     def _on_play(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -535,7 +456,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Play a rosbag2 MCAP bag into the ROS graph with its recorded "
         "timing (the arm and camera stand-in).",
-        PARAMS,
         INTERFACES,
     )
     return run_node(ReplayNode, parser, argv)

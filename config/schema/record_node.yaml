@@ -1,0 +1,47 @@
+# record_node's parameters (kinesthetic demonstration recorder).
+# The one source of each parameter's name, type, default, range, description and
+# read-only flag, in generate_parameter_library's format (validators: tref6_ros.parameters).
+# `record_node --print-params` prints a params file of the defaults.
+record_node:
+  output_dir:
+    type: string
+    default_value: out/demos
+    description: directory for the recorded bags (created if missing)
+  bag_prefix:
+    type: string
+    default_value: demo
+    description: bag name prefix; a timestamp is appended
+    validation:
+      file_name: []
+  record_camera:
+    type: bool
+    default_value: true
+    description: subscribe and record the camera topics
+    read_only: true
+  base_frame:
+    type: string
+    default_value: base_link
+    description: frame of the end-effector path
+  ee_frame:
+    type: string
+    default_value: end_effector_link
+    description: robot model frame whose path is recorded
+  path_topic:
+    type: string
+    default_value: /tref6/demo/path
+    description: topic of the demonstration path (bag and live)
+    read_only: true
+  gripper_topic:
+    type: string
+    default_value: /tref6/demo/gripper
+    description: topic of the gripper closure per path pose (0 open .. 1 closed), published on stop
+    read_only: true
+  snapshot_prefix:
+    type: string
+    default_value: /tref6/demo/snapshot
+    description: namespace of the start-state snapshot
+    read_only: true
+  autostart:
+    type: bool
+    default_value: false
+    description: start recording at start-up (else on ~/start)
