@@ -1,10 +1,19 @@
-"""ament_python build of tref6_ros: the core library, msg_adapters and the node executables."""
+"""ament_python build of tref6_ros: the core library, msg_adapters and the node executables.
 
+Each node's params file ``share/tref6_ros/config/<node>.yaml`` is generated here from its
+schema ``config/schema/<node>.yaml`` (by the ROS-free :mod:`tref6_ros.parameters`).
+"""
+
+import sys
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = "tref6_ros"
+HERE = Path(__file__).resolve().parent
+PARAMS_DIR = "build/params"
+"""Where the generated params files are written, relative to this file (not kept in git)."""
 
 NODES = [
     "infer_node",
@@ -22,6 +31,17 @@ TOOLS = {
     "tref6-demo": "tref6_ros.nodes.demo_pipeline:main",
 }
 
+
+
+def params_files() -> list[str]:
+    """Write ``build/params/<node>.yaml`` from each node's schema; their paths for data_files."""
+    sys.path.insert(0, str(HERE))
+    from tref6_ros.parameters import write_params_files
+
+    written = write_params_files(NODES, HERE / PARAMS_DIR)
+    return [str(Path(p).relative_to(HERE)) for p in written]
+
+
 setup(
     name=PACKAGE,
     version="0.1.0",
@@ -30,7 +50,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.urdf")
-                                          + glob("config/*.xml"))),
+                                          + glob("config/*.xml")) + params_files()),
+        (f"share/{PACKAGE}/config/schema", sorted(glob("config/schema/*.yaml"))),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     package_data={PACKAGE: ["py.typed"]},

@@ -22,6 +22,7 @@ from typing import Any
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tref6_ros.nodes.node_support import ros_param_args, wait_for_server
+from tref6_ros.parameters import write_params_files
 
 REPO = Path(__file__).resolve().parents[1]
 FASTDDS_PROFILE = REPO / "config" / "fastdds_profile.xml"
@@ -35,6 +36,12 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 RECORDER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 """Reliable, depth 1000: a reader that counts deliveries, as a recorder's would. With depth 10
 a test process stalled for 100 ms on a loaded machine drops some of a 100 Hz stream."""
+
+
+def params_file(node: str) -> str:
+    """The params file setup.py installs for ``node`` (generated from its schema), in a temp dir."""
+    (path,) = write_params_files([node], tempfile.mkdtemp(prefix="tref6-params-"))
+    return path
 
 
 def node_env(extra: dict[str, str] | None = None) -> dict[str, str]:

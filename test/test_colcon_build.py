@@ -107,6 +107,20 @@ def test_ament_index_marker_and_share_files(install):
     assert (share / "tref6_ros" / "package.xml").is_file()
     for name in ("infer_node.yaml", "replay_node.yaml", "record_node.yaml", "fastdds_profile.xml"):
         assert (share / "tref6_ros" / "config" / name).is_file(), name
+    for name in setup_py_nodes():
+        assert (share / "tref6_ros" / "config" / "schema" / f"{name}.yaml").is_file(), name
+
+
+def test_installed_params_file_is_what_the_installed_node_prints(install):
+    # setup.py generated the params file from the schema; the installed node reads the
+    # installed schema (not the source tree's) to print the same file.
+    config = install / "tref6_ros" / "share" / "tref6_ros" / "config"
+    lib = install / "tref6_ros" / "lib" / "tref6_ros"
+    for name in ("dmp_node", "frame_node"):
+        result = user_shell(install, f"{lib / name} --print-params")
+        assert result.returncode == 0, result.stdout + result.stderr
+        assert result.stdout == (config / f"{name}.yaml").read_text()
+        assert f"{name}:\n  ros__parameters:\n" in result.stdout
 
 
 def test_infer_node_help_runs_from_the_install(install):

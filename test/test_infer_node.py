@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
-from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of
+from ros_helpers import REPO, GraphClient, NodeProcess, node_env, params_file, status_of
 from std_msgs.msg import Float64MultiArray, String
 
 from msg_adapters.path import arrays_to_path, point_stamped_to_array
@@ -39,11 +39,11 @@ def graph():
 
 @pytest.fixture(scope="module")
 def node():
-    """Defaults from config/infer_node.yaml; time parameterisation for the timed simulation."""
+    """Defaults from infer_node's params file; time parameterisation for the timed simulation."""
     proc = NodeProcess(
         "infer_node",
         {"parameterization": "time"},
-        ros_args=["--params-file", str(REPO / "config" / "infer_node.yaml")],
+        ros_args=["--params-file", params_file("infer_node")],
     )
     yield proc
     proc.stop()

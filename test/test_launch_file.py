@@ -4,7 +4,9 @@
 Beyond compiling it, the tests execute generate_launch_description() against recording
 stand-ins of the Jazzy launch API: each stand-in module exposes only the names that exist in
 Jazzy's launch / launch_ros (a misspelt or non-Jazzy import fails), and records the arguments
-every action is built with, so the nodes, parameters and conditions can be checked.
+every action is built with, so the nodes, parameters and conditions can be checked. The share
+directory is a temporary one holding the params files setup.py generates (all but one, whose
+absence must be announced).
 """
 
 import ast
@@ -17,9 +19,13 @@ import types
 import pytest
 from ros_helpers import REPO
 
+from tref6_ros.parameters import write_params_files
+
 LAUNCH_FILE = REPO / "launch" / "tref6.launch.py"
 PIPELINE = {"record_node", "infer_node", "ground_node", "frame_node", "dmp_node"}
 OPTIONAL = {"replay_node", "arm_sim_node"}
+UNINSTALLED = "frame_node"
+"""The node whose params file the stand-in share directory lacks."""
 # Public names of the Jazzy packages (launch 3.4, launch_ros 0.26) the file may import.
 JAZZY_API = {
     "launch": ["LaunchDescription", "LaunchContext", "Substitution", "Action"],
@@ -83,7 +89,14 @@ def node_module(name):
 
 
 @pytest.fixture
-def description(monkeypatch):
+def share_dir(tmp_path):
+    """A share directory with the generated params file of every node but UNINSTALLED."""
+    write_params_files(sorted((PIPELINE | OPTIONAL) - {UNINSTALLED}), tmp_path / "config")
+    return tmp_path
+
+
+@pytest.fixture
+def description(monkeypatch, share_dir):
     """generate_launch_description() run against the recording stand-ins."""
     classes = {}
     for module_name, names in JAZZY_API.items():
@@ -103,7 +116,7 @@ def description(monkeypatch):
 
     def share(package):
         assert package == "tref6_ros"
-        return str(REPO)  # the source tree has the share directory's layout (config/...)
+        return str(share_dir)
 
     monkeypatch.setattr(ament, "get_package_share_directory", share)
     Recorded.created = []
@@ -136,10 +149,11 @@ def test_every_launched_executable_is_installed_by_setup_py(name):
     assert name in setup_py_nodes(), f"setup.py NODES lacks {name}: ros2 launch would fail"
     tree = ast.parse(node_module(name).read_text())
     assert any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
-    assert (REPO / "config" / f"{name}.yaml").is_file(), f"config/{name}.yaml is missing"
+    schema = REPO / "config" / "schema" / f"{name}.yaml"
+    assert schema.is_file(), f"config/schema/{name}.yaml is missing"
 
 
-def test_description_starts_each_executable_once_with_its_config(description):
+def test_description_starts_each_executable_once_with_its_config(description, share_dir):
     entities, _ = description
     nodes = of_type(entities, "Node")
     executables = [n.kwargs["executable"] for n in nodes]
@@ -148,8 +162,8 @@ def test_description_starts_each_executable_once_with_its_config(description):
         name = node.kwargs["executable"]
         assert node.kwargs["package"] == "tref6_ros" and node.kwargs["name"] == name
         params = node.kwargs["parameters"]
-        config = os.path.join(str(REPO), "config", f"{name}.yaml")
-        if os.path.isfile(config):
+        config = os.path.join(str(share_dir), "config", f"{name}.yaml")
+        if name != UNINSTALLED:
             assert params[0] == config
         else:
             assert not any(isinstance(p, str) for p in params)
@@ -160,8 +174,7 @@ def test_missing_configs_are_announced(description):
     entities, _ = description
     announced = " ".join(e.kwargs["msg"] for e in of_type(entities, "LogInfo"))
     for name in PIPELINE | OPTIONAL:
-        missing = not (REPO / "config" / f"{name}.yaml").is_file()
-        assert (f"config/{name}.yaml" in announced) == missing
+        assert (f"config/{name}.yaml" in announced) == (name == UNINSTALLED)
 
 
 def test_optional_nodes_are_conditional_and_arguments_are_declared(description):

@@ -16,6 +16,7 @@ from ros_helpers import (
     NodeProcess,
     make_demo_bag,
     node_env,
+    params_file,
     status_of,
     wait_until,
 )
@@ -184,7 +185,7 @@ def test_bad_bag_is_reported_then_play_service_with_slow_rate(graph, bag, tmp_pa
 
 def test_params_file_loads(graph):
     node = NodeProcess(
-        "replay_node", ros_args=["--params-file", str(REPO / "config" / "replay_node.yaml")]
+        "replay_node", ros_args=["--params-file", params_file("replay_node")]
     )
     try:
         values = graph.get_parameters(

@@ -122,8 +122,8 @@ class ParamSpec:
                 return f"{self.name}={value!r} refused: {reason}"
         return None
 
-    def help_line(self) -> str:
-        """One line for ``--help``."""
+    def limits(self) -> str:
+        """Choices, range and read-only flag in words, e.g. ``"{a|b}; start-up only"``."""
         extra = []
         if self.choices:
             extra.append("{" + "|".join(self.choices) + "}")
@@ -131,7 +131,11 @@ class ParamSpec:
             extra.append(f"range [{self.min_value}, {self.max_value}]")
         if self.read_only:
             extra.append("start-up only")
-        suffix = f" ({'; '.join(extra)})" if extra else ""
+        return "; ".join(extra)
+
+    def help_line(self) -> str:
+        """One line for ``--help``."""
+        suffix = f" ({self.limits()})" if self.limits() else ""
         return f"  {self.name} (default {self.default!r}){suffix}: {self.description}"
 
 
@@ -219,7 +223,8 @@ def params_file_text(node: str) -> str:
         "  ros__parameters:",
     ]
     for spec in node_specs(node):
-        lines.append(f"    # {spec.help_line().strip()}")
+        limits = f" ({spec.limits()})" if spec.limits() else ""
+        lines.append(f"    # {spec.description}{limits}")
         lines.append(f"    {spec.name}: {_flow(spec.default)}")
     return "\n".join(lines) + "\n"
 

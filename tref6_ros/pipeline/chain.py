@@ -27,6 +27,7 @@ import numpy as np
 
 from tref6_ros.frames import TaskFrame
 from tref6_ros.influence import infer_influence_point
+from tref6_ros.parameters import defaults
 from tref6_ros.perception.grounding import (
     Descriptions,
     Segmenter,
@@ -71,8 +72,8 @@ TASK_LABELS = {
 }
 #: Where the new scene's task frame comes from: grounding in the image, or the ground truth.
 PERCEPTION = ("grounded", "truth")
-#: Planning settings, as dmp_node's defaults (config/dmp_node.yaml).
-PLAN = {"dt": 0.01, "velocity_fraction": 0.8, "max_duration": 120.0}
+#: Planning settings: dmp_node's defaults (config/schema/dmp_node.yaml).
+PLAN = {k: defaults("dmp_node")[k] for k in ("dt", "velocity_fraction", "max_duration")}
 
 
 @dataclass
