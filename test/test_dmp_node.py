@@ -15,18 +15,10 @@ import time
 
 import numpy as np
 import pytest
+import ros_helpers
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
-from ros_helpers import (
-    HOME,
-    REPO,
-    GraphClient,
-    NodeProcess,
-    node_env,
-    params_file,
-    status_of,
-    wait_until,
-)
+from ros_helpers import HOME, REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
@@ -97,7 +89,7 @@ def node(skill_file):
     proc = NodeProcess(
         "dmp_node",
         {"skill_file": str(skill_file)},
-        ros_args=["--params-file", params_file("dmp_node")],
+        ros_args=["--params-file", ros_helpers.params_file("dmp_node")],
     )
     yield proc
     proc.stop()

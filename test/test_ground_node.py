@@ -17,18 +17,11 @@ import time
 import cv2
 import numpy as np
 import pytest
+import ros_helpers
 from fake_vlm_server import FakeVLMServer
 from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
-from ros_helpers import (
-    REPO,
-    GraphClient,
-    NodeProcess,
-    node_env,
-    params_file,
-    status_of,
-    wait_until,
-)
+from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from std_msgs.msg import Float64MultiArray, Header, String
 
@@ -78,7 +71,7 @@ def node(vlm_server):
     proc = NodeProcess(
         "ground_node",
         {"task_label": TASK_LABEL, "settle_time": 0.3, "scene_wait": 2.0, "scene_period": 0.5},
-        ros_args=["--params-file", params_file("ground_node")],
+        ros_args=["--params-file", ros_helpers.params_file("ground_node")],
         env={KEY_ENV: SECRET},
     )
     yield proc
@@ -600,7 +593,7 @@ def test_wrist_camera_is_posed_by_the_joint_state_of_each_image(node, io):
         "ground_node",
         {"camera_mount": "wrist", "task_label": TASK_LABEL, "settle_time": 0.3,
          "scene_wait": 2.0},
-        ros_args=["--params-file", params_file("ground_node")],
+        ros_args=["--params-file", ros_helpers.params_file("ground_node")],
     )
     try:
         msg = inbox["demo_frame"].wait_for(start=before["demo_frame"], timeout=60.0)
