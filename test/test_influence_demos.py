@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tref6_ros.benchmarks.influence import demo_task_phase, demo_truth
+from tref6_ros.benchmarks.influence.demonstrations import demo_task_phase, demo_truth
 from tref6_ros.influence import infer_influence_point
 from tref6_ros.sim.demos import make_demo
 

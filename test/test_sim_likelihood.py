@@ -6,12 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from tref6_ros.benchmarks.influence import (
-    make_plan,
-    parse_args,
-    sequential_markdown,
-    sequential_task,
-)
+from tref6_ros.benchmarks.influence.cli import parse_args
+from tref6_ros.benchmarks.influence.plan import make_plan
+from tref6_ros.benchmarks.influence.report import sequential_markdown
+from tref6_ros.benchmarks.influence.sequential import sequential_task
 from tref6_ros.influence import infer_influence_point
 from tref6_ros.influence.derivatives import second_difference
 from tref6_ros.sim.likelihood import log_likelihood, maximum_likelihood
