@@ -1,6 +1,5 @@
-# Defaults of tref6_ros.influence. The code carries the same values
-# (tref6_ros/influence/methods.py TREF6_DEFAULTS, tref6_ros/influence/switches.py
-# detect_switches); test/test_influence_config.py checks that they agree.
+# Defaults of tref6_ros.influence, their single source: tref6_ros/influence/defaults.py
+# reads this file once at import (a copy under $TREF6_CONFIG_DIR is read instead).
 influence:
   method: tref6                  # paper | random_init | triangulation | cosine | quadratic | tref6
   parameterization: time         # time | arc_length (real demonstrations: arc_length)

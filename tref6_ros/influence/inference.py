@@ -6,6 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from tref6_ros.influence.defaults import DERIVATIVE_OPTIONS, METHOD, PARAMETERIZATION
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
 from tref6_ros.influence.estimate import InfluenceEstimate
 from tref6_ros.influence.methods import METHODS
@@ -18,15 +19,6 @@ from tref6_ros.influence.validation import (
 )
 
 PARAMETERIZATIONS = ("time", "arc_length")
-_DERIVATIVE_OPTIONS = {
-    "accelerations": None,
-    "differentiation": None,
-    "smoothing": 0.0,
-    "savgol_window": 9,
-    "savgol_order": 3,
-    "window_time": 0.3,
-    "window_length": 0.005,
-}
 
 
 def make_rng(seed):
@@ -51,12 +43,12 @@ def make_rng(seed):
 def _defaults(method: str) -> tuple[dict, dict]:
     """The derivative and method options of ``method`` when the caller sets none."""
     spec = METHODS[method]
-    deriv = {**_DERIVATIVE_OPTIONS, "differentiation": spec.differentiation}
+    deriv = {**DERIVATIVE_OPTIONS, "differentiation": spec.differentiation}
     return deriv, dict(spec.options)
 
 
 def split_options(
-    method: str, options: dict, parameterization: str = "time"
+    method: str, options: dict, parameterization: str = PARAMETERIZATION
 ) -> tuple[dict, dict]:
     """Derivative options and method options, defaults filled in; unknown names rejected.
 
@@ -69,13 +61,13 @@ def split_options(
     if not options:
         deriv, params = _defaults(method)
         return dict(deriv), resolve_auto(dict(params), parameterization)
-    unknown = options.keys() - _DERIVATIVE_OPTIONS.keys() - spec.options.keys()
+    unknown = options.keys() - DERIVATIVE_OPTIONS.keys() - spec.options.keys()
     if unknown:
-        valid = ", ".join(sorted(set(_DERIVATIVE_OPTIONS) | set(spec.options)))
+        valid = ", ".join(sorted(set(DERIVATIVE_OPTIONS) | set(spec.options)))
         raise ValueError(
             f"unknown option(s) {sorted(unknown)} for method {method!r}; valid: {valid}"
         )
-    deriv = {k: options.get(k, v) for k, v in _DERIVATIVE_OPTIONS.items()}
+    deriv = {k: options.get(k, v) for k, v in DERIVATIVE_OPTIONS.items()}
     if deriv["differentiation"] is None:
         deriv["differentiation"] = spec.differentiation
     if deriv["differentiation"] not in DIFFERENTIATIONS:
@@ -158,8 +150,8 @@ def infer_influence_point(
     positions,
     times=None,
     *,
-    method: str = "tref6",
-    parameterization: str = "time",
+    method: str = METHOD,
+    parameterization: str = PARAMETERIZATION,
     seed=0,
     **options,
 ) -> InfluenceEstimate:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tref6_ros.influence import adam, arrays
+from tref6_ros.influence.defaults import BASELINE_DIFFERENTIATION, TREF6, TREF6_DIFFERENTIATION
 from tref6_ros.influence.directional import fit_directional
 from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
 from tref6_ros.influence.magnitude import MAGNITUDE_MODELS, MagnitudeTerm
@@ -21,19 +22,6 @@ from tref6_ros.influence.scores import SCORES
 from tref6_ros.influence.triangulation import ray_distances_sq, triangulate, unit_directions
 from tref6_ros.influence.validation import check_identifiable, check_min_samples
 
-TREF6_DEFAULTS = {
-    "core_radius": None,
-    "core_radius_ratio": 1e-3,
-    "kappa_min": 1e-3,
-    "kappa_max": 1e6,
-    "max_iter": 50,
-    "tol": 1e-10,
-    "min_accel_ratio": 1e-6,
-    "scan": "auto",
-    "magnitude": "auto",
-    "prior_scale": 10.0,
-    "noise": "auto",
-}
 NOISE_MODELS = ("auto", "proportional", "additive", "curvature")
 # noise="auto" refits with kappa_t ~ |a_t| when log(residual angle^2) falls with
 # log|a_t| at a slope of at least -2 * ADDITIVE_EVIDENCE (0 for noise proportional to the
@@ -205,15 +193,17 @@ def _saturating(norms: np.ndarray) -> np.ndarray:
 
 
 METHODS: dict[str, Method] = {
-    "paper": Method(_adam_method("paper", "directional", False), "gradient", {}, 1),
+    "paper": Method(_adam_method("paper", "directional", False), BASELINE_DIFFERENTIATION, {}, 1),
     "random_init": Method(
         _adam_method("random_init", "directional", True),
-        "gradient",
+        BASELINE_DIFFERENTIATION,
         {"init_box": adam.RANDOM_INIT_BOX},
         1,
     ),
-    "triangulation": Method(_triangulation, "gradient", {}, 2, uses_rng=False),
-    "cosine": Method(_adam_method("cosine", "cosine", False), "gradient", {}, 1),
-    "quadratic": Method(_adam_method("quadratic", "quadratic", False), "gradient", {}, 1),
-    "tref6": Method(_tref6, "auto", TREF6_DEFAULTS, 2, uses_rng=False),
+    "triangulation": Method(_triangulation, BASELINE_DIFFERENTIATION, {}, 2, uses_rng=False),
+    "cosine": Method(_adam_method("cosine", "cosine", False), BASELINE_DIFFERENTIATION, {}, 1),
+    "quadratic": Method(
+        _adam_method("quadratic", "quadratic", False), BASELINE_DIFFERENTIATION, {}, 1
+    ),
+    "tref6": Method(_tref6, TREF6_DIFFERENTIATION, TREF6, 2, uses_rng=False),
 }

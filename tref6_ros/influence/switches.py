@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tref6_ros.influence.defaults import DETECT_SWITCHES, METHOD, PARAMETERIZATION
 from tref6_ros.influence.directional import fit_directional
 from tref6_ros.influence.estimate import InfluenceEstimate
 from tref6_ros.influence.inference import (
@@ -33,9 +34,6 @@ from tref6_ros.influence.inference import (
 from tref6_ros.influence.magnitude import MagnitudeTerm
 from tref6_ros.influence.methods import METHODS
 from tref6_ros.influence.validation import check_identifiable, check_positions
-
-# Segment costs use the directional likelihood: a magnitude law may change across phases.
-DETECT_MAGNITUDE = "none"
 
 
 def _check_switches(switches, n: int) -> list[int]:
@@ -52,8 +50,8 @@ def infer_segments(
     times=None,
     switches=(),
     *,
-    method: str = "tref6",
-    parameterization: str = "time",
+    method: str = METHOD,
+    parameterization: str = PARAMETERIZATION,
     seed=0,
     **options,
 ) -> list[InfluenceEstimate]:
@@ -110,11 +108,11 @@ def detect_switches(
     positions,
     times=None,
     *,
-    max_switches: int = 3,
-    min_segment: int = 10,
-    penalty: float = 2.0,
-    stride: int = 5,
-    parameterization: str = "time",
+    max_switches: int = DETECT_SWITCHES["max_switches"],
+    min_segment: int = DETECT_SWITCHES["min_segment"],
+    penalty: float = DETECT_SWITCHES["penalty"],
+    stride: int = DETECT_SWITCHES["stride"],
+    parameterization: str = PARAMETERIZATION,
     **options,
 ) -> list[int]:
     """Find where the influence point changes, choosing how many switches (0 ... max).
@@ -142,8 +140,10 @@ def detect_switches(
             "need max_switches >= 0, min_segment >= 3, stride >= 1 and penalty >= 0, got "
             f"{max_switches}, {min_segment}, {stride}, {penalty}"
         )
+    # the segment costs' magnitude model, from the config: directional, since a magnitude law
+    # may change across phases
     deriv, params = split_options(
-        "tref6", {"magnitude": DETECT_MAGNITUDE, **options}, parameterization
+        "tref6", {"magnitude": DETECT_SWITCHES["magnitude"], **options}, parameterization
     )
     x, t = prepare_path(positions, times, parameterization)
     indices, accel = path_accelerations(x, t, deriv, parameterization)
