@@ -17,6 +17,7 @@ import time
 import cv2
 import numpy as np
 import pytest
+import ros_helpers
 from fake_vlm_server import FakeVLMServer
 from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -69,7 +70,7 @@ def node(vlm_server):
     proc = NodeProcess(
         "ground_node",
         {"task_label": TASK_LABEL, "settle_time": 0.3, "scene_wait": 2.0, "scene_period": 0.5},
-        ros_args=["--params-file", str(REPO / "config" / "ground_node.yaml")],
+        ros_args=["--params-file", ros_helpers.params_file("ground_node")],
         env={KEY_ENV: SECRET},
     )
     yield proc
@@ -538,7 +539,7 @@ def test_wrist_camera_is_posed_by_the_joint_state_of_each_image(node, io):
         "ground_node",
         {"camera_mount": "wrist", "task_label": TASK_LABEL, "settle_time": 0.3,
          "scene_wait": 2.0},
-        ros_args=["--params-file", str(REPO / "config" / "ground_node.yaml")],
+        ros_args=["--params-file", ros_helpers.params_file("ground_node")],
     )
     try:
         msg = inbox["demo_frame"].wait_for(start=before["demo_frame"], timeout=60.0)
