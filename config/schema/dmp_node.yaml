@@ -68,14 +68,6 @@ dmp_node:
     read_only: true
     validation:
       tf_frame_name: []
-  path_frame:
-    type: string
-    default_value: end_effector_link
-    description: >-
-      robot frame whose poses the demo path holds; end_effector_link paths get the tool offset
-      of config/robot.yaml applied
-    validation:
-      one_of<>: [[end_effector_link, tool_frame]]
   settle_time:
     type: double
     default_value: 0.3

@@ -83,14 +83,6 @@ ground_node:
       frame of the arm's base: the influence point, the demo path and every output are in it (no
       tf lookup)
     read_only: true
-  path_frame:
-    type: string
-    default_value: end_effector_link
-    description: >-
-      robot frame whose poses the demo path holds; end_effector_link paths get the tool offset
-      of config/robot.yaml applied
-    validation:
-      one_of<>: [[end_effector_link, tool_frame]]
   auto_ground_scene:
     type: bool
     default_value: true

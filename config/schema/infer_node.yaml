@@ -54,12 +54,6 @@ infer_node:
     description: >-
       fit only the poses while the gripper is closed (the task phase), when a gripper signal of
       the path's length is there
-  grip_threshold:
-    type: double
-    default_value: 0.5
-    description: gripper closure at and above which the gripper counts as closed
-    validation:
-      bounds<>: [0.01, 1.0]
   settle_time:
     type: double
     default_value: 0.3

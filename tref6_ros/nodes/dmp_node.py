@@ -5,10 +5,11 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
 - Learning: once the demonstration path (``/tref6/demo/path``) and its task frame
   (``/tref6/demo_frame``) are both there, and no demonstration input changed for
   ``settle_time`` s, ``Skill.learn`` fits the skill (with the optional gripper signal and
-  features). The task phase starts where the gripper closes; without a gripper signal, at the
-  first switch of ``tref6_ros.influence.detect_switches`` on the path downsampled to at most
-  ``switch_max_samples`` poses (every k-th pose, k = ceil(poses / switch_max_samples): the
-  switch search grows with the square of the samples).
+  features). The path holds tool poses (record_node's convention). The task phase starts where
+  the gripper closes (:func:`tref6_ros.skill.reading.read_demonstration`, as every node reads
+  it); without a gripper signal, at the first switch of ``tref6_ros.influence.detect_switches``
+  on the path downsampled to at most ``switch_max_samples`` poses (every k-th pose,
+  k = ceil(poses / switch_max_samples): the switch search grows with the square of the samples).
 - Motion: for each new task frame (``/tref6/task_frame``, when ``auto_execute``) or on
   ``~/execute``: generalise from the tool pose of the latest ``/joint_states`` (FK, tool offset
   of ``config/robot.yaml``), IK along the path (``cartesian_to_joint``), time-parameterise
@@ -77,8 +78,9 @@ from tref6_ros.nodes.node_support import (
     run_node,
 )
 from tref6_ros.pipeline.motion import Motion, plan_motion, switch_task_start
-from tref6_ros.robot import TOOL_FRAME, Gen3
-from tref6_ros.skill import Skill
+from tref6_ros.robot import Gen3
+from tref6_ros.skill import Demonstration, Skill
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "dmp_node"
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
@@ -360,16 +362,17 @@ class DmpNode(Node):
         self, path: Any, gripper: np.ndarray | None, frame: TaskFrame, features: dict
     ) -> tuple[Skill, str]:
         base = self.params["base_frame"]
-        offset = None if self.params["path_frame"] == TOOL_FRAME else self._model.tool_offset
-        if gripper is not None and len(gripper) != len(path.poses):
-            self._report("warn", "learning", f"gripper signal has {len(gripper)} values for "
-                         f"{len(path.poses)} path poses: ignored, phases from detect_switches")
-            gripper = None
-        demo, frame_id = path_to_demonstration(path, gripper, tool_offset=offset)
+        demo, frame_id = path_to_demonstration(path)
+        reading = read_demonstration(demo.positions, demo.quaternions, gripper)
+        if reading.note:
+            self._report("warn", "learning", f"{reading.note}: ignored, phases from "
+                         "detect_switches")
         if (frame_id or base) != base:
             raise ValueError(f"the demo path is in frame {frame_id!r}, the arm plans in {base!r}")
-        if gripper is not None:
-            return Skill.learn(demo, frame, features=features), "gripper close"
+        if reading.gripper is not None:
+            demo = Demonstration(demo.times, demo.positions, demo.quaternions, reading.gripper)
+            return (Skill.learn(demo, frame, task_start_index=reading.close, features=features),
+                    "gripper close")
         if self._switch_cache is None or self._switch_cache[0] is not path:
             index = switch_task_start(demo, int(self.params["switch_max_samples"]))
             self._switch_cache = (path, index)
