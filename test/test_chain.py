@@ -9,7 +9,7 @@ import copy
 import numpy as np
 import pytest
 
-from tref6_ros.pipeline.chain import REASONS, learn_demo, run_variation, task_phase
+from tref6_ros.pipeline.chain import REASONS, learn_demo, run_variation
 from tref6_ros.robot import Gen3
 
 
@@ -69,9 +69,3 @@ def test_true_frames_skip_grounding(door, model):
     with pytest.raises(ValueError, match="perception must be one of"):
         run_variation(door, "hinge_right-frontal", perception="oracle", model=model)
 
-
-def test_task_phase_is_while_the_gripper_is_closed():
-    gripper = np.array([0.0, 0.0, 0.6, 1.0, 1.0, 0.2, 0.0])
-    assert task_phase(gripper) == slice(2, 5)
-    assert task_phase(np.array([0.0, 1.0, 1.0])) == slice(1, 3)
-    assert task_phase(np.zeros(4)) == slice(None)

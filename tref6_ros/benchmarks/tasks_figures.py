@@ -13,8 +13,9 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-from tref6_ros.pipeline.chain import Learnt, task_phase
+from tref6_ros.pipeline.chain import Learnt
 from tref6_ros.sim.scenes import SceneTruth, make_scene
+from tref6_ros.skill.reading import task_phase
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -52,7 +52,7 @@ from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
 from tref6_ros.sim.scenes import Scene, make_scene
 from tref6_ros.skill import Demonstration, Skill
-from tref6_ros.skill.reading import DemoReading, read, task_phase
+from tref6_ros.skill.reading import DemoReading, read
 
 #: Failure reasons, as the paper groups them.
 REASONS = {
@@ -293,5 +293,4 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
     return report, task_poses
 
 
-__all__ = ["REASONS", "Learnt", "Outcome", "demo_influence", "learn_demo", "run_variation",
-           "task_phase"]
+__all__ = ["REASONS", "Learnt", "Outcome", "demo_influence", "learn_demo", "run_variation"]

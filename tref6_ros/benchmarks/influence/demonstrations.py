@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from tref6_ros.influence import infer_influence_point
+from tref6_ros.skill.reading import read
 
 DEMO_TASKS = ("door", "peg", "wiping")
 DEMO_VARIANTS = {
@@ -13,15 +14,6 @@ DEMO_VARIANTS = {
     "paper, arc_length": {"method": "paper", "parameterization": "arc_length"},
     "paper, time": {"method": "paper"},
 }
-GRIPPER_CLOSED = 0.5  # config/dmp.yaml gripper_closed_threshold: where the task phase starts
-
-
-def demo_task_phase(recording) -> slice:
-    """The samples while the gripper is closed: from its close to its reopening (if any)."""
-    gripper = recording.demonstration.gripper
-    start = recording.task_start_index
-    reopened = np.flatnonzero(gripper[start:] < GRIPPER_CLOSED)
-    return slice(start, start + int(reopened[0]) if reopened.size else gripper.size)
 
 
 def demo_truth(recording) -> np.ndarray:
@@ -42,7 +34,7 @@ def demo_task(task: tuple[str, int]) -> dict:
 
     name, seed = task
     recording = make_demo(name, "demo", seed, camera="fixed")
-    phase = demo_task_phase(recording)
+    phase = read(recording.demonstration).task_phase
     x = recording.demonstration.positions[phase]
     t = recording.demonstration.times[phase]
     truth = demo_truth(recording)
