@@ -12,11 +12,11 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
   ``/tref6/demo_frame`` and the debug image. A change of any of those inputs (a new
   demonstration) grounds again. With ``match_influence_stamp`` the influence point is used
   only when its stamp equals the path's header stamp (infer_node stamps it so), so a new path
-  is never grounded with the previous demonstration's point. The path is drawn for the VLM as
-  the tool's path (``path_frame``; record_node records ``end_effector_link``, which gets the
-  tool offset of config/robot.yaml). The offline stand-in takes the interaction start from the
-  pose where the gripper signal (``/tref6/demo/gripper``, optional) first closes; without one,
-  from the path's first pose (grounding.yaml's ``interaction_index``).
+  is never grounded with the previous demonstration's point. The path (tool poses, record_node's
+  convention) is drawn for the VLM. The offline stand-in takes the interaction start from the
+  pose where the gripper signal (``/tref6/demo/gripper``, optional) first closes
+  (:func:`tref6_ros.skill.reading.read_demonstration`); without one, from the path's first
+  pose (grounding.yaml's ``interaction_index``).
 - New scenes: after the demonstration is grounded, the live camera stream is grounded with the
   demonstration's descriptions (``influence_point=None``: the feature's own anchor point) and
   ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared stamp (the
@@ -39,12 +39,10 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
 
 from __future__ import annotations
 
-import re
 import threading
 import time
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,10 +55,10 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from msg_adapters.camera_info import camera_info_to_camera
+from msg_adapters import joint_state
+from msg_adapters.camera_info import camera_from_info
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.image import numpy_to_image
-from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays
 from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_to_array
 from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
 from msg_adapters.skill_io import features_msg, gripper_signal_to_array
@@ -71,7 +69,6 @@ from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
     SENSOR_QOS,
     CallbackGuard,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     guarded,
@@ -79,21 +76,21 @@ from tref6_ros.nodes.node_support import (
     publish_unless_shut_down,
     run_node,
 )
-from tref6_ros.perception.grounding import (
-    describe,
-    extract_task_frame,
-    make_segmenter,
-    make_vlm,
-    overlays,
+from tref6_ros.perception.frame_buffer import (
+    FrameBuffer,
+    Incomplete,
+    LatestInputs,
+    Received,
+    SceneSchedule,
+    closest,
 )
-from tref6_ros.perception.mounting import fixed_camera, wrist_camera_pose
+from tref6_ros.perception.grounding import extract_task_frame, overlays
+from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
 SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for a running grounding (VLM request)
 WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
-GRIPPER_CLOSED = 0.5  # gripper signal (0 open .. 1 closed) at which the grasp counts as made
-PATH_FRAMES = ("end_effector_link", "tool_frame")
-ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 LIVE_TOPICS = {
     "colour": ("/camera/color/image_raw", Image),
     "colour_compressed": ("/camera/color/image_raw/compressed", CompressedImage),
@@ -112,66 +109,6 @@ SNAPSHOT_TOPICS = {
 }
 
 
-def _topic_check(value: str) -> str | None:
-    return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
-
-
-PARAMS = (
-    ParamSpec("vlm_backend", "offline", "offline: a stand-in that names the segment under the "
-              "point by colour and shape (not a VLM); openai: an OpenAI-compatible "
-              "chat-completions endpoint with image input", choices=("offline", "openai")),
-    ParamSpec("vlm_base_url", "https://api.openai.com/v1", "openai backend: endpoint base URL "
-              "(e.g. http://localhost:11434/v1 for Ollama, :8000/v1 for vLLM)"),
-    ParamSpec("vlm_model", "gpt-4o", "openai backend: model name"),
-    ParamSpec("vlm_timeout", 60.0, "openai backend: timeout of each request (s)",
-              min_value=0.1, max_value=600.0),
-    ParamSpec("vlm_max_retries", 1, "openai backend: retries of a failed or timed-out request "
-              "(the one retry of a malformed answer is separate)", min_value=0, max_value=5),
-    ParamSpec("vlm_api_key_env", "TREF6_VLM_API_KEY,OPENAI_API_KEY", "openai backend: NAME(s) "
-              "of the environment variable(s) holding the API key, comma-separated, tried in "
-              "order; the key itself is never logged or stored"),
-    ParamSpec("task_label", "", "offline backend: the task label it answers ('' = "
-              "config/grounding.yaml's vlm.offline.task_label)"),
-    ParamSpec("segmenter", "offline", "offline: HSV colour + shape words + depth connectivity; "
-              "grounded_sam: GroundingDINO + SAM (optional extra, local weights)",
-              choices=("offline", "grounded_sam")),
-    ParamSpec("grounded_sam_dino_path", "", "grounded_sam: local directory of the GroundingDINO "
-              "checkpoint"),
-    ParamSpec("grounded_sam_sam_path", "", "grounded_sam: local directory of the SAM checkpoint"),
-    ParamSpec("camera_mount", "fixed", "fixed: static pose of config/cameras.yaml; wrist: "
-              "Kinova wrist camera posed by the forward kinematics of the arm's joint state",
-              choices=("fixed", "wrist"), read_only=True),
-    ParamSpec("camera_name", "", "fixed mount: camera entry of config/cameras.yaml ('' = its "
-              "default)"),
-    ParamSpec("base_frame", "base_link", "frame of the arm's base: the influence point, the "
-              "demo path and every output are in it (no tf lookup)", read_only=True),
-    ParamSpec("path_frame", "end_effector_link", "robot frame whose poses the demo path holds; "
-              "end_effector_link paths get the tool offset of config/robot.yaml applied",
-              choices=PATH_FRAMES),
-    ParamSpec("auto_ground_scene", True, "ground the first new camera frame that arrives after "
-              "each demonstration grounding without waiting for ~/ground_scene"),
-    ParamSpec("continuous", False, "with auto_ground_scene: keep grounding newer frames, at "
-              "most once per scene_period (false: once per demonstration grounding)"),
-    ParamSpec("scene_period", 1.0, "shortest interval between automatic scene groundings (s)",
-              min_value=0.0, max_value=3600.0),
-    ParamSpec("scene_wait", 5.0, "~/ground_scene waits this long for a complete RGB-D frame "
-              "(s)", min_value=0.0, max_value=120.0),
-    ParamSpec("sync_tolerance", 0.1, "colour, depth, camera_info (and, for the wrist camera, "
-              "the joint state) belong together when their stamps differ by at most this (s)",
-              min_value=0.0, max_value=10.0),
-    ParamSpec("settle_time", 0.5, "ground the demonstration once its inputs were unchanged "
-              "this long (s), so that a path and its snapshot are grounded together",
-              min_value=0.0, max_value=10.0),
-    ParamSpec("match_influence_stamp", True, "use the influence point only when its stamp "
-              "equals the demo path's header stamp (as infer_node stamps it); a path with a "
-              "zero stamp is not checked"),
-    ParamSpec("publish_vlm_images", False, "also publish the two images sent to the VLM on "
-              "/tref6/vlm/trajectory_image and /tref6/vlm/point_image (latched)"),
-    ParamSpec("save_dir", "", "directory for PNGs of the VLM images and the debug images ('' = "
-              "none)"),
-    ParamSpec("snapshot_prefix", "/tref6/demo/snapshot", "namespace of record_node's "
-              "start-state snapshot", read_only=True, check=_topic_check),
-)
 INTERFACES = """\
 topics (remap with -r, e.g. -r /camera/depth/image_raw:=/camera/depth_registered/image_rect):
   subscribes  /tref6/influence_point  geometry_msgs/PointStamped (latched)
@@ -199,163 +136,8 @@ services:
 
 
 # ---------------------------------------------------------------------- ROS-free helpers
-@dataclass(frozen=True)
-class Received:
-    """A message, when it arrived (monotonic s) and its header stamp (ns)."""
-
-    msg: Any
-    arrival: float
-    stamp_ns: int
-
-
-class Incomplete(ValueError):
-    """No complete RGB-D frame yet; ``missing`` names what is lacking."""
-
-    def __init__(self, missing: list[str], reason: str) -> None:
-        self.missing = missing
-        super().__init__(reason)
-
-
-class FrameBuffer:
-    """The last few live colour, depth and camera_info messages; picks a matching set.
-
-    A set is the newest colour image that arrived after ``colour_after`` with the depth image
-    and the camera_info closest to it in stamp (within ``tolerance_ns``) that arrived after
-    ``others_after``. When the newest colour image has no partners yet, an older one is taken
-    only if it arrived at most ``FRESH_S`` before the newest (depth may lag colour a little;
-    an older set is stale). A zero stamp matches any stamp (the stream is not stamped).
-    """
-
-    KINDS = ("colour", "depth", "info")
-    FRESH_S = 0.5
-
-    def __init__(self, size: int = 10) -> None:
-        self._streams = {k: deque(maxlen=size) for k in self.KINDS}
-        self._lock = threading.Lock()
-
-    def add(self, kind: str, item: Received) -> None:
-        """Keep ``item`` as the newest message of ``kind``."""
-        with self._lock:
-            self._streams[kind].append(item)
-
-    def pick(
-        self, colour_after: float, others_after: float, tolerance_ns: int
-    ) -> tuple[Received, Received, Received]:
-        """The newest complete (colour, depth, info) set; :class:`Incomplete` if there is none."""
-        with self._lock:
-            colours = [c for c in self._streams["colour"] if c.arrival > colour_after]
-            depths = [d for d in self._streams["depth"] if d.arrival > others_after]
-            infos = [i for i in self._streams["info"] if i.arrival > others_after]
-        missing = [
-            name
-            for name, items in (("colour image", colours), ("depth image", depths),
-                                ("camera_info", infos))
-            if not items
-        ]
-        if missing:
-            raise Incomplete(missing, f"no new {', '.join(missing)} received")
-        fresh = [c for c in colours if c.arrival >= colours[-1].arrival - self.FRESH_S]
-        for colour in reversed(fresh):
-            depth = _closest(depths, colour.stamp_ns, tolerance_ns)
-            info = _closest(infos, colour.stamp_ns, tolerance_ns)
-            if depth is not None and info is not None:
-                return colour, depth, info
-        newest = colours[-1]
-        lacking = [
-            name
-            for name, items in (("depth image", depths), ("camera_info", infos))
-            if _closest(items, newest.stamp_ns, tolerance_ns) is None
-        ]
-        raise Incomplete(
-            lacking,
-            f"no {' or '.join(lacking)} within {tolerance_ns * 1e-9:.3f} s of the newest colour "
-            f"image's stamp {newest.stamp_ns * 1e-9:.3f} s",
-        )
-
-
-def _closest(items: list[Received], stamp_ns: int, tolerance_ns: int) -> Received | None:
-    """The item nearest ``stamp_ns`` within ``tolerance_ns`` (zero stamps match anything)."""
-    best, best_gap = None, None
-    for item in items:
-        gap = 0 if (item.stamp_ns == 0 or stamp_ns == 0) else abs(item.stamp_ns - stamp_ns)
-        if gap <= tolerance_ns and (best_gap is None or gap <= best_gap):
-            best, best_gap = item, gap
-    return best
-
-
-def camera_from_info(
-    info: Any,
-    mount: str,
-    *,
-    camera_name: str = "",
-    joints: Any = None,
-    robot: Any = None,
-) -> tuple[Any, str]:
-    """The PinholeCamera of a colour CameraInfo at its pose in base_link, and a note.
-
-    Parameters
-    ----------
-    info : sensor_msgs/CameraInfo of the colour stream (intrinsics and size are taken from it).
-    mount : ``"fixed"`` (pose of ``camera_name`` in config/cameras.yaml) or ``"wrist"``
-        (forward kinematics of ``joints`` and Kinova's mounting, colour optical frame).
-    joints : sensor_msgs/JointState of the arm when the image was taken (wrist only).
-    robot : object with ``fk(q, frame)``; a ``tref6_ros.robot.Gen3`` by default.
-
-    Returns
-    -------
-    camera, note : ``note`` says when the CameraInfo's frame differs from the mounting's
-        (the mounting's pose is used all the same); empty otherwise.
-    """
-    if mount == "fixed":
-        configured = fixed_camera(camera_name or None)
-        T_base_camera, expected = configured.T_base_camera, configured.frame_id
-        source = f"config/cameras.yaml camera {camera_name or '(default)'!r}"
-    elif mount == "wrist":
-        if joints is None:
-            raise ValueError("wrist camera: no joint state for this image")
-        q = joint_state_to_arrays(joints, ARM_JOINTS).positions
-        if robot is None:
-            from tref6_ros.robot import Gen3
-
-            robot = Gen3()
-        T_base_camera = wrist_camera_pose(np.asarray(robot.fk(q, "end_effector_link")), "color")
-        expected, source = "camera_color_frame", "the wrist mounting"
-    else:
-        raise ValueError(f"camera_mount must be 'fixed' or 'wrist', got {mount!r}")
-    camera = camera_info_to_camera(info, T_base_camera)
-    note = ""
-    if camera.frame_id and camera.frame_id != expected:
-        note = (
-            f"camera_info frame {camera.frame_id!r} differs from {expected!r} of {source}: "
-            f"using the pose of {source} for these images"
-        )
-    return camera, note
-
-
-def key_env_names(value: str) -> list[str]:
-    """The environment variable names of ``vlm_api_key_env`` (comma-separated).
-
-    Raises
-    ------
-    ValueError
-        If an entry is not a variable name; the value is not repeated, since a key put into
-        the parameter by mistake must not reach the log.
-    """
-    names = [n.strip() for n in str(value).split(",") if n.strip()]
-    if not names or not all(ENV_NAME.fullmatch(n) for n in names):
-        raise ValueError(
-            "vlm_api_key_env must hold environment variable NAMES, comma-separated (value not "
-            "shown: it may be a key; the key belongs in the variable, never in a parameter)"
-        )
-    return names
-
-
 def _stamp_or_now(stamp_ns: int, node: Node) -> int:
     return stamp_ns if stamp_ns else node.get_clock().now().nanoseconds
-
-
-def _z_axis(frame: Any) -> list[float]:
-    return np.asarray(frame.rotation)[:, 2].round(4).tolist()
 
 
 # ---------------------------------------------------------------------- the node
@@ -367,24 +149,18 @@ class GroundNode(Node):
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for a running grounding
-        # demonstration inputs: key -> Received (written by subscriptions)
-        self._demo: dict[str, Received] = {}
-        self._demo_changed = 0.0  # monotonic time of the last change; 0 = nothing new
+        self._demo = LatestInputs()  # demonstration inputs (written by subscriptions)
         self._waiting_note = ""
         # what the last demonstration grounding gave (None: not grounded)
         self._features: dict[str, str] | None = None
         self._demo_summary: dict[str, Any] | None = None
-        self._grounded_at = 0.0  # monotonic end of the last demonstration grounding
         # scene state
         self._frames = FrameBuffer()
         self._joints: deque[Received] = deque(maxlen=500)
-        self._scene_pending = False  # the automatic one-shot after a demo grounding is due
-        self._last_attempt = -np.inf
-        self._last_colour_arrival = 0.0  # arrival of the last colour image grounded
+        self._schedule = SceneSchedule()
         self._scene_note = ""
         self._last_scene: dict[str, Any] | None = None
         # status bookkeeping
@@ -392,7 +168,7 @@ class GroundNode(Node):
         self._last_error = ""
         self._input_errors: dict[str, float] = {}
         self._frame_notes: set[str] = set()
-        self._segmenter_cache: tuple[tuple, Any] | None = None
+        self._backends = GroundingBackends(self.params)
         self._create_interfaces()
         missing = self._missing_demo()
         self._report("info", "waiting", "waiting for: " + ", ".join(missing), waiting_for=missing)
@@ -463,18 +239,9 @@ class GroundNode(Node):
             self._input_errors[key + message] = now
             self._report("error", "error", message)
 
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
-
     # ------------------------------------------------------------------ demonstration inputs
     def _set_demo(self, key: str, item: Received | None) -> None:
-        with self._lock:
-            if item is None:
-                self._demo.pop(key, None)
-            else:
-                self._demo[key] = item
-            self._demo_changed = time.monotonic()
+        self._demo.set(key, item, time.monotonic())
 
     def _on_influence_point(self, msg: PointStamped) -> None:
         _, xyz, frame_id = point_stamped_to_array(msg)
@@ -518,11 +285,10 @@ class GroundNode(Node):
     def _invalidate_demo(self) -> None:
         with self._lock:
             self._features, self._demo_summary = None, None
-            self._scene_pending = False
+            self._schedule.pending = False
 
     def _missing_demo(self) -> list[str]:
         """What the demonstration grounding still waits for (empty: ready)."""
-        demo = self._demo
         prefix = self.params["snapshot_prefix"].rstrip("/")
         needed = [
             ("point", "influence point (/tref6/influence_point)"),
@@ -533,20 +299,7 @@ class GroundNode(Node):
         ]
         if self.params["camera_mount"] == "wrist":
             needed.append(("joints", f"demo snapshot joint state ({prefix}/joint_states)"))
-        missing = [text for key, text in needed if key not in demo]
-        point, path = demo.get("point"), demo.get("path")
-        if (
-            self.params["match_influence_stamp"]
-            and point is not None
-            and path is not None
-            and path.stamp_ns != 0
-            and point.stamp_ns != path.stamp_ns
-        ):
-            missing.append(
-                f"the influence point of the current demo path (stamp {path.stamp_ns} ns; the "
-                f"point has {point.stamp_ns} ns)"
-            )
-        return missing
+        return self._demo.missing(needed, self.params["match_influence_stamp"])
 
     # ------------------------------------------------------------------ live inputs
     def _live_callback(self, key: str) -> Any:
@@ -564,7 +317,7 @@ class GroundNode(Node):
         return on_message
 
     def _on_joint_state(self, msg: JointState) -> None:
-        if any(name in ARM_JOINTS for name in msg.name):  # not a gripper-only message
+        if any(name in joint_state.ARM_JOINTS for name in msg.name):  # not a gripper-only one
             with self._lock:
                 self._joints.append(Received(msg, time.monotonic(),
                                              to_nanoseconds(msg.header.stamp)))
@@ -578,7 +331,7 @@ class GroundNode(Node):
         if stamp_ns == 0:
             return joints[-1].msg
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        best = _closest(joints, stamp_ns, tolerance)
+        best = closest(joints, stamp_ns, tolerance)
         if best is None:
             nearest = min(joints, key=lambda j: abs(j.stamp_ns - stamp_ns))
             raise ValueError(
@@ -596,11 +349,7 @@ class GroundNode(Node):
 
     @guarded
     def _tick(self) -> None:
-        with self._lock:
-            changed = self._demo_changed
-        if changed and time.monotonic() - changed >= self.params["settle_time"]:
-            with self._lock:
-                self._demo_changed = 0.0
+        if self._demo.settled(self.params["settle_time"], time.monotonic()):
             missing = self._missing_demo()
             if missing:
                 self._invalidate_demo()
@@ -620,15 +369,14 @@ class GroundNode(Node):
         return (
             self._features is not None
             and p["auto_ground_scene"]
-            and (self._scene_pending or p["continuous"])
-            and time.monotonic() - self._last_attempt >= p["scene_period"]
+            and self._schedule.due(time.monotonic(), p["continuous"], p["scene_period"])
         )
 
     def _auto_scene(self) -> None:
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        after = max(self._grounded_at, self._last_colour_arrival)
+        schedule = self._schedule
         try:
-            frame_set = self._frames.pick(after, self._grounded_at, tolerance)
+            frame_set = self._frames.pick(schedule.colour_after(), schedule.grounded_at, tolerance)
         except Incomplete as exc:
             note = f"demonstration grounded; waiting for a new camera frame: {exc}"
             if note != self._scene_note:
@@ -638,7 +386,7 @@ class GroundNode(Node):
         self._scene_note = ""
         ok, _ = self._ground_scene(frame_set, "automatic")
         if ok:
-            self._scene_pending = False
+            self._schedule.pending = False
 
     def _on_ground_scene(self, request: Trigger.Request, response: Trigger.Response
                          ) -> Trigger.Response:
@@ -654,22 +402,18 @@ class GroundNode(Node):
             self._report("error", "error", text)
             return False, text
         tolerance = int(self.params["sync_tolerance"] * 1e9)
-        deadline = time.monotonic() + self.params["scene_wait"]
-        while True:
-            try:
-                frame_set = self._frames.pick(self._grounded_at, self._grounded_at, tolerance)
-                break
-            except Incomplete as exc:
-                if time.monotonic() >= deadline:
-                    text = (f"~/ground_scene: no complete RGB-D frame received after the "
-                            f"demonstration's grounding within {self.params['scene_wait']} s: "
-                            f"{exc} (waiting for: {', '.join(exc.missing)})")
-                    self._report("error", "error", text, waiting_for=exc.missing)
-                    return False, text
-            time.sleep(0.05)
+        after = self._schedule.grounded_at
+        try:
+            frame_set = self._frames.wait_pick(after, after, tolerance, self.params["scene_wait"])
+        except Incomplete as exc:
+            text = (f"~/ground_scene: no complete RGB-D frame received after the "
+                    f"demonstration's grounding within {self.params['scene_wait']} s: "
+                    f"{exc} (waiting for: {', '.join(exc.missing)})")
+            self._report("error", "error", text, waiting_for=exc.missing)
+            return False, text
         ok, text = self._ground_scene(frame_set, "~/ground_scene")
         if ok:
-            self._scene_pending = False
+            self._schedule.pending = False
         return ok, text
 
     def _on_ground_demo(self, request: Trigger.Request, response: Trigger.Response
@@ -691,38 +435,6 @@ class GroundNode(Node):
         return response
 
     # ------------------------------------------------------------------ backends
-    def _vlm(self, interaction_index: int | None) -> Any:
-        p = self.params
-        if p["vlm_backend"] == "offline":
-            params = {"task_label": p["task_label"]} if p["task_label"] else {}
-            if interaction_index is not None:
-                params["interaction_index"] = interaction_index
-            return make_vlm("offline", **params)
-        return make_vlm(
-            "openai",
-            base_url=p["vlm_base_url"],
-            model=p["vlm_model"],
-            timeout_s=float(p["vlm_timeout"]),
-            max_retries=int(p["vlm_max_retries"]),
-            api_key_env=key_env_names(p["vlm_api_key_env"]),
-        )
-
-    def _segmenter(self) -> Any:
-        p = self.params
-        if p["segmenter"] == "offline":
-            key, params = ("offline",), {}
-        else:
-            key = ("grounded_sam", p["grounded_sam_dino_path"], p["grounded_sam_sam_path"])
-            params = {"dino_path": key[1], "sam_path": key[2]}
-        if self._segmenter_cache is None or self._segmenter_cache[0] != key:
-            try:
-                segmenter = make_segmenter(key[0], **params)
-            except ImportError as exc:
-                raise ValueError(f"segmenter {key[0]} needs the optional extra "
-                                 f"(pip install -r requirements-grounded-sam.txt): {exc}") from None
-            self._segmenter_cache = (key, segmenter)
-        return self._segmenter_cache[1]
-
     def _camera(self, info: Any, joints: Any) -> Any:
         camera, note = camera_from_info(
             info, self.params["camera_mount"], camera_name=self.params["camera_name"],
@@ -735,8 +447,7 @@ class GroundNode(Node):
 
     # ------------------------------------------------------------------ demonstration
     def _ground_demo(self, trigger: str) -> tuple[bool, str]:
-        with self._lock:
-            demo = dict(self._demo)
+        demo = self._demo.items()
         self._invalidate_demo()
         self._report("info", "grounding_demo", f"{trigger}: grounding the demonstration")
         started = time.perf_counter()
@@ -751,11 +462,7 @@ class GroundNode(Node):
             self._report("error", "error", text)
             return False, text
         descriptions, result, camera, rgb, positions, stamp_ns, interaction_index = outcome
-        features = {
-            "task_label": descriptions.task_label,
-            "feature": descriptions.feature,
-            "interaction": descriptions.interaction,
-        }
+        features = descriptions.features()
         base = self.params["base_frame"]
         debug = result.debug_image(rgb, camera, positions)
         publish = self._publish
@@ -771,23 +478,11 @@ class GroundNode(Node):
                 publish(key, numpy_to_image(image, "rgb8", frame_id=camera.frame_id,
                                             stamp_ns=stamp_ns))
         self._save_png("debug_demo.png", debug)
-        summary = {
-            "origin": result.frame.origin.round(4).tolist(),
-            "z_axis": _z_axis(result.frame),
-            "refined_point": result.refined_point.round(4).tolist(),
-            "interaction_point": result.interaction_point.round(4).tolist(),
-            "feature_shape": result.feature_shape,
-            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
-            "stamp_ns": stamp_ns,
-            "vlm_backend": descriptions.backend,
-            "interaction_index": interaction_index,
-        }
+        summary = {**result.summary(), "stamp_ns": stamp_ns, "vlm_backend": descriptions.backend,
+                   "interaction_index": interaction_index}
         with self._lock:
             self._features, self._demo_summary = features, summary
-            self._grounded_at = time.monotonic()
-            self._scene_pending = True
-            self._last_colour_arrival = 0.0
-            self._last_attempt = -np.inf
+            self._schedule.demo_grounded(time.monotonic())
         text = (
             f"{trigger}: demonstration grounded in {time.perf_counter() - started:.2f} s "
             f"({descriptions.backend}): task {features['task_label']!r}, feature "
@@ -808,59 +503,33 @@ class GroundNode(Node):
                              "a trajectory of at least 2")
         if (arrays.frame_id or base) != base:
             raise ValueError(f"the demo path is in frame {arrays.frame_id!r}, not {base!r}")
-        positions = self._tool_positions(arrays)
-        interaction_index = self._interaction_index(demo.get("gripper"), len(positions))
+        reading = read_demonstration(arrays.positions, arrays.quaternions,
+                                     self._gripper_signal(demo.get("gripper")))
+        if reading.note:
+            self._report("warn", "grounding_demo", f"/tref6/demo/gripper ignored: {reading.note} "
+                         "(another demonstration's?)")
+        positions, interaction_index = reading.positions, reading.close
         _, point, _ = point_stamped_to_array(demo["point"].msg)
         if not np.all(np.isfinite(point)):
             raise ValueError(f"influence point {point.tolist()} is not finite")
         frame = rgbd_from_msgs(demo["colour"].msg, demo["depth"].msg, demo["info"].msg)
         joints = demo["joints"].msg if "joints" in demo else None
         camera = self._camera(demo["info"].msg, joints)
-        save_dir = self.params["save_dir"] or None
-        try:
-            descriptions = describe(frame.rgb, camera, positions, point, depth=frame.depth,
-                                    vlm=self._vlm(interaction_index), save_dir=save_dir)
-        except ValueError as exc:
-            raise ValueError(f"describing the demonstration ({self.params['vlm_backend']} "
-                             f"VLM backend): {exc}") from None
-        except Exception as exc:  # noqa: BLE001 - transport errors, timeouts of the endpoint
-            raise ValueError(f"VLM ({self.params['vlm_backend']}) request failed: "
-                             f"{type(exc).__name__}: {exc}") from None
-        try:
-            result = extract_task_frame(frame.rgb, frame.depth, camera, point,
-                                        descriptions.feature, descriptions.interaction,
-                                        segmenter=self._segmenter())
-        except ValueError as exc:
-            raise ValueError(f"task frame of {descriptions.feature!r} / "
-                             f"{descriptions.interaction!r}: {exc}") from None
+        descriptions, result = ground_demonstration(
+            self._backends, frame.rgb, frame.depth, camera, positions, point,
+            interaction_index=interaction_index, save_dir=self.params["save_dir"] or None)
         stamp_ns = _stamp_or_now(demo["colour"].stamp_ns, self)
         return descriptions, result, camera, frame.rgb, positions, stamp_ns, interaction_index
 
-    def _tool_positions(self, arrays: Any) -> np.ndarray:
-        """The demo path's tool positions (N, 3): the tool offset applied to an EE path."""
-        if self.params["path_frame"] == "tool_frame":
-            return arrays.positions
-        from tref6_ros.robot.config import load_robot_config
-        from tref6_ros.skill.trajectory import pose_matrices
-
-        offset = load_robot_config().tool_offset
-        return (pose_matrices(arrays.positions, arrays.quaternions) @ offset)[:, :3, 3]
-
-    def _interaction_index(self, gripper: Received | None, n_poses: int) -> int | None:
-        """The path pose where the gripper first closes (None: no usable gripper signal)."""
+    def _gripper_signal(self, gripper: Received | None) -> np.ndarray | None:
+        """The demonstration's gripper signal (None: none, or one that cannot be read)."""
         if gripper is None:
             return None
         try:
-            values = gripper_signal_to_array(gripper.msg)
+            return gripper_signal_to_array(gripper.msg)
         except ValueError as exc:
             self._report("warn", "grounding_demo", f"/tref6/demo/gripper ignored: {exc}")
             return None
-        if len(values) != n_poses:
-            self._report("warn", "grounding_demo", f"/tref6/demo/gripper has {len(values)} "
-                         f"values for {n_poses} path poses (another demonstration's?): ignored")
-            return None
-        closed = np.flatnonzero(values >= GRIPPER_CLOSED)
-        return int(closed[0]) if closed.size else None
 
     # ------------------------------------------------------------------ new scene
     def _ground_scene(self, frame_set: tuple[Received, Received, Received], trigger: str
@@ -868,8 +537,7 @@ class GroundNode(Node):
         colour, depth, info = frame_set
         with self._lock:
             features = self._features
-            self._last_attempt = time.monotonic()
-            self._last_colour_arrival = max(self._last_colour_arrival, colour.arrival)
+            self._schedule.attempted(colour.arrival, time.monotonic())
         started = time.perf_counter()
         try:
             frame = rgbd_from_msgs(colour.msg, depth.msg, info.msg)
@@ -878,7 +546,7 @@ class GroundNode(Node):
             camera = self._camera(info.msg, joints)
             result = extract_task_frame(frame.rgb, frame.depth, camera, None,
                                         features["feature"], features["interaction"],
-                                        segmenter=self._segmenter())
+                                        segmenter=self._backends.segmenter())
         except ValueError as exc:
             text = f"{trigger}: scene grounding failed: {exc}"
             self._report("error", "error", text)
@@ -897,15 +565,7 @@ class GroundNode(Node):
         self._publish("debug_image", numpy_to_image(debug, "rgb8", frame_id=camera.frame_id,
                                                     stamp_ns=stamp_ns))
         self._save_png("debug_scene.png", debug)
-        self._last_scene = {
-            "origin": result.frame.origin.round(4).tolist(),
-            "z_axis": _z_axis(result.frame),
-            "interaction_point": result.interaction_point.round(4).tolist(),
-            "feature_shape": result.feature_shape,
-            "depth_tolerance_scale": round(result.depth_tolerance_scale, 2),
-            "stamp_ns": stamp_ns,
-            "trigger": trigger,
-        }
+        self._last_scene = {**result.summary(), "stamp_ns": stamp_ns, "trigger": trigger}
         text = (f"{trigger}: scene grounded in {time.perf_counter() - started:.2f} s (image "
                 f"stamp {stamp_ns} ns): task "
                 f"frame at {self._last_scene['origin']} z {self._last_scene['z_axis']}, "
@@ -933,7 +593,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Ground the demonstration's influence point with a VLM and segmentation (TReF-6) and "
         "find the same feature's task frame in new scenes.",
-        PARAMS,
         INTERFACES,
     )
     return run_node(GroundNode, parser, argv, num_threads=3)

@@ -3,9 +3,12 @@
 Input: ``/tref6/demo/path`` (nav_msgs/Path, reliable transient-local) or the last Path of a bag
 given by ``bag_path``, and the optional gripper signal ``/tref6/demo/gripper`` (one closure value
 per pose, 0 open .. 1 closed). As the authors do, only the task phase is fitted: the poses from
-the gripper's close to its reopening (``task_phase_only``); without a gripper signal, the whole
-path. Inference waits ``settle_time`` after the last input so a path and its gripper signal are
-used together, in whichever order they arrive.
+the gripper's close to its reopening (``task_phase_only``; read by
+:func:`tref6_ros.skill.reading.read_demonstration`, threshold in config/dmp.yaml); without a
+gripper signal, the whole path. The path holds tool poses (record_node's convention), so the
+influence point is fitted on the tool's path, as ``chain.learn_demo`` does. Inference waits
+``settle_time`` after the last input so a path and its gripper signal are used together, in
+whichever order they arrive.
 
 Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable transient-local), in
 the path's frame and with the path's stamp. Service ``~/infer`` (std_srvs/Trigger) re-runs the
@@ -30,74 +33,17 @@ from std_srvs.srv import Trigger
 from msg_adapters.path import path_to_arrays, point_stamped_msg
 from msg_adapters.skill_io import gripper_signal_to_array
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.influence import METHODS as INFLUENCE_METHODS
 from tref6_ros.influence import infer_influence_point
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
     run_node,
 )
+from tref6_ros.skill.reading import read_demonstration
 
 NAME = "infer_node"
-METHODS = tuple(INFLUENCE_METHODS)
-PARAMS = (
-    ParamSpec(
-        "method", "tref6", "influence-point estimator (tref6_ros.influence)", choices=METHODS
-    ),
-    ParamSpec(
-        "parameterization",
-        "arc_length",
-        "differentiate over recorded time, or over arc length (human demonstrations: "
-        "the shape is reliable, the timing is not)",
-        choices=("time", "arc_length"),
-    ),
-    ParamSpec("seed", 0, "random seed of the estimator", min_value=0, max_value=2**31 - 1),
-    ParamSpec(
-        "bag_path",
-        "",
-        "rosbag2 bag to read the demonstration path from ('' = none; "
-        "setting it at run time loads the bag and infers)",
-    ),
-    ParamSpec(
-        "path_topic",
-        "/tref6/demo/path",
-        "topic of the demonstration nav_msgs/Path, live and inside bag_path",
-        read_only=True,
-    ),
-    ParamSpec(
-        "output_topic", "/tref6/influence_point", "topic of the inferred point", read_only=True
-    ),
-    ParamSpec("default_frame", "base_link", "frame used when the path's header has none"),
-    ParamSpec(
-        "gripper_topic",
-        "/tref6/demo/gripper",
-        "topic of the gripper closure per path pose (std_msgs/Float64MultiArray, optional)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "task_phase_only",
-        True,
-        "fit only the poses while the gripper is closed (the task phase), when a gripper "
-        "signal of the path's length is there",
-    ),
-    ParamSpec(
-        "grip_threshold",
-        0.5,
-        "gripper closure at and above which the gripper counts as closed",
-        min_value=0.01,
-        max_value=1.0,
-    ),
-    ParamSpec(
-        "settle_time",
-        0.3,
-        "infer once path and gripper signal were unchanged this long (s)",
-        min_value=0.0,
-        max_value=10.0,
-    ),
-)
 INTERFACES = """\
 topics:
   subscribes  <path_topic>  nav_msgs/Path (reliable, transient-local)
@@ -115,8 +61,7 @@ class InferNode(Node):
         super().__init__(NAME)
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME, on_change=self._on_parameters_set)
         self._last_path: Any = None
         self._last_gripper: np.ndarray | None = None
         self._last_source = ""
@@ -139,11 +84,9 @@ class InferNode(Node):
             self._schedule_bag_load()
 
     # ------------------------------------------------------------------ parameters
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
-            if p.name == "bag_path" and p.value:
-                self._schedule_bag_load()
+    def _on_parameters_set(self, changed: dict[str, Any]) -> None:
+        if changed.get("bag_path"):
+            self._schedule_bag_load()
 
     def _schedule_bag_load(self) -> None:
         """Load the bag in the work group (not in the parameter service's callback)."""
@@ -260,26 +203,6 @@ class InferNode(Node):
         )
         return True, text
 
-    def _task_phase(self, n_poses: int, gripper: np.ndarray | None) -> tuple[slice, str]:
-        """The poses to fit: while the gripper is closed, or all of them (and why)."""
-        if not self.params["task_phase_only"] or gripper is None:
-            return slice(None), "whole path, no gripper signal" if gripper is None else "whole path"
-        if len(gripper) != n_poses:
-            self._status.report(
-                "warn",
-                "ok",
-                f"gripper signal has {len(gripper)} values for {n_poses} poses: "
-                "fitting the whole path",
-            )
-            return slice(None), "whole path, gripper signal of another length"
-        closed = gripper >= float(self.params["grip_threshold"])
-        if not closed.any():
-            return slice(None), "whole path, the gripper never closes"
-        start = int(np.argmax(closed))
-        reopened = np.flatnonzero(~closed[start:])
-        stop = start + int(reopened[0]) if reopened.size else n_poses
-        return slice(start, stop), f"task phase, poses {start}..{stop - 1}"
-
     def _estimate(
         self, msg: Any, gripper: np.ndarray | None
     ) -> tuple[np.ndarray, str, int, Any, str]:
@@ -289,9 +212,15 @@ class InferNode(Node):
         times = arrays.times_from_start()
         if np.all(times == 0.0):
             times = None  # unstamped path: the estimator uses unit spacing / arc length
-        phase, phase_note = self._task_phase(len(arrays.positions), gripper)
+        phase_only = bool(self.params["task_phase_only"])
+        reading = read_demonstration(arrays.positions, arrays.quaternions,
+                                     gripper if phase_only else None)
+        if reading.note:
+            self._status.report("warn", "ok", f"{reading.note}: fitting the whole path")
+        phase = reading.task_phase
+        phase_note = reading.phase_note() if phase_only or gripper is None else "whole path"
         est = infer_influence_point(
-            arrays.positions[phase],
+            reading.positions[phase],
             None if times is None else times[phase],
             method=self.params["method"],
             parameterization=self.params["parameterization"],
@@ -310,7 +239,7 @@ class InferNode(Node):
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run tref6_ros infer_node``."""
     parser = help_parser(
-        NAME, "Influence-point inference (TReF-6) on a demonstration path.", PARAMS, INTERFACES
+        NAME, "Influence-point inference (TReF-6) on a demonstration path.", INTERFACES
     )
     return run_node(InferNode, parser, argv)
 

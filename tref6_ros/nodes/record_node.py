@@ -3,11 +3,15 @@
 Subscribes ``/joint_states`` and the camera topics (colour raw and compressed, depth raw and
 compressedDepth, both camera_info; all remappable with ``-r``). ``~/start`` opens a bag and
 records every message as received (raw CDR, receive-time stamps); ``~/stop`` adds the
-end-effector path (forward kinematics of the recorded joint states through
-``tref6_ros.robot.Gen3``), closes the bag and publishes, latched, the path on
-``/tref6/demo/path`` and the start-state snapshot (the joint state and camera frames current
-when recording started) under ``/tref6/demo/snapshot/``. Messages are written as they arrive,
-so bad input (a malformed joint state, a camera without info) never loses what is recorded.
+end-effector path, closes the bag and publishes, latched, the path on ``/tref6/demo/path`` and
+the start-state snapshot (the joint state and camera frames current when recording started)
+under ``/tref6/demo/snapshot/``. Messages are written as they arrive, so bad input (a malformed
+joint state, a camera without info) never loses what is recorded.
+
+The path holds TOOL poses, the convention every consumer of ``/tref6/demo/path`` relies on
+(:mod:`tref6_ros.skill.reading`): the forward kinematics of the recorded joint states through
+``tref6_ros.robot.Gen3`` for ``ee_frame``, then, for ``end_effector_link``, the robot model's
+tool offset (``tool_offset`` of config/robot.yaml; the identity without a gripper).
 """
 
 from __future__ import annotations
@@ -37,7 +41,6 @@ from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import (
     LATCHED_QOS,
     SENSOR_QOS,
-    ParamSpec,
     StatusReporter,
     declare_parameters,
     help_parser,
@@ -77,37 +80,6 @@ STREAMS: dict[str, tuple[str, type, str, str]] = {
     ),
 }
 CAMERA_KEYS = ("color", "color_compressed", "color_info", "depth", "depth_compressed", "depth_info")
-PARAMS = (
-    ParamSpec("output_dir", "out/demos", "directory for the recorded bags (created if missing)"),
-    ParamSpec(
-        "bag_prefix",
-        "demo",
-        "bag name prefix; a timestamp is appended",
-        check=lambda v: None if v and "/" not in v else "must be a non-empty name without '/'",
-    ),
-    ParamSpec("record_camera", True, "subscribe and record the camera topics", read_only=True),
-    ParamSpec("base_frame", "base_link", "frame of the end-effector path"),
-    ParamSpec("ee_frame", "end_effector_link", "robot model frame whose path is recorded"),
-    ParamSpec(
-        "path_topic",
-        "/tref6/demo/path",
-        "topic of the demonstration path (bag and live)",
-        read_only=True,
-    ),
-    ParamSpec(
-        "gripper_topic",
-        "/tref6/demo/gripper",
-        "topic of the gripper closure per path pose (0 open .. 1 closed), published on stop",
-        read_only=True,
-    ),
-    ParamSpec(
-        "snapshot_prefix",
-        "/tref6/demo/snapshot",
-        "namespace of the start-state snapshot",
-        read_only=True,
-    ),
-    ParamSpec("autostart", False, "start recording at start-up (else on ~/start)"),
-)
 INTERFACES = """\
 topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
   subscribes  /joint_states  sensor_msgs/JointState (reliable, depth 200)
@@ -148,8 +120,7 @@ class RecordNode(Node):
         super().__init__(NAME)
         self._group = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, PARAMS)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self.params = declare_parameters(self, NAME)
         self._lock = threading.Lock()
         self._recording: Recording | None = None
         self._latest: dict[str, bytes] = {}
@@ -176,10 +147,6 @@ class RecordNode(Node):
             ok, text = self.start()
             if not ok:
                 self._status.report("error", "error", text)
-
-    def _on_parameters_set(self, params: list) -> None:
-        for p in params:
-            self.params[p.name] = p.value
 
     # ------------------------------------------------------------------ incoming messages
     def _callback(self, key: str) -> Any:
@@ -313,15 +280,19 @@ class RecordNode(Node):
         if not rec.joint_positions:
             return None, "no valid joint state recorded: no end-effector path"
         try:
-            from tref6_ros.robot import Gen3
+            from tref6_ros.robot import EE_FRAME, Gen3
+            from tref6_ros.skill.reading import tool_poses
         except ImportError as exc:
             return None, f"robot model unavailable ({exc}): end-effector path left out"
         from scipy.spatial.transform import Rotation
 
         try:
-            poses = np.asarray(Gen3().fk(np.vstack(rec.joint_positions), self.params["ee_frame"]))
+            model = Gen3()
+            poses = np.asarray(model.fk(np.vstack(rec.joint_positions), self.params["ee_frame"]))
         except (ValueError, KeyError) as exc:
             return None, f"forward kinematics failed ({exc}): end-effector path left out"
+        if self.params["ee_frame"] == EE_FRAME:
+            poses = tool_poses(poses, model.tool_offset)
         times = np.asarray(rec.joint_times, dtype=np.int64)  # arrival order, as recorded
         quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
         msg = arrays_to_path(
@@ -363,7 +334,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         NAME,
         "Record a kinesthetic demonstration (joint states, RGB-D, "
         "end-effector path) into an MCAP bag.",
-        PARAMS,
         INTERFACES,
     )
     return run_node(RecordNode, parser, argv, executor="single")

@@ -7,10 +7,27 @@ task phase. Without a gripper signal, the first switch found by the influence en
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tref6_ros.dmp.linear import MIN_SAMPLES
 from tref6_ros.skill.trajectory import Demonstration
+
+
+def gripper_events(gripper: np.ndarray, threshold: float) -> tuple[int | None, int | None]:
+    """Where the gripper first closes and where it next reopens: ``(close, reopen)``.
+
+    The one gripper rule of the project: a sample is closed when its signal (0 open,
+    1 closed) is at least ``threshold``. ``close`` is the first closed sample, ``reopen`` the
+    first open sample after it; each is ``None`` when it does not happen.
+    """
+    closed = np.asarray(gripper) >= threshold
+    if not closed.any():
+        return None, None
+    close = int(np.argmax(closed))
+    reopened = np.flatnonzero(~closed[close:])
+    return close, (close + int(reopened[0]) if reopened.size else None)
 
 
 def gripper_close_index(gripper: np.ndarray, threshold: float) -> int:
@@ -21,20 +38,25 @@ def gripper_close_index(gripper: np.ndarray, threshold: float) -> int:
     ValueError
         If the gripper never closes.
     """
-    closed = np.flatnonzero(gripper >= threshold)
-    if closed.size == 0:
+    close, _ = gripper_events(gripper, threshold)
+    if close is None:
         raise ValueError(f"gripper never closes (never reaches {threshold}); pass "
                          "task_start_index or a demonstration without a gripper signal")
-    return int(closed[0])
+    return close
 
 
-def switch_index(demo: Demonstration) -> int:
+def switch_index(demo: Demonstration, max_samples: int | None = None) -> int:
     """First switch of ``detect_switches`` (0 when it finds none).
+
+    With ``max_samples``, ``detect_switches`` runs on every k-th pose, k = ceil(len(demo) /
+    max_samples) (its search grows with the square of the samples), and its first switch is
+    mapped back to the full demonstration.
 
     Raises
     ------
     ValueError
-        When ``tref6_ros.influence.detect_switches`` is not available.
+        When ``tref6_ros.influence.detect_switches`` is not available, or cannot judge the
+        path (such as a straight line).
     """
     try:
         from tref6_ros.influence import detect_switches
@@ -42,8 +64,12 @@ def switch_index(demo: Demonstration) -> int:
         raise ValueError("the demonstration has no gripper signal and "
                          "tref6_ros.influence.detect_switches is not available; pass "
                          "task_start_index") from exc
-    switches = np.atleast_1d(np.asarray(detect_switches(demo.positions, demo.times)))
-    return int(switches[0]) if switches.size else 0
+    stride = 1 if max_samples is None else max(1, math.ceil(len(demo) / max_samples))
+    index = np.arange(0, len(demo), stride)
+    positions, times = ((demo.positions, demo.times) if stride == 1
+                        else (demo.positions[index], demo.times[index]))
+    switches = np.atleast_1d(np.asarray(detect_switches(positions, times)))
+    return int(index[switches[0]]) if switches.size else 0
 
 
 def task_start_index(demo: Demonstration, threshold: float, index: int | None = None) -> int:
