@@ -35,6 +35,7 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
+from tref6_ros.jsonable import jsonable
 from tref6_ros.parameters import ParamSpec, node_specs, params_file_text
 
 LATCHED_QOS = QoSProfile(
@@ -174,7 +175,7 @@ class StatusReporter:
             **fields,
         }
         publish_unless_shut_down(
-            self._node, self._pub, self._string(data=json.dumps(payload, default=_jsonable))
+            self._node, self._pub, self._string(data=json.dumps(payload, default=jsonable))
         )
 
 
@@ -262,11 +263,6 @@ def publish_unless_shut_down(node: Any, publisher: Any, msg: Any) -> bool:
         if node.context.ok():
             raise
         return False
-
-
-def _jsonable(value: Any) -> Any:
-    tolist = getattr(value, "tolist", None)
-    return tolist() if callable(tolist) else str(value)
 
 
 class _PrintParams(argparse.Action):
