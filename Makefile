@@ -1,6 +1,6 @@
 # tref6_ros: every target installs what it needs, idempotently, on a fresh Debian 12 / Ubuntu 24.04.
 #   make demo   the main job
-#   make test   the whole test suite
+#   make test   the whole test suite (make test-core: the library alone, no ROS graph, a few minutes)
 #   make bench  the benchmarks (results under bench/results/)
 
 SHELL := /bin/bash
@@ -11,7 +11,7 @@ STAMP := $(VENV)/.tref6-installed
 REQS := requirements.txt requirements-ros.txt requirements-dev.txt requirements-grounded-sam.txt
 export OPENCV_LOG_LEVEL ?= ERROR
 
-.PHONY: all setup demo test bench lint clean system-deps
+.PHONY: all setup demo test test-core test-nodes test-system bench lint clean system-deps
 
 all: test
 
@@ -34,6 +34,9 @@ $(STAMP): $(REQS) setup.py | system-deps
 
 test: $(STAMP)
 	$(PY) -m pytest -q test
+
+test-core test-nodes test-system: test-%: $(STAMP)
+	$(PY) -m pytest -q -m $* test
 
 demo: $(STAMP)
 	$(VENV)/bin/tref6-demo --out out

@@ -18,7 +18,7 @@ from tref6_ros.config import config_file
 from tref6_ros.influence import detect_switches, infer_influence_point
 from tref6_ros.sim.pointmass import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # Prints, as JSON, what the calls without options compute on two fixed protocol runs.
 PROBE = """

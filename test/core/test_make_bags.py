@@ -23,7 +23,7 @@ from tref6_ros.sim.demos.truth_io import truth_from_dict
 from tref6_ros.sim.scenes import make_scene
 from tref6_ros.tools import make_bags as mb
 
-BAGS = Path(__file__).resolve().parents[1] / "bags"
+BAGS = Path(__file__).resolve().parents[2] / "bags"
 CFG = load_demo_config()
 SPECS = mb.bag_specs(CFG)
 MODEL = Gen3()

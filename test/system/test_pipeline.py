@@ -49,7 +49,7 @@ from tref6_ros.sim.demos.truth_io import truth_from_dict
 from tref6_ros.system.demo import run_demo
 from tref6_ros.system.options import DemoOptions, bags_dir
 
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 DEMO_RATE = 4.0
 #: The inferred influence point against the demo scene's stored truth. Wiping: the tool point

@@ -19,7 +19,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 from ros_helpers import REPO
 
-from tref6_ros.parameters import defaults, parse_schema, schema_path
+from tref6_ros.parameters import defaults
 
 NODES = {
     "infer_node": "InferNode",
@@ -182,36 +182,3 @@ def test_a_node_started_from_an_edited_params_file_uses_its_values(ros, tmp_path
         node.destroy_node()
     finally:
         context.try_shutdown()
-
-
-def test_the_chain_plans_with_dmp_node_defaults():
-    from tref6_ros.pipeline.chain import PLAN
-
-    schema = raw_schema("dmp_node")
-    assert PLAN == {k: schema[k]["default_value"] for k in ("dt", "velocity_fraction",
-                                                            "max_duration")}
-
-
-@pytest.mark.parametrize(
-    ("entry", "error"),
-    [
-        ({"type": "double", "default_value": "x", "description": "d"}, "is not a double"),
-        ({"type": "float", "default_value": 1.0, "description": "d"}, "unknown type"),
-        ({"type": "string", "default_value": "rel", "description": "d",
-          "validation": {"absolute_topic": []}}, "must be an absolute topic name"),
-        ({"type": "string", "default_value": "a", "description": "d",
-          "validation": {"no_such_check": []}}, "unknown validation"),
-        ({"type": "int", "default_value": 1, "description": "d", "min": 0}, "unknown keys"),
-    ],
-)
-def test_a_bad_schema_is_refused(entry, error):
-    with pytest.raises(ValueError, match=error):
-        parse_schema("some_node", {"some_node": {"p": entry}})
-
-
-def test_an_int_default_of_a_double_parameter_is_a_float():
-    (spec,) = parse_schema("n", {"n": {"p": {"type": "double", "default_value": 1,
-                                              "description": "d",
-                                              "validation": {"bounds<>": [0, 2]}}}})
-    assert type(spec.default) is float and type(spec.max_value) is float
-    assert schema_path("dmp_node") == REPO / "config" / "schema" / "dmp_node.yaml"
