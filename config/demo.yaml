@@ -1,5 +1,5 @@
 # Defaults of tref6-demo (tref6_ros.system.demo), the whole system on the shipped bags.
-# The nodes themselves take their defaults from config/<node>.yaml; the runner overrides only
+# The nodes themselves take their defaults from config/schema/<node>.yaml; the runner overrides only
 # what the run needs (bag paths, output folders, the camera mounting, the arm's start state).
 
 bags_dir: ""                # "" = bags/ of the source checkout (or ./bags)

@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 import pytest
-from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
+from ros_helpers import REPO, NodeProcess, node_env, status_of, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
@@ -19,13 +19,6 @@ from tref6_ros.robot import NAMED_POSES, time_parameterize
 TOPIC = "/joint_trajectory_controller/joint_trajectory"
 HOME = np.array(NAMED_POSES["home"])
 TOL = 1e-6  # rad: the stand-in tracks perfectly, so the end state is the last point
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("arm_sim_test")
-    yield client
-    client.close()
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ import pytest
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from ros_helpers import REPO, GraphClient, NodeProcess, node_env
+from ros_helpers import REPO, NodeProcess, node_env
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -48,13 +48,6 @@ def config_dir(tmp_path_factory):
     assert identity in text
     robot.write_text(text.replace(identity, f"  xyz: {OFFSET_XYZ}\n  quat_xyzw: {OFFSET_QUAT}\n"))
     return target
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("demo_reading_test")
-    yield client
-    client.close()
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_helpers import GraphClient, NodeProcess, status_of, wait_until
+from ros_helpers import NodeProcess, status_of, wait_until
 from scipy.spatial.transform import Rotation
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
@@ -27,13 +27,6 @@ TASK_ORIGIN = np.array([0.45, -0.12, 0.31])
 TASK_ROTATION = Rotation.from_euler("xyz", [0.3, -0.5, 1.1])
 DEMO_ORIGIN = np.array([0.52, 0.2, 0.05])
 DEMO_ROTATION = Rotation.from_euler("zyx", [-0.7, 0.2, 0.1])
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("frame_test")
-    yield client
-    client.close()
 
 
 @pytest.fixture(scope="module")

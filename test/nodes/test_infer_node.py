@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
-from ros_helpers import REPO, GraphClient, NodeProcess, node_env, params_file, status_of
+from ros_helpers import REPO, NodeProcess, node_env, params_file, status_of
 from std_msgs.msg import Float64MultiArray, String
 
 from msg_adapters.path import arrays_to_path, point_stamped_to_array
@@ -28,13 +28,6 @@ def demo_path(seed: int, frame: str = "base_link") -> tuple[Path, np.ndarray]:
     """A noise-free point-mass demonstration (the paper's simulation) and its true point."""
     run = simulate(seed, 0.0)
     return arrays_to_path(run.positions, stamps_ns=stamps(run.times), frame_id=frame), run.point
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("infer_test")
-    yield client
-    client.close()
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 from nav_msgs.msg import Path
-from ros_helpers import GraphClient, NodeProcess, make_demo_bag, status_of
+from ros_helpers import NodeProcess, make_demo_bag, status_of
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray, String
 
@@ -13,13 +13,6 @@ from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg, joint_state_to
 from msg_adapters.path import path_to_arrays
 from tref6_ros.bags import BagReader
 from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, STATUS_QOS
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("record_test")
-    yield client
-    client.close()
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,6 @@ from nav_msgs.msg import Path
 from ros_helpers import (
     RECORDER_QOS,
     REPO,
-    GraphClient,
     NodeProcess,
     make_demo_bag,
     node_env,
@@ -42,13 +41,6 @@ TOPICS = {
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     return make_demo_bag(tmp_path_factory.mktemp("replay") / "demo", duration=2.0)
-
-
-@pytest.fixture(scope="module")
-def graph():
-    client = GraphClient("replay_test")
-    yield client
-    client.close()
 
 
 def subscribe_all(graph, node_name):

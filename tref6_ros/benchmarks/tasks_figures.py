@@ -14,6 +14,7 @@ import matplotlib
 import numpy as np
 
 from tref6_ros.pipeline.chain import Learnt
+from tref6_ros.plot3d import equal_axes
 from tref6_ros.sim.scenes import SceneTruth, make_scene
 from tref6_ros.skill.reading import task_phase
 
@@ -72,18 +73,6 @@ def _truth_points(ax, truth: SceneTruth) -> np.ndarray:
     return np.vstack([p, q, _constraint(ax, truth)])
 
 
-def _equal_axes(ax, points: np.ndarray) -> None:
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = (lo + hi) / 2.0, max(float((hi - lo).max()) / 2.0, 0.05) * 1.05
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1.0, 1.0, 1.0))
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-
-
 def _demo_panel(ax, learnt: Learnt) -> None:
     demo = learnt.recording.demonstration
     phase = task_phase(demo.gripper)
@@ -92,7 +81,7 @@ def _demo_panel(ax, learnt: Learnt) -> None:
     ax.scatter(*learnt.influence_point, color="tab:orange", s=60, marker="x",
                label="influence point (inferred)")
     pts = _truth_points(ax, learnt.scene.truth)
-    _equal_axes(ax, np.vstack([demo.positions, pts, learnt.influence_point]))
+    equal_axes(ax, np.vstack([demo.positions, pts, learnt.influence_point]), margin=1.05)
     ax.set_title("demonstration (demo scene)", fontsize=9)
 
 
@@ -109,7 +98,7 @@ def _variation_panel(ax, task: str, record, layout: str) -> None:
             ax.plot(*judged.T, color="tab:green", lw=3.0, label="judged task phase (FK)")
             pts.append(judged)
     verdict = "success" if record.ok else f"failed: {record.reason}"
-    _equal_axes(ax, np.vstack(pts))
+    equal_axes(ax, np.vstack(pts), margin=1.05)
     ax.set_title(f"{record.variation} (seed {record.seed})\n{verdict}", fontsize=9)
 
 

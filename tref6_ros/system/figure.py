@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from tref6_ros.plot3d import equal_axes
+
 
 def write_figure(path: Path, data: dict, title: str) -> str:
     """The run in 3D (metres, base_link): demonstration, points, frames, rollout, execution.
@@ -67,16 +69,7 @@ def write_figure(path: Path, data: dict, title: str) -> str:
                       label=f"{name} {axis_name} ({length * 100:.0f} cm)")
         points.append(frame.origin[None])
         drawn.append(key)
-    allp = np.vstack(points)
-    centre = (allp.max(0) + allp.min(0)) / 2
-    half = max(float((allp.max(0) - allp.min(0)).max()) / 2, 0.05)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.set_xlabel("x (m, base_link)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    equal_axes(ax, np.vstack(points), frame="base_link")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper left", fontsize=8, bbox_to_anchor=(1.05, 1.0))
     fig.subplots_adjust(left=0.0, right=0.72, top=0.93, bottom=0.04)

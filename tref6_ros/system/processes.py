@@ -164,8 +164,7 @@ class NodeProcess:
     module
         Module of ``tref6_ros.nodes``.
     params
-        ``-p`` parameters (after ``--params-file config/<module>.yaml`` when the node keeps the
-        module's name, so they win).
+        ``-p`` parameters, over the node's own defaults (its schema, config/schema/<module>.yaml).
     log_dir, env
         Where ``<name>.log`` goes; the process environment.
     """
@@ -176,12 +175,7 @@ class NodeProcess:
 
         self.name = name
         cmd = [sys.executable, "-m", f"tref6_ros.nodes.{module}", "--ros-args"]
-        if name == module:
-            try:
-                cmd += ["--params-file", str(config_file(f"{module}.yaml"))]
-            except FileNotFoundError:
-                pass
-        else:
+        if name != module:
             cmd += ["-r", f"__node:={name}"]
         cmd += ros_param_args(params)
         self.command = cmd

@@ -395,12 +395,9 @@ def differentiation_markdown(
     for label in DIFF_VARIANTS:
         cells = [cell(r["diff"][label] for r in rows3 if r["sigma"] == s) for s in NOISE]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
-        "Under the protocol's integrator the second difference is the exact force at "
-        "the sample; `np.gradient` twice averages three forces (1/4, 1/2, 1/4) and "
-        "smears directions.",
-    ]
+    lines += ["", "Under the protocol's integrator the second difference is the exact force at "
+              "the sample; `np.gradient` twice averages three forces (1/4, 1/2, 1/4) and "
+              "smears directions."]
     if recordings:
         lines += [
             "",
