@@ -3,6 +3,8 @@
 Listens on 127.0.0.1 on a free port in a background thread, answers
 ``POST /v1/chat/completions`` with the next scripted answer (a proper ``chat.completion``
 JSON object), and records every request (path, headers, JSON body) for the test to inspect.
+A scripted :class:`Failure` instead answers with an HTTP error whose body may echo the key
+sent (as real endpoints do: "Incorrect API key provided: sk-..."), after an optional delay.
 """
 
 from __future__ import annotations
@@ -11,14 +13,25 @@ import json
 import threading
 import time
 from collections import deque
+from dataclasses import dataclass
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+
+@dataclass
+class Failure:
+    """A scripted error answer: HTTP ``status`` with ``message`` (``{key}``: the key sent in
+    the Authorization header), after ``delay`` s."""
+
+    status: int
+    message: str
+    delay: float = 0.0
 
 
 class FakeVLMServer:
     """Scripted chat-completions endpoint; use as a context manager."""
 
     def __init__(self, answers: list[str] | None = None) -> None:
-        self.answers: deque[str] = deque(answers or [])
+        self.answers: deque[str | Failure] = deque(answers or [])
         self.requests: list[dict] = []
         self._lock = threading.Lock()
         server = self
@@ -52,6 +65,12 @@ class FakeVLMServer:
                     return
                 if answer is None:
                     self._reply(500, {"error": {"message": "no scripted answer left"}})
+                    return
+                if isinstance(answer, Failure):
+                    time.sleep(answer.delay)
+                    key = self.headers.get("Authorization", "").removeprefix("Bearer ")
+                    self._reply(answer.status, {"error": {
+                        "message": answer.message.format(key=key), "type": "fake_error"}})
                     return
                 self._reply(
                     200,

@@ -2,16 +2,21 @@
 
 The one conversion for every JSON the package writes: the nodes' status lines (as
 ``json.dumps(..., default=jsonable)``), the shipped bags' ``scene.json`` and ``tref6-demo``'s
-summary.
+summary. :func:`plain_numbers` does the same for a text already formatted: numpy 2 prints a
+scalar inside a list or tuple as ``np.float64(-0.8)``; status lines show ``-0.8``.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
 
-__all__ = ["jsonable"]
+__all__ = ["jsonable", "plain_numbers"]
+
+_NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|complex|longdouble)\w*\(([^()]*)\)")
+_NUMPY_BOOL = re.compile(r"\bnp\.(True|False)_")
 
 
 def jsonable(value: Any, *, finite: bool = False) -> Any:
@@ -35,3 +40,8 @@ def jsonable(value: Any, *, finite: bool = False) -> Any:
         return value
     tolist = getattr(value, "tolist", None)
     return jsonable(tolist(), finite=finite) if callable(tolist) else str(value)
+
+
+def plain_numbers(text: str) -> str:
+    """``text`` with numpy scalar reprs (``np.float64(-0.8)``, ``np.True_``) as plain numbers."""
+    return _NUMPY_BOOL.sub(r"\1", _NUMPY_REPR.sub(r"\1", text))

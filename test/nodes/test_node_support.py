@@ -1,9 +1,27 @@
-"""node_support.CallbackGuard: destroy_node waits for running callbacks, then refuses new ones."""
+"""node_support: CallbackGuard (destroy_node waits for running callbacks, then refuses new
+ones); StatusReporter (~/status, ~/state, /diagnostics, repeats, secrets, plain numbers)."""
 
+import json
 import threading
 import time
 
-from tref6_ros.nodes.node_support import CallbackGuard, guarded
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from ros_helpers import status_of
+from std_msgs.msg import String
+
+from msg_adapters.diagnostics import diagnostic_to_dict
+from tref6_ros import secrets
+from tref6_ros.nodes.node_support import (
+    DEFAULT_QOS,
+    LATCHED_QOS,
+    STATUS_QOS,
+    CallbackGuard,
+    RepeatFilter,
+    StatusReporter,
+    guarded,
+)
 
 
 class _Node:
@@ -63,3 +81,77 @@ def test_guarded_callbacks_stop_running_once_closed():
     node._guard.close(timeout=1.0, grace=0.0)
     node.on_tick("after")
     assert node.calls == ["before"]
+
+
+def test_repeat_filter_counts_repeats_within_the_window():
+    repeats = RepeatFilter(window=5.0)
+    assert repeats.admit(("warn", "s", "no depth"), 0.0, "r0") == 0
+    assert [repeats.admit(("warn", "s", "no depth"), t, f"r{t}") for t in (1.0, 2.0, 4.9)] == [
+        None, None, None]
+    assert repeats.admit(("warn", "s", "other"), 1.0) == 0  # another message is shown at once
+    assert repeats.expired(4.99) == []
+    assert repeats.expired(5.0) == [("r4.9", 3)]  # the last repeat, with how many were held
+    assert repeats.admit(("warn", "s", "no depth"), 6.0) is None  # window restarted at 5.0
+    assert repeats.admit(("warn", "s", "no depth"), 10.0) == 1
+    assert repeats.expired(100.0) == [] and repeats.expired(200.0) == []
+
+
+@pytest.fixture
+def reporter(graph):
+    import rclpy
+
+    node = rclpy.create_node("reporter_test", context=graph.context)
+    status = StatusReporter(node, hardware_id="test-rig", repeat_window=0.6)
+    graph.executor.add_node(node)
+    yield node, status
+    graph.executor.remove_node(node)
+    node.destroy_node()
+    secrets.forget_all()
+
+
+def test_status_state_and_diagnostics(graph, reporter):
+    node, status = reporter
+    key = "sk-reporter-test-0123456789"
+    secrets.register(key)
+    lines = graph.subscribe("/reporter_test/status", String, STATUS_QOS)
+    diagnostics = graph.subscribe("/diagnostics", DiagnosticArray, DEFAULT_QOS)
+    time.sleep(1.0)  # discovery
+    status.report("info", "idle", f"waiting, origin {[np.float64(-0.8), np.float64(0.25)]}",
+                  gain=np.float64(2.5))
+    for _ in range(20):  # a warning several times a second: shown once
+        status.report("warn", "waiting", "no depth image")
+    status.report("error", "error", f"401 Incorrect API key provided: Bearer {key}",
+                  last_error=f"echo {key}", counts=[np.int64(3)])
+    # The repeats come out once the window has passed, with their count.
+    summary = lines.wait_for(lambda m: status_of(m).get("repeated"), timeout=10.0)
+    assert summary is not None
+    reports = [status_of(m) for m in lines.snapshot()]
+    assert [(r["level"], r["message"]) for r in reports] == [
+        ("info", "waiting, origin [-0.8, 0.25]"),
+        ("warn", "no depth image"),
+        ("error", "401 Incorrect API key provided: Bearer [secret]"),
+        ("warn", "no depth image"),
+    ]
+    assert reports[0]["gain"] == 2.5 and reports[3]["repeated"] == 19
+    assert reports[2]["last_error"] == "echo [secret]" and reports[2]["counts"] == [3]
+    # A late joiner of ~/state gets the current state only: the error, not the first line.
+    state = graph.subscribe("/reporter_test/state", String, LATCHED_QOS).wait_for(timeout=10.0)
+    assert state is not None and status_of(state)["level"] == "error"
+    assert status_of(state)["message"] == "401 Incorrect API key provided: Bearer [secret]"
+    assert status.current["message"] == status_of(state)["message"]
+    # /diagnostics: one status per node, now and every second.
+    assert diagnostics.wait_count(3, timeout=10.0)
+    arrays = [m for m in diagnostics.snapshot()
+              if m.status and m.status[0].name == "reporter_test"]
+    assert len(arrays) >= 3 and all(len(m.status) == 1 for m in arrays)
+    levels = [diagnostic_to_dict(m.status[0])["level"] for m in arrays]
+    assert levels[0] == "info" and levels[-1] == "error"
+    last = diagnostic_to_dict(arrays[-1].status[0])
+    assert last["hardware_id"] == "test-rig"
+    assert last["message"] == "401 Incorrect API key provided: Bearer [secret]"
+    assert last["values"]["state"] == "error"
+    assert last["values"]["last_error"] == "echo [secret]"
+    assert json.loads(last["values"]["counts"]) == [3]
+    everything = [m.data for m in lines.snapshot()] + [state.data] + [
+        str(m) for m in diagnostics.snapshot()]
+    assert not any(key in text for text in everything)

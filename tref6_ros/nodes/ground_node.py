@@ -86,6 +86,8 @@ from tref6_ros.perception.frame_buffer import (
 )
 from tref6_ros.perception.grounding import extract_task_frame, overlays
 from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
+from tref6_ros.perception.grounding.vlm import key_env_names, register_keys
+from tref6_ros.secrets import scrub
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
@@ -149,7 +151,8 @@ class GroundNode(Node):
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, NAME)
+        self.params = declare_parameters(self, NAME, on_change=self._on_params)
+        self._register_keys()
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for a running grounding
         self._demo = LatestInputs()  # demonstration inputs (written by subscriptions)
@@ -212,6 +215,18 @@ class GroundNode(Node):
                             callback_group=self._work)
         self.create_service(Trigger, "~/ground_demo", self._on_ground_demo,
                             callback_group=self._work)
+
+    # ------------------------------------------------------------------ the VLM key
+    def _on_params(self, changed: dict[str, Any]) -> None:
+        if "vlm_api_key_env" in changed:
+            self._register_keys()
+
+    def _register_keys(self) -> None:
+        """Scrub the values of the variables ``vlm_api_key_env`` names from every output."""
+        try:
+            register_keys(key_env_names(self.params["vlm_api_key_env"]))
+        except ValueError:
+            pass  # not variable names: the grounding that needs the key says so
 
     # ------------------------------------------------------------------ status
     def _report(self, level: str, state: str, message: str, **fields: Any) -> None:
@@ -381,7 +396,9 @@ class GroundNode(Node):
             note = f"demonstration grounded; waiting for a new camera frame: {exc}"
             if note != self._scene_note:
                 self._scene_note = note
-                self._report("info", "waiting", note, waiting_for=exc.missing)
+                # The note names the newest image's stamp: repeats are told apart by what lacks.
+                self._report("info", "waiting", note, waiting_for=exc.missing,
+                             repeat_key="waiting for a new frame: " + ", ".join(exc.missing))
             return
         self._scene_note = ""
         ok, _ = self._ground_scene(frame_set, "automatic")
@@ -393,6 +410,7 @@ class GroundNode(Node):
         with self._guard.running() as running:
             response.success, response.message = (
                 self._requested_scene() if running else (False, "ground_node is shutting down"))
+        response.message = scrub(response.message)
         return response
 
     def _requested_scene(self) -> tuple[bool, str]:
@@ -422,7 +440,9 @@ class GroundNode(Node):
             if not running:
                 response.success, response.message = False, "ground_node is shutting down"
                 return response
-            return self._ground_demo_request(response)
+            response = self._ground_demo_request(response)
+        response.message = scrub(response.message)
+        return response
 
     def _ground_demo_request(self, response: Trigger.Response) -> Trigger.Response:
         missing = self._missing_demo()

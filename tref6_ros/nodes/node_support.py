@@ -6,8 +6,9 @@
   refused with a reason, a bad value at start-up stops the node with a clear message) and the
   one post-set callback that keeps the node's parameter dict current.
 - :class:`StatusReporter` publishes JSON status lines on ``~/status`` (std_msgs/String,
-  :data:`STATUS_QOS`: reliable, the last ten kept for late joiners) and mirrors them to the
-  logger.
+  :data:`STATUS_QOS`: reliable, the last ten kept for late joiners), the latest one on
+  ``~/state`` (depth 1, latched) and as the node's DiagnosticStatus on ``/diagnostics``, and
+  mirrors them to the logger; secrets scrubbed, repeats within :data:`REPEAT_WINDOW` s counted.
 - :func:`run_node` parses ``--help`` and ``--print-params`` with argparse *before* rclpy is
   initialised (so ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
   MultiThreadedExecutor and shuts down cleanly on Ctrl-C; SIGUSR1 prints every thread's stack.
@@ -35,8 +36,9 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
-from tref6_ros.jsonable import jsonable
+from tref6_ros.jsonable import jsonable, plain_numbers
 from tref6_ros.parameters import ParamSpec, node_specs, params_file_text
+from tref6_ros.secrets import scrub, scrub_value
 
 LATCHED_QOS = QoSProfile(
     depth=1,
@@ -67,6 +69,10 @@ DEFAULT_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """Reliable, volatile, depth 10: joint states and everything else."""
+REPEAT_WINDOW = 5.0
+"""s within which a repeated status report is counted, not logged again."""
+DIAGNOSTICS_PERIOD = 1.0
+"""s between two ``/diagnostics`` (and ``~/state``, if it changed) publications of a node."""
 
 
 def descriptor(spec: ParamSpec) -> Any:
@@ -141,42 +147,164 @@ def declare_parameters(
     return values
 
 
-class StatusReporter:
-    """Publish node status as JSON on ``~/status`` (std_msgs/String, STATUS_QOS) and to the log.
+class RepeatFilter:
+    """Which reports are shown and which are counted as repeats (ROS-free).
 
-    Each report is ``{"node", "level", "state", "message", ...extra fields}``; ``level`` is
-    ``info``, ``warn`` or ``error``.
+    A report whose key (level, state, message) was shown less than ``window`` s ago is a
+    repeat: it is counted, not shown. Once the window has passed, the next report of that key
+    is shown with the count (:meth:`admit`), or :meth:`expired` hands the count out on its own
+    so that a warning that stopped still says how often it came.
     """
 
-    def __init__(self, node: Any, topic: str = "~/status") -> None:
+    def __init__(self, window: float = 5.0) -> None:
+        self.window = float(window)
+        # key -> [time shown, repeats since, the latest repeated report]
+        self._seen: dict[tuple, list] = {}
+
+    def admit(self, key: tuple, now: float, report: Any = None) -> int | None:
+        """None if ``report`` (key ``key``, at ``now``) is a repeat; else the repeats since the
+        key was last shown (0 for a new one).
+        """
+        entry = self._seen.get(key)
+        if entry is not None and now - entry[0] < self.window:
+            entry[1] += 1
+            entry[2] = report
+            return None
+        repeats = entry[1] if entry is not None else 0
+        self._seen[key] = [now, 0, None]
+        return repeats
+
+    def expired(self, now: float) -> list[tuple[Any, int]]:
+        """(latest report, repeats) of each key whose window ended with repeats not yet shown;
+        keys long unseen are forgotten.
+        """
+        out = []
+        for key, entry in list(self._seen.items()):
+            if now - entry[0] < self.window:
+                continue
+            if entry[1]:
+                out.append((entry[2], entry[1]))
+                self._seen[key] = [now, 0, None]
+            else:
+                del self._seen[key]
+        return out
+
+
+class StatusReporter:
+    """A node's health: the event stream ``~/status``, the current ``~/state``, ``/diagnostics``.
+
+    Each report is ``{"node", "level", "state", "message", ...extra fields}``; ``level`` is
+    ``info``, ``warn`` or ``error``. It is logged and published as JSON (std_msgs/String) on
+    ``~/status`` (:data:`STATUS_QOS`, the last ten latched) and on ``~/state``
+    (:data:`LATCHED_QOS`: depth 1, so a late joiner or ``ros2 topic echo --once`` gets the
+    CURRENT state), and as the node's one DiagnosticStatus on ``/diagnostics``
+    (diagnostic_msgs/DiagnosticArray, what rqt_robot_monitor and Foxglove read) on every new
+    report and every :data:`DIAGNOSTICS_PERIOD` s.
+
+    Every text is scrubbed of the registered secrets (:func:`tref6_ros.secrets.scrub`) and
+    numpy scalars are shown as plain numbers. Repeats of a report (same level, state and message)
+    within :data:`REPEAT_WINDOW` s are counted, not logged or sent on ``~/status``: the next
+    one shown, or one line once the window has passed, carries ``repeated`` (how many were
+    held back). ``~/state`` and ``/diagnostics`` always hold the latest report.
+    """
+
+    def __init__(self, node: Any, topic: str = "~/status", hardware_id: str = "",
+                 repeat_window: float = REPEAT_WINDOW) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
         from std_msgs.msg import String
 
         self._node = node
         self._string = String
         self._pub = node.create_publisher(String, topic, STATUS_QOS)
+        self._state_pub = node.create_publisher(String, "~/state", LATCHED_QOS)
+        self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
+        self._name = node.get_fully_qualified_name().lstrip("/")
+        self._hardware_id = hardware_id or self._name
+        self._lock = threading.Lock()
+        self._repeats = RepeatFilter(repeat_window)
+        self._current: dict[str, Any] | None = None
+        self._current_sent = True  # whether ~/state holds the latest report
+        node.create_timer(DIAGNOSTICS_PERIOD, self._tick,
+                          callback_group=MutuallyExclusiveCallbackGroup())
 
-    def report(self, level: str, state: str, message: str, **fields: Any) -> None:
-        """Log ``message`` at ``level`` and publish the status line (no-op once shut down)."""
+    @property
+    def current(self) -> dict[str, Any] | None:
+        """The latest report (as published on ``~/state``), None before the first."""
+        with self._lock:
+            return None if self._current is None else dict(self._current)
+
+    def report(self, level: str, state: str, message: str, repeat_key: str | None = None,
+               **fields: Any) -> None:
+        """Log ``message`` at ``level`` and publish the report (no-op once shut down).
+
+        ``repeat_key`` names what makes two reports the same one (default: the message), for a
+        message whose numbers change while it says the same thing (a stamp, an age).
+        """
         if not self._node.context.ok():
             return
-        log = self._node.get_logger()
-        # One call site per severity: rclpy refuses a call site whose severity changes.
-        if level == "error":
-            log.error(message)
-        elif level == "warn":
-            log.warning(message)
-        else:
-            log.info(message)
         payload = {
             "node": self._node.get_name(),
             "level": level,
             "state": state,
-            "message": message,
-            **fields,
+            "message": plain_numbers(scrub(message)),
+            **scrub_value(jsonable(fields)),
         }
-        publish_unless_shut_down(
-            self._node, self._pub, self._string(data=json.dumps(payload, default=jsonable))
-        )
+        key = (level, state, payload["message"] if repeat_key is None else repeat_key)
+        with self._lock:
+            repeats = self._repeats.admit(key, time.monotonic(), payload)
+            self._current = payload
+            if repeats is None:
+                self._current_sent = False
+                return
+            if repeats:
+                payload["repeated"] = repeats
+            self._current_sent = False
+            self._show(payload)
+            self._send_current()
+
+    def _show(self, payload: dict[str, Any]) -> None:
+        log = self._node.get_logger()
+        text = payload["message"]
+        if payload.get("repeated"):
+            text += f" (repeated {payload['repeated']} more times)"
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if payload["level"] == "error":
+            log.error(text)
+        elif payload["level"] == "warn":
+            log.warning(text)
+        else:
+            log.info(text)
+        self._publish(self._pub, self._string(data=json.dumps(payload, default=jsonable)))
+
+    def _send_current(self) -> None:
+        """Publish the latest report on ``~/state`` (if not sent yet) and ``/diagnostics``;
+        called under the lock.
+        """
+        from msg_adapters.diagnostics import diagnostic_array_msg, report_to_diagnostic
+
+        current = self._current
+        if current is None:
+            return
+        if not self._current_sent:
+            self._current_sent = True
+            self._publish(self._state_pub,
+                          self._string(data=json.dumps(current, default=jsonable)))
+        status = report_to_diagnostic(current, self._name, self._hardware_id)
+        stamp = self._node.get_clock().now().nanoseconds
+        self._publish(self._diag_pub, diagnostic_array_msg([status], stamp))
+
+    def _tick(self) -> None:
+        """Every DIAGNOSTICS_PERIOD s: the repeats held back, the current state, diagnostics."""
+        if not self._node.context.ok():
+            return
+        with self._lock:
+            for payload, repeats in self._repeats.expired(time.monotonic()):
+                self._show({**payload, "repeated": repeats})
+            self._send_current()
+
+    def _publish(self, publisher: Any, msg: Any) -> None:
+        publish_unless_shut_down(self._node, publisher, msg)
 
 
 class CallbackGuard:

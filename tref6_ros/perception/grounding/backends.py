@@ -19,7 +19,15 @@ import numpy as np
 from tref6_ros.perception.camera import PinholeCamera
 from tref6_ros.perception.grounding.segmentation import Segmenter, make_segmenter
 from tref6_ros.perception.grounding.task_frame import TaskFrameResult, extract_task_frame
-from tref6_ros.perception.grounding.vlm import VLM, Descriptions, describe, key_env_names, make_vlm
+from tref6_ros.perception.grounding.vlm import (
+    VLM,
+    Descriptions,
+    VLMRequestError,
+    describe,
+    key_env_names,
+    make_vlm,
+)
+from tref6_ros.secrets import scrub
 
 
 class GroundingBackends:
@@ -103,8 +111,11 @@ def ground_demonstration(
                                 vlm=backends.vlm(interaction_index), save_dir=save_dir)
     except ValueError as exc:
         raise ValueError(f"describing the demonstration ({backend} VLM backend): {exc}") from None
-    except Exception as exc:  # noqa: BLE001 - transport errors, timeouts of the endpoint
-        raise ValueError(f"VLM ({backend}) request failed: {type(exc).__name__}: {exc}") from None
+    except VLMRequestError as exc:  # HTTP errors, timeouts of the endpoint (key scrubbed)
+        raise ValueError(f"VLM ({backend}) request failed: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - any other fault of the backend
+        raise ValueError(f"VLM ({backend}) request failed: {type(exc).__name__}: "
+                         f"{scrub(exc)}") from None
     try:
         result = extract_task_frame(rgb, depth, camera, point, descriptions.feature,
                                     descriptions.interaction, segmenter=backends.segmenter())

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import cv2
 import numpy as np
 
+from tref6_ros import secrets
 from tref6_ros.perception.depth import to_metres
 from tref6_ros.perception.grounding import overlays
 from tref6_ros.perception.grounding.config import build, section
@@ -40,6 +41,10 @@ if TYPE_CHECKING:
 
 _LOG = logging.getLogger(__name__)
 ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+class VLMRequestError(RuntimeError):
+    """A request to the VLM endpoint failed; the text names the client's error, key scrubbed."""
 
 
 @dataclass
@@ -125,12 +130,23 @@ def key_env_names(value: str) -> list[str]:
     return names
 
 
+def register_keys(env_names: str | Sequence[str]) -> None:
+    """Register the value of each set variable of ``env_names`` as a secret
+    (:func:`tref6_ros.secrets.register`): no text the package logs, publishes or returns shows
+    it from now on.
+    """
+    names = [env_names] if isinstance(env_names, str) else list(env_names)
+    for name in names:
+        secrets.register(os.environ.get(name, ""))
+
+
 def _api_key(env_names: str | Sequence[str]) -> str:
-    """The key from the first set variable of ``env_names``; the value itself is never logged."""
+    """The key from the first set variable of ``env_names``, registered as a secret."""
     names = [env_names] if isinstance(env_names, str) else list(env_names)
     for name in names:
         value = os.environ.get(name, "")
         if value:
+            secrets.register(value)
             return value
     raise ValueError(
         f"no VLM API key: set one of the environment variables {', '.join(names)} "
@@ -185,19 +201,30 @@ class OpenAIVLM:
         return f"OpenAIVLM(base_url={self.base_url!r}, model={self.model!r})"
 
     def chat(self, messages: list[dict[str, Any]]) -> str:
-        """Send one chat-completions request and return the assistant's text ('' if none)."""
+        """Send one chat-completions request and return the assistant's text ('' if none).
+
+        Raises
+        ------
+        VLMRequestError
+            When the request fails (HTTP error, timeout, transport); its text is scrubbed of
+            the key (an endpoint may echo it: "Incorrect API key provided: sk-...").
+        """
         _LOG.info(
             "VLM request to %s (model %s, %d messages)", self.base_url, self.model, len(messages)
         )
-        completion = self._client.chat.completions.create(
-            model=self.model,
-            messages=messages,
-            max_tokens=self.max_tokens,
-            temperature=self.temperature,
-        )
+        try:
+            completion = self._client.chat.completions.create(
+                model=self.model,
+                messages=messages,
+                max_tokens=self.max_tokens,
+                temperature=self.temperature,
+            )
+        except Exception as exc:  # noqa: BLE001 - every failure of the endpoint, scrubbed
+            # from None: the original exception (the key in its body) is not kept.
+            raise VLMRequestError(f"{type(exc).__name__}: {secrets.scrub(exc)}") from None
         if not completion.choices:
             return ""
-        text = completion.choices[0].message.content or ""
+        text = secrets.scrub(completion.choices[0].message.content or "")
         _LOG.info("VLM answer: %r", text)
         return text
 
