@@ -4,7 +4,9 @@ Bags are rosbag2 directories (``metadata.yaml`` + ``.mcap``) readable by ``ros2 
 and the ``mcap`` tools. Messages come back both as raw CDR bytes (for replay into a live graph)
 and decoded into rosbags objects (same field names as rclpy messages, so ``msg_adapters``
 serves both). Problems with a bag raise :class:`BagError` (a ValueError) or one of its
-subclasses, each naming the bag and the problem.
+subclasses, each naming the bag and the problem. A chunk that fails its CRC check
+(:mod:`tref6_ros.bag_chunks`) is left out when the bag is read and named in
+:attr:`BagReader.damaged_chunks`; :class:`BagWriter` writes each chunk's CRC.
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ from rosbags.typesys import (
     get_types_from_msg,
     get_typestore,
 )
+
+from tref6_ros.bag_chunks import DamagedChunk, damaged_chunks, write_chunk_crcs
 
 _IDL_SEPARATOR = "=" * 80 + "\n"
 
@@ -164,6 +168,12 @@ class BagReader:
         The path does not exist.
     BagCorruptError
         The path is not a readable rosbag2 bag (truncated, bad metadata, unknown storage).
+
+    Attributes
+    ----------
+    damaged_chunks : list of DamagedChunk
+        The MCAP chunks that fail their CRC check or cannot be decoded; their messages are
+        skipped by :meth:`messages` (the topics' counts still include them).
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -181,6 +191,27 @@ class BagReader:
         except (ReaderError, KeyError, ValueError, OSError, EOFError) as exc:
             raise BagCorruptError(f"bag {str(self.path)!r} cannot be read: {exc}") from None
         self._decoders: dict[int, Any] = {}
+        self.damaged_chunks: list[DamagedChunk] = self._leave_out_damaged_chunks()
+
+    def _leave_out_damaged_chunks(self) -> list[DamagedChunk]:
+        """Check every chunk of the bag's MCAP files; drop the damaged ones from the reading."""
+        out: list[DamagedChunk] = []
+        # rosbags' reader of a directory holds one storage reader per file (a bare file: one).
+        holder = getattr(self._reader, "storage", self._reader)
+        storages = [holder] if hasattr(holder, "chunks") else getattr(holder, "storages", ())
+        for storage in storages:
+            chunks, path = getattr(storage, "chunks", None), getattr(storage, "path", None)
+            if not chunks or path is None or Path(path).suffix != ".mcap":
+                continue
+            try:
+                damaged = damaged_chunks(path)
+            except Exception as exc:  # noqa: BLE001 - an unreadable summary: rosbags read it
+                raise BagCorruptError(f"bag {str(self.path)!r}: the chunks of {Path(path).name} "
+                                      f"cannot be checked: {exc}") from None
+            offsets = {d.offset for d in damaged}
+            chunks[:] = [c for c in chunks if c.chunk_start_offset not in offsets]
+            out += damaged
+        return out
 
     def __enter__(self) -> BagReader:
         return self
@@ -455,3 +486,5 @@ class BagWriter:
         if self._open:
             self._open = False
             self._writer.close()
+            for mcap_file in sorted(self.path.glob("*.mcap")):
+                write_chunk_crcs(mcap_file)

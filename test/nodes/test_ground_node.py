@@ -18,7 +18,8 @@ import cv2
 import numpy as np
 import pytest
 import ros_helpers
-from fake_vlm_server import FakeVLMServer
+from diagnostic_msgs.msg import DiagnosticArray
+from fake_vlm_server import Failure, FakeVLMServer
 from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
@@ -33,7 +34,7 @@ from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
 from msg_adapters.path import arrays_to_path, point_stamped_msg, point_stamped_to_array
 from msg_adapters.skill_io import features_to_dict, gripper_signal_msg
 from msg_adapters.time import to_nanoseconds
-from tref6_ros.nodes.node_support import LATCHED_QOS, SENSOR_QOS, STATUS_QOS
+from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS, STATUS_QOS
 from tref6_ros.perception.grounding.prompts import Prompts
 from tref6_ros.sim.scenes import make_scene
 
@@ -124,6 +125,7 @@ def io(node):
         "task_frame": graph.subscribe("/tref6/task_frame", PoseStamped, LATCHED_QOS),
         "point": graph.subscribe("/tref6/interaction_point", PointStamped, LATCHED_QOS),
         "debug": graph.subscribe("/tref6/debug_image", Image, LATCHED_QOS),
+        "diagnostics": graph.subscribe("/diagnostics", DiagnosticArray, DEFAULT_QOS),
     }
     for pub in [*pubs.values(), *live.pubs.values()]:
         assert graph.wait_for_subscriber(pub), node.output()
@@ -448,6 +450,44 @@ def test_vlm_failure_is_an_error_and_the_node_keeps_running(node, io, vlm_server
     assert reply is not None and reply.success, reply.message if reply else node.output()
     msg = inbox["demo_frame"].wait_for(start=before["demo_frame"], timeout=10.0)
     assert frame_errors(msg, demo_scene)[0] < 0.01
+
+
+def test_the_key_echoed_by_the_endpoint_never_leaves_the_node(node, io, vlm_server):
+    graph, pubs, live, inbox = io
+    before = counts(inbox)
+    results = graph.set_parameters("/ground_node", {
+        "vlm_backend": "openai", "vlm_base_url": vlm_server.base_url, "vlm_max_retries": 0,
+        "vlm_api_key_env": KEY_ENV})
+    assert all(r.successful for r in results)
+    failures = {
+        "401": Failure(401, "Incorrect API key provided: Bearer {key}. You can find your API "
+                            "key at https://platform.example/account/api-keys."),
+        "500": Failure(500, "internal error while serving the request of key {key}"),
+        "408": Failure(408, "Request timed out after 0.5 s (request with key={key})", 0.5),
+    }
+    replies = {}
+    for code, failure in failures.items():
+        vlm_server.answers.append(failure)
+        replies[code] = graph.trigger("/ground_node/ground_demo", timeout=60.0)
+    for code, reply in replies.items():
+        assert reply is not None and not reply.success, code
+        # The endpoint did echo the key: it arrives masked, the error named.
+        assert "request failed" in reply.message and "[secret]" in reply.message, reply.message
+        assert SECRET not in reply.message and code in reply.message
+    assert wait_status(inbox, lambda s: "408" in s["message"], before["status"]) is not None
+    state = graph.subscribe("/ground_node/state", String, LATCHED_QOS).wait_for(timeout=10.0)
+    assert state is not None and "408" in status_of(state)["last_error"]
+    assert "[secret]" in status_of(state)["last_error"]
+    diagnostics = inbox["diagnostics"].wait_for(
+        lambda m: any(s.name == "ground_node" and "408" in s.message for s in m.status),
+        start=before["diagnostics"], timeout=10.0)
+    assert diagnostics is not None
+    published = ([m.data for m in inbox["status"].snapshot()] + [state.data]
+                 + [str(m) for m in inbox["diagnostics"].snapshot()])
+    assert not any(SECRET in text for text in published)
+    assert SECRET not in node.output() and "[secret]" in node.output()
+    (result,) = graph.set_parameters("/ground_node", {"vlm_backend": "offline"})
+    assert result.successful and node.alive()
 
 
 def test_nan_influence_point_is_refused_then_a_good_one_grounds_again(node, io, demo_scene):

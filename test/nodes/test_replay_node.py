@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -173,6 +174,53 @@ def test_bad_bag_is_reported_then_play_service_with_slow_rate(graph, bag, tmp_pa
         assert report["seconds"] >= 0.24
     finally:
         assert node.stop() == 0
+
+
+def test_a_chunk_failing_its_crc_is_named_and_skipped(graph, bag, tmp_path):
+    from mcap.reader import make_reader
+
+    from tref6_ros.bags import BagReader
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(bag["path"], damaged)
+    (mcap_file,) = damaged.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        chunks = sorted(make_reader(f).get_summary().chunk_indexes,
+                        key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 3
+    bad = chunks[1]
+    with open(mcap_file, "r+b") as f:  # 4 KiB of garbage in the middle of chunk 1
+        f.seek(bad.chunk_start_offset + bad.chunk_length // 2)
+        f.write(bytes(range(256)) * 16)
+    with BagReader(damaged) as reader:
+        intact = sum(1 for _ in reader.messages(decode=False))
+    total = bag["joint_count"] + 3 * bag["frames"] + 1
+    assert 0 < intact < total
+    inboxes, status = subscribe_all(graph, "replay_damaged")
+    node = NodeProcess(
+        "replay_node",
+        {"bag_path": str(damaged), "rate": 0.0, "start_delay": 0.2},
+        ros_args=["-r", "__node:=replay_damaged"],
+    )
+    try:
+        warning = status.wait_for(lambda m: status_of(m)["level"] == "warn"
+                                  and "CRC" in status_of(m)["message"])
+        assert warning is not None, node.output()
+        assert f"chunk 1 of {mcap_file.name}" in status_of(warning)["message"]
+        assert f"byte {bad.chunk_start_offset}" in status_of(warning)["message"]
+        done = finished(status)
+        assert done is not None, node.output()
+        assert status_of(done)["messages"] == intact  # the damaged chunk's were not played
+        # No joint state from inside the damaged chunk's time span arrived (its first and last
+        # stamps are shared with messages of the chunks around it).
+        wait_until(lambda: len(inboxes["/joint_states"].snapshot()) >= 0.9 * bag["joint_count"]
+                   * intact / total, 10.0)
+        stamps = [to_nanoseconds(m.header.stamp) for m in inboxes["/joint_states"].snapshot()]
+        assert stamps and not any(
+            bad.message_start_time < t < bad.message_end_time for t in stamps)
+    finally:
+        assert node.stop() == 0
+    assert "Traceback" not in node.output()
 
 
 def test_params_file_loads(graph):

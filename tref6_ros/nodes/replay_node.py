@@ -26,7 +26,8 @@ zero; only the top-level header is changed (not, e.g., a Path's pose headers); `
 keeps bag time. Messages without a header are published as recorded.
 
 Playback runs in its own thread; status (messages/s, lateness against the recorded schedule)
-goes to the log and ``~/status``.
+goes to the log and ``~/status``. An MCAP chunk that fails its CRC check is named in a
+warning and its messages are skipped, not played.
 """
 
 from __future__ import annotations
@@ -223,12 +224,16 @@ class ReplayNode(Node):
             with BagReader(path) as reader:
                 topics = self._select_topics(reader)
                 self._make_publishers(reader, topics)
+                damaged = reader.damaged_chunks
         except ValueError as exc:
             self._status.report("error", "error", f"cannot play bag: {exc}")
             return False, str(exc)
         if not topics:
             self._status.report("error", "error", f"bag {path}: none of its topics can be played")
             return False, "no playable topics"
+        for chunk in damaged:
+            self._status.report("warn", "playing", f"bag {path}: {chunk.describe()}; its "
+                                "messages are skipped, not played", damaged_chunk=chunk.index)
         self._stop.clear()
         self._thread = threading.Thread(
             target=self._play, args=(path, topics), daemon=True, name="replay"
