@@ -396,3 +396,33 @@ def test_gripper_closure_scales_fills_and_clips():
 
     out = gripper_closure([np.nan, 0.0, 0.4, np.nan, 0.8, 0.9])
     np.testing.assert_allclose(out, [0.0, 0.0, 0.5, 0.5, 1.0, 1.0])
+
+
+def test_status_report_to_diagnostic_status_and_back():
+    from msg_adapters.diagnostics import (
+        diagnostic_array_msg,
+        diagnostic_to_dict,
+        report_to_diagnostic,
+    )
+
+    report = {"node": "dmp_node", "level": "warn", "state": "planned", "message": "late frame",
+              "errors": np.int64(2), "gain": np.float64(-0.8), "frame": [0.1, np.float64(0.2)],
+              "features": {"task_label": "open"}, "ok": True, "last": None}
+    status = report_to_diagnostic(report, "robot/dmp_node", "gen3")
+    assert status.level == bytes([1])  # WARN
+    back = diagnostic_to_dict(status)
+    assert back == {
+        "name": "robot/dmp_node", "hardware_id": "gen3", "level": "warn", "message": "late frame",
+        "values": {"state": "planned", "errors": "2", "gain": "-0.8", "frame": "[0.1, 0.2]",
+                   "features": '{"task_label": "open"}', "ok": "True", "last": ""},
+    }
+    assert [kv.key for kv in status.values][0] == "state"
+    assert diagnostic_to_dict(report_to_diagnostic({**report, "level": "error"}, "n"))[
+        "level"] == "error"
+    assert diagnostic_to_dict(report_to_diagnostic({"level": "info", "message": "m"}, "n"))[
+        "level"] == "info"
+    array = diagnostic_array_msg([status], stamp_ns=1_700_000_000_250_000_000)
+    restored = deserialize_message(serialize_message(array), type(array))
+    assert (restored.header.stamp.sec, restored.header.stamp.nanosec) == (1_700_000_000,
+                                                                          250_000_000)
+    assert diagnostic_to_dict(restored.status[0]) == back

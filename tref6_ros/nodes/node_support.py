@@ -127,6 +127,7 @@ def declare_parameters(
                 continue
             reason = spec.reason_to_refuse(p.value)
             if reason:
+                reason = scrub(reason)
                 node.get_logger().warning(reason)
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -409,6 +410,12 @@ def help_parser(prog: str, description: str, interfaces: str = "") -> argparse.A
     epilog += "\n".join(s.help_line() for s in node_specs(prog))
     if interfaces:
         epilog += "\n\n" + interfaces.strip("\n")
+    epilog += (
+        "\n\nhealth (every node):\n"
+        "  publishes   ~/state  std_msgs/String JSON, the latest status report (depth 1, latched)\n"
+        "  publishes   /diagnostics  diagnostic_msgs/DiagnosticArray, this node's status, 1 Hz "
+        "and on change"
+    )
     epilog += (
         "\n\nROS arguments follow --ros-args, e.g.\n"
         f"  {prog} --print-params > {prog}.yaml  # the defaults, to edit\n"
