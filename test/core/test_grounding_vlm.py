@@ -8,7 +8,7 @@ import logging
 import cv2
 import numpy as np
 import pytest
-from fake_vlm_server import FakeVLMServer
+from fake_vlm_server import Failure, FakeVLMServer
 
 from tref6_ros.perception.camera import REALSENSE_D435
 from tref6_ros.perception.grounding.prompts import (
@@ -17,7 +17,12 @@ from tref6_ros.perception.grounding.prompts import (
     parse_feature_phrases,
     parse_task_label,
 )
-from tref6_ros.perception.grounding.vlm import OpenAIVLM, describe, png_data_url
+from tref6_ros.perception.grounding.vlm import (
+    OpenAIVLM,
+    VLMRequestError,
+    describe,
+    png_data_url,
+)
 
 SECRET = "sk-test-9f8e7d6c5b4a-never-log-me"
 KEY_ENV = "TREF6_TEST_VLM_KEY"
@@ -241,6 +246,25 @@ def test_api_key_is_never_logged(monkeypatch, caplog):
     assert "VLM answer" in caplog.text and "127.0.0.1" in caplog.text
     assert SECRET not in caplog.text
     assert SECRET not in repr(backend) and SECRET not in str(vars(backend).get("base_url"))
+
+
+@pytest.mark.parametrize("failure", [
+    Failure(401, "Incorrect API key provided: Bearer {key}"),
+    Failure(500, "the upstream rejected key {key}"),
+    Failure(408, "timed out serving {key}"),
+])
+def test_an_error_body_that_echoes_the_key_is_scrubbed_at_the_source(monkeypatch, failure):
+    monkeypatch.setenv(KEY_ENV, SECRET)
+    with FakeVLMServer([failure, "the key is " + SECRET]) as server:
+        backend = OpenAIVLM(server.base_url, "m", api_key_env=KEY_ENV, max_retries=0)
+        with pytest.raises(VLMRequestError) as raised:
+            backend.chat([{"role": "user", "content": "hi"}])
+        answer = backend.chat([{"role": "user", "content": "hi"}])
+    text = str(raised.value)
+    assert server.requests[0]["headers"]["authorization"] == f"Bearer {SECRET}"  # it was sent
+    assert str(failure.status) in text and "[secret]" in text and SECRET not in text
+    assert raised.value.__cause__ is None and raised.value.__suppress_context__
+    assert answer == "the key is [secret]"  # an answer does not carry it out either
 
 
 def test_missing_key_names_the_variables(monkeypatch):

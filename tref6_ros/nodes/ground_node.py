@@ -73,6 +73,7 @@ from tref6_ros.nodes.node_support import (
     declare_parameters,
     guarded,
     help_parser,
+    outgoing_text,
     publish_unless_shut_down,
     run_node,
 )
@@ -87,7 +88,6 @@ from tref6_ros.perception.frame_buffer import (
 from tref6_ros.perception.grounding import extract_task_frame, overlays
 from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
 from tref6_ros.perception.grounding.vlm import key_env_names, register_keys
-from tref6_ros.secrets import scrub
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
@@ -410,7 +410,7 @@ class GroundNode(Node):
         with self._guard.running() as running:
             response.success, response.message = (
                 self._requested_scene() if running else (False, "ground_node is shutting down"))
-        response.message = scrub(response.message)
+        response.message = outgoing_text(response.message)
         return response
 
     def _requested_scene(self) -> tuple[bool, str]:
@@ -441,7 +441,7 @@ class GroundNode(Node):
                 response.success, response.message = False, "ground_node is shutting down"
                 return response
             response = self._ground_demo_request(response)
-        response.message = scrub(response.message)
+        response.message = outgoing_text(response.message)
         return response
 
     def _ground_demo_request(self, response: Trigger.Response) -> Trigger.Response:

@@ -148,6 +148,13 @@ def declare_parameters(
     return values
 
 
+def outgoing_text(text: Any) -> str:
+    """``text`` on its way out of a node (log, topic, service reply): every registered secret
+    masked (:func:`tref6_ros.secrets.scrub`), numpy scalars as plain numbers.
+    """
+    return plain_numbers(scrub(text))
+
+
 class RepeatFilter:
     """Which reports are shown and which are counted as repeats (ROS-free).
 
@@ -248,7 +255,7 @@ class StatusReporter:
             "node": self._node.get_name(),
             "level": level,
             "state": state,
-            "message": plain_numbers(scrub(message)),
+            "message": outgoing_text(message),
             **scrub_value(jsonable(fields)),
         }
         key = (level, state, payload["message"] if repeat_key is None else repeat_key)
