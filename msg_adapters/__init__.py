@@ -11,5 +11,6 @@ Modules: ``types`` (message factories), ``time`` (Time/Duration), ``header``, ``
 Pose), ``joint_state`` (JointState mapped by joint name, gripper closure), ``trajectory``
 (validated plan -> JointTrajectory), ``frames`` (TaskFrame <-> PoseStamped / TransformStamped),
 ``markers`` (RViz frame axes), ``skill_io`` (demonstration, gripper signal, features, rollout),
-``rgbd`` (colour + depth + CameraInfo checked together).
+``rgbd`` (colour + depth + CameraInfo checked together), ``diagnostics`` (a node's status
+report <-> DiagnosticStatus / DiagnosticArray).
 """
