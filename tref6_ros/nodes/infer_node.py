@@ -39,6 +39,7 @@ from tref6_ros.nodes.node_support import (
     StatusReporter,
     declare_parameters,
     help_parser,
+    outgoing_text,
     run_node,
 )
 from tref6_ros.skill.reading import read_demonstration
@@ -162,7 +163,8 @@ class InferNode(Node):
             response.message = "no path received yet"
             self._status.report("warn", "idle", "~/infer called before any path arrived")
             return response
-        response.success, response.message = self._infer()
+        success, message = self._infer()
+        response.success, response.message = success, outgoing_text(message)
         return response
 
     # ------------------------------------------------------------------ inference

@@ -53,6 +53,7 @@ from tref6_ros.nodes.node_support import (
     StatusReporter,
     declare_parameters,
     help_parser,
+    outgoing_text,
     publish_unless_shut_down,
     run_node,
 )
@@ -204,7 +205,8 @@ class ReplayNode(Node):
 
     # ------------------------------------------------------------------ services
     def _on_play(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        response.success, response.message = self.start_playback()
+        success, message = self.start_playback()
+        response.success, response.message = success, outgoing_text(message)
         return response
 
     def _on_stop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
