@@ -4,10 +4,11 @@ Each topic is published with its recorded type (the rclpy class imported from th
 as the recorded CDR bytes, on the recorded timing scaled by ``rate`` (``rate`` > 1 is faster
 than real time, 0 publishes as fast as possible). QoS: sensor-data for camera streams,
 reliable transient-local for paths, points, poses and frames (and any topic recorded as
-transient-local), reliable volatile otherwise; at ``rate`` 0 the reliable volatile
-publishers keep a history as deep as the topic's message count (bounded by
-``MAX_BURST_DEPTH``), so a burst does not overwrite samples a subscriber has not acknowledged
-(a subscriber's own KEEP_LAST history can still overflow if it takes messages too slowly).
+transient-local), reliable volatile otherwise. The reliable volatile publishers keep a
+history as deep as the topic's message count (bounded by ``MAX_BURST_DEPTH``), so neither a
+burst (``rate`` 0) nor a subscriber stalled for a moment on a loaded machine (at ``rate`` 4 a
+depth of 10 held 25 ms of joint states) loses samples it has not acknowledged (a subscriber's
+own KEEP_LAST history can still overflow if it takes messages too slowly).
 
 Before the first message, after ``start_delay`` (and ``wait_for_subscribers``), the node waits
 up to ``match_timeout`` until each publisher has matched as many subscriptions as the graph
@@ -98,7 +99,7 @@ def qos_for(topic: str, msgtype: str, latched_in_bag: bool) -> Any:
 
 
 def burst_qos(qos: Any, count: int) -> Any:
-    """``qos`` for publishing ``count`` messages as fast as possible (rate 0).
+    """``qos`` for publishing ``count`` messages that every reliable subscriber must receive.
 
     A reliable volatile KEEP_LAST 10 writer overwrites samples before slower subscribers have
     acknowledged them; its history is deepened to ``count`` (at most ``MAX_BURST_DEPTH``).
@@ -269,7 +270,6 @@ class ReplayNode(Node):
         from tref6_ros.bags import is_latched
 
         summary = reader.topics
-        burst = float(self.params["rate"]) == 0.0
         keep = []
         for topic in topics:
             info = summary[topic]
@@ -279,8 +279,7 @@ class ReplayNode(Node):
                 self._status.report("error", "warn", f"skipping {topic}: {exc}")
                 continue
             qos = qos_for(topic, info.msgtype, is_latched(info.qos))
-            if burst:
-                qos = burst_qos(qos, info.count)
+            qos = burst_qos(qos, info.count)
             if topic in self._topic_pubs and self._topic_depth[topic] != qos.depth:
                 self.destroy_publisher(self._topic_pubs.pop(topic))
             if topic not in self._topic_pubs:
