@@ -77,14 +77,14 @@ from tref6_ros.nodes.node_support import (
     publish_unless_shut_down,
     run_node,
 )
+from tref6_ros.nodes.stopping import STOP
 from tref6_ros.pipeline.motion import Motion, plan_motion, switch_task_start
-from tref6_ros.robot import Gen3
+from tref6_ros.robot import Gen3, PlanningStopped
 from tref6_ros.skill import Demonstration, Skill
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "dmp_node"
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
-SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for running callbacks (IK, learning)
 RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
 
 
@@ -174,8 +174,11 @@ class DmpNode(Node):
         )
 
     def destroy_node(self) -> None:
-        """Refuse new callbacks, wait (at most SHUTDOWN_WAIT s) for running ones, destroy."""
-        self._guard.close(SHUTDOWN_WAIT, RESPONSE_GRACE)
+        """Refuse new callbacks, wait (at most CALLBACK_WAIT s) for running ones, destroy.
+
+        On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``).
+        """
+        self._guard.close(grace=RESPONSE_GRACE)
         super().destroy_node()
 
     # ------------------------------------------------------------------ inputs
@@ -422,8 +425,10 @@ class DmpNode(Node):
                 skill, self._model, frame, q_now, mode=params["mode"],
                 goal_scaling=params["goal_scaling"], task_start=task_start, dt=params["dt"],
                 velocity_fraction=params["velocity_fraction"],
-                max_duration=params["max_duration"],
+                max_duration=params["max_duration"], stop=STOP.is_set,
             )
+        except PlanningStopped:
+            return False, f"{trigger}: planning stopped, {NAME} is shutting down"
         except ValueError as exc:
             self._last = {"validated": False, "published": False, "error": str(exc)}
             text = f"{trigger}: no trajectory, {exc}"

@@ -89,7 +89,6 @@ from tref6_ros.perception.grounding.backends import GroundingBackends, ground_de
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
-SHUTDOWN_WAIT = 10.0  # s, longest destroy_node waits for a running grounding (VLM request)
 WORK_PERIOD = 0.1  # s, how often the work group looks for something to ground
 LIVE_TOPICS = {
     "colour": ("/camera/color/image_raw", Image),
@@ -343,8 +342,12 @@ class GroundNode(Node):
 
     # ------------------------------------------------------------------ work group
     def destroy_node(self) -> None:
-        """Refuse new work, wait (at most SHUTDOWN_WAIT s) for a running grounding, destroy."""
-        self._guard.close(SHUTDOWN_WAIT)
+        """Refuse new work, wait (at most CALLBACK_WAIT s) for a running grounding, destroy.
+
+        A VLM request still running then is abandoned: run_node ends the process without
+        waiting for it (the openai call cannot be interrupted).
+        """
+        self._guard.close()
         super().destroy_node()
 
     @guarded

@@ -10,7 +10,8 @@
   logger.
 - :func:`run_node` parses ``--help`` and ``--print-params`` with argparse *before* rclpy is
   initialised (so ``infer_node --help`` needs no ROS graph), passes ``--ros-args`` through, spins a
-  MultiThreadedExecutor and shuts down cleanly on Ctrl-C; SIGUSR1 prints every thread's stack.
+  MultiThreadedExecutor and, on SIGINT or SIGTERM, shuts down in order and exits 0 within 2 s
+  (:mod:`tref6_ros.nodes.stopping`); SIGUSR1 prints every thread's stack.
 """
 
 from __future__ import annotations
@@ -24,8 +25,9 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from rclpy.qos import (
     DurabilityPolicy,
@@ -36,6 +38,7 @@ from rclpy.qos import (
 )
 
 from tref6_ros.jsonable import jsonable
+from tref6_ros.nodes import stopping
 from tref6_ros.parameters import ParamSpec, node_specs, params_file_text
 
 LATCHED_QOS = QoSProfile(
@@ -58,8 +61,13 @@ SENSOR_QOS = qos_profile_sensor_data
 """Best-effort, volatile, depth 5: camera streams."""
 MATCH_SETTLE = 0.5
 """s a new service client waits after it sees the server, before its first call."""
-SPIN_PERIOD = 0.25
-"""s, longest a node's spin loop waits before it looks at Ctrl-C again (rclpy also wakes it)."""
+SPIN_PERIOD = 0.1
+"""s, longest a node's spin loop waits before it looks at a stop signal again."""
+CALLBACK_WAIT = 1.0
+"""s, longest :meth:`CallbackGuard.close` waits for running callbacks (after ``STOP``, long
+work gives up within a few ms; a VLM request cannot and is abandoned)."""
+DESTROY_WAIT = 1.5
+"""s, longest :func:`run_node` waits for ``destroy_node`` before the process exits anyway."""
 DEFAULT_QOS = QoSProfile(
     depth=10,
     history=HistoryPolicy.KEEP_LAST,
@@ -185,7 +193,8 @@ class CallbackGuard:
     rclpy Jazzy's executor shutdown does not wait for callbacks still running in its threads
     (IK, learning, a VLM request): a publish after ``destroy_node`` raises InvalidHandle in an
     executor task nobody reads. A node wraps its long callbacks in :meth:`running` (or
-    :func:`guarded`) and calls :meth:`close` first thing in ``destroy_node``.
+    :func:`guarded`) and calls :meth:`close` first thing in ``destroy_node``. Once the process
+    is stopping (``stopping.STOP``) no new callback runs either.
     """
 
     def __init__(self) -> None:
@@ -197,7 +206,7 @@ class CallbackGuard:
     def running(self) -> Iterator[bool]:
         """Count the enclosed callback; yields False (and counts nothing) once closing."""
         with self._changed:
-            running = not self._closing
+            running = not (self._closing or stopping.STOP.is_set())
             self._active += running
         if not running:
             yield False
@@ -209,7 +218,7 @@ class CallbackGuard:
                 self._active -= 1
                 self._changed.notify_all()
 
-    def close(self, timeout: float, grace: float = 0.1) -> bool:
+    def close(self, timeout: float = CALLBACK_WAIT, grace: float = 0.1) -> bool:
         """Refuse new callbacks and wait up to ``timeout`` s for the running ones to end.
 
         ``grace`` s more let the executor send a service response after its callback
@@ -307,8 +316,16 @@ def run_node(
     argv: Sequence[str] | None = None,
     num_threads: int = 3,
     executor: str = "multi",
-) -> int:
-    """Parse ``--help``, then init rclpy, spin the node and shut down cleanly; return the exit code.
+) -> NoReturn:
+    """Parse ``--help``, then init rclpy, spin the node until SIGINT or SIGTERM and end the process.
+
+    The stop (:mod:`tref6_ros.nodes.stopping`): a signal before the node spins exits at once;
+    once it spins, a signal sets ``STOP``, the loop ends within SPIN_PERIOD s, long work polls
+    ``STOP`` and gives up, ``destroy_node`` gets DESTROY_WAIT s (a node's own clean-up, such as
+    closing a recording), rclpy shuts down, and the process exits with code 0 without the
+    interpreter's teardown: a callback stuck in a request is abandoned, not waited for.
+    Repeated signals change nothing. Exit code 2 for a refused start-up parameter, 1 for a
+    fault.
 
     Parameters
     ----------
@@ -328,29 +345,20 @@ def run_node(
     argv = list(sys.argv if argv is None else argv)
     user_args = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     parser.parse_args(user_args)
+    stopping.catch_stop_signals()  # already done on import in a node process; not elsewhere
 
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
-    from rclpy.executors import (
-        MultiThreadedExecutor,
-        SingleThreadedExecutor,
-    )
+    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
     # `kill -USR1 <pid>` prints every thread's Python stack: how a hung node tells where it is.
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    # Ctrl-C sets an event that the spin loop checks. Python's default handler would raise
-    # KeyboardInterrupt wherever the main thread is: inside the executor's start of a worker
-    # thread it leaves a worker that interpreter exit never wakes (the node hangs on exit);
-    # rclpy's own handler wakes the executor but may shut the context down only after the
-    # executor has gone back to waiting. rclpy chains its handler to this one.
-    interrupted = threading.Event()
-    signal.signal(signal.SIGINT, lambda signum, frame: interrupted.set())
-
-    def running() -> bool:
-        return rclpy.ok() and not interrupted.is_set()
-
-    rclpy.init(args=argv)
+    # No rclpy signal handlers: they shut the context down under running callbacks (which then
+    # fail on destroyed handles) and hand the signal on to Python's default action.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = spinner = None
+    code = 0
     try:
         node = node_factory()
         spinner = (
@@ -359,23 +367,38 @@ def run_node(
             else SingleThreadedExecutor()
         )
         spinner.add_node(node)
-        while running():
+        stopping.spinning()
+        while not stopping.STOP.is_set() and rclpy.ok():
             spinner.spin_once(timeout_sec=SPIN_PERIOD)
     except (InvalidParameterValueException, ParameterException) as exc:
         print(f"{parser.prog}: {exc}", file=sys.stderr)
-        return 2
-    except Exception:
-        # Ctrl-C, start-up included, shut the context down under the constructor or a wait
-        # set (RCLError, ExternalShutdownException): a clean stop. Anything else is a fault.
-        if running():
-            raise
-    finally:
-        if spinner is not None:
-            spinner.shutdown(timeout_sec=2.0)
-        if node is not None:
-            node.destroy_node()
+        code = 2
+    except Exception:  # noqa: BLE001 - a fault: its traceback, then the same orderly stop
+        traceback.print_exc()
+        code = 1
+    _shut_down(parser.prog, node)
+    # `spinner` stays referenced until here: its finished tasks are never garbage-collected
+    # into "The following exception was never retrieved".
+    del spinner
+    stopping.exit_process(code)
+
+
+def _shut_down(prog: str, node: Any) -> None:
+    """Stop long work, destroy ``node`` (at most DESTROY_WAIT s), shut rclpy down."""
+    import rclpy
+
+    stopping.STOP.set()
+    if node is None:
         rclpy.try_shutdown()
-    return 0
+        return
+    destroyer = threading.Thread(target=node.destroy_node, name="destroy_node", daemon=True)
+    destroyer.start()
+    destroyer.join(DESTROY_WAIT)
+    if destroyer.is_alive():
+        print(f"{prog}: destroy_node still running after {DESTROY_WAIT} s (a callback that "
+              "cannot be cancelled): abandoned", file=sys.stderr)
+        return
+    rclpy.try_shutdown()
 
 
 def ros_param_args(params: dict[str, Any]) -> list[str]:

@@ -8,6 +8,7 @@ parameterisation from the arm's joint state, and the validator. A refusal names 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from tref6_ros.robot import (
     TrajectoryRejected,
     ValidatedPlan,
     cartesian_to_joint,
+    check_stop,
     time_parameterize,
 )
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
@@ -80,17 +82,22 @@ def plan_motion(
     dt: float,
     velocity_fraction: float,
     max_duration: float,
+    stop: Callable[[], bool] | None = None,
 ) -> Motion:
     """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
 
     When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
-    (:func:`joint_space_reach`) before giving up; the task phase is never altered.
+    (:func:`joint_space_reach`) before giving up; the task phase is never altered. ``stop``
+    (None: never) is asked between IK waypoints and attempts: the IK of a far frame takes tens
+    of seconds, and a node that shuts down must not wait for it.
 
     Raises
     ------
     MotionRefused
         Naming the stage (generalisation, inverse kinematics, time parameterisation, validator)
         and the reason; nothing of a refused motion may be published.
+    PlanningStopped
+        When ``stop`` returned True (not a refusal: nothing is wrong with the frame).
     """
     start_pose = model.fk(q_now, TOOL_FRAME)
     try:
@@ -105,10 +112,11 @@ def plan_motion(
             scale = skill.goal_scale(frame, task_start) if goal_scaling == "paper" else 1.0
     except ValueError as exc:
         raise MotionRefused("generalisation", str(exc)) from None
-    q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now)
+    q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now,
+                                   stop=stop)
     reach = "cartesian"
     if not report.ok or report.jumps.size:
-        replanned = joint_space_reach(model, trajectory, q_now)
+        replanned = joint_space_reach(model, trajectory, q_now, stop=stop)
         if replanned is not None:
             (q, report, trajectory), reach = replanned, "joint"
     try:
@@ -132,7 +140,11 @@ def plan_motion(
 
 
 def joint_space_reach(
-    model: Gen3, trajectory: PoseTrajectory, q_now: np.ndarray, seeds: int = REACH_SEEDS
+    model: Gen3,
+    trajectory: PoseTrajectory,
+    q_now: np.ndarray,
+    seeds: int = REACH_SEEDS,
+    stop: Callable[[], bool] | None = None,
 ) -> tuple[np.ndarray, CartesianReport, PoseTrajectory] | None:
     """The reach replanned in joint space, for a path whose Cartesian reach IK cannot follow.
 
@@ -143,7 +155,8 @@ def joint_space_reach(
     tried in turn until one tracks the whole task phase; the reach becomes a minimum-jerk joint
     move from ``q_now`` to it over the reach's own duration, and its Cartesian path is the
     forward kinematics of that move. The task phase is unchanged. ``None`` when there is no
-    reach (task phase from the first sample) or no branch tracks the task phase.
+    reach (task phase from the first sample) or no branch tracks the task phase; ``stop`` as
+    in :func:`plan_motion`.
     """
     k = trajectory.task_start_index
     if not k:
@@ -156,10 +169,11 @@ def joint_space_reach(
     starts = [model.named_pose("home"), model.named_pose("retract"), np.asarray(q_now, float)]
     starts += [model.random_configuration(rng) for _ in range(seeds)]
     for start in starts:
+        check_stop(stop)
         grasp = model.solve(target, start, TOOL_FRAME, restarts=0)
         if not grasp.converged:
             continue
-        q_task, report = cartesian_to_joint(model, positions, quaternions, grasp.q)
+        q_task, report = cartesian_to_joint(model, positions, quaternions, grasp.q, stop=stop)
         if report.ok and not report.jumps.size:
             break
     else:

@@ -7,7 +7,12 @@ Only a :class:`ValidatedPlan` may leave the package for the arm: ``msg_adapters`
 those and nothing else into ``trajectory_msgs/JointTrajectory``.
 """
 
-from tref6_ros.robot.cartesian import CartesianReport, cartesian_to_joint
+from tref6_ros.robot.cartesian import (
+    CartesianReport,
+    PlanningStopped,
+    cartesian_to_joint,
+    check_stop,
+)
 from tref6_ros.robot.config import RobotConfig, load_robot_config
 from tref6_ros.robot.ik import IKResult, UnreachableError
 from tref6_ros.robot.limits import JointLimits, default_limits
@@ -41,12 +46,14 @@ __all__ = [
     "IKResult",
     "JointLimits",
     "JointTrajectoryPlan",
+    "PlanningStopped",
     "RobotConfig",
     "TrajectoryRejected",
     "UnreachableError",
     "ValidatedPlan",
     "Violation",
     "cartesian_to_joint",
+    "check_stop",
     "default_limits",
     "find_violations",
     "load_robot_config",

@@ -9,6 +9,7 @@ last good solution.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +18,19 @@ from scipy.spatial.transform import Rotation
 from tref6_ros.robot.config import load_robot_config
 from tref6_ros.robot.ik import solve_ik
 from tref6_ros.robot.model import TOOL_FRAME, Gen3
+
+
+class PlanningStopped(Exception):
+    """The caller's ``stop`` predicate asked a long IK to give up (a node shutting down).
+
+    Not a ``ValueError``: nothing is wrong with the path, nobody is to be told it is refused.
+    """
+
+
+def check_stop(stop: Callable[[], bool] | None) -> None:
+    """Raise :class:`PlanningStopped` when ``stop`` (None: never) returns True."""
+    if stop is not None and stop():
+        raise PlanningStopped("planning stopped on request")
 
 
 @dataclass(frozen=True)
@@ -108,6 +122,7 @@ def cartesian_to_joint(
     frame: str = TOOL_FRAME,
     first_restarts: int | None = None,
     max_joint_step: float | None = None,
+    stop: Callable[[], bool] | None = None,
     **ik_settings: float | int | None,
 ) -> tuple[np.ndarray, CartesianReport]:
     """Joint waypoints for a Cartesian pose trajectory, warm-started from ``q_start``.
@@ -129,6 +144,9 @@ def cartesian_to_joint(
         never restarted, which would jump to another IK branch). Default: config.
     max_joint_step : float, optional
         Joint change (rad) between consecutive solutions above which a jump is reported.
+    stop : callable, optional
+        Asked before each waypoint; when it returns True the solve ends with
+        :class:`PlanningStopped` (a far path takes seconds: a node that shuts down cannot wait).
     **ik_settings
         Forwarded to :func:`tref6_ros.robot.ik.solve_ik` (tolerances, iterations...).
 
@@ -143,6 +161,8 @@ def cartesian_to_joint(
     ------
     ValueError
         On malformed or non-finite poses, or a start state outside the joint limits.
+    PlanningStopped
+        When ``stop`` returned True.
     """
     cfg = load_robot_config().cartesian
     restarts = cfg.first_restarts if first_restarts is None else int(first_restarts)
@@ -163,6 +183,7 @@ def cartesian_to_joint(
     iters = np.zeros(n, dtype=int)
     previous = start
     for i in range(n):
+        check_stop(stop)
         if i == 0:
             result = model.solve(targets[0], start, frame, restarts=restarts, **ik_settings)
         else:
