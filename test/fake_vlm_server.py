@@ -3,6 +3,8 @@
 Listens on 127.0.0.1 on a free port in a background thread, answers
 ``POST /v1/chat/completions`` with the next scripted answer (a proper ``chat.completion``
 JSON object), and records every request (path, headers, JSON body) for the test to inspect.
+With ``hang`` set, a request is recorded and then left unanswered until the server closes (a
+VLM endpoint that never replies).
 """
 
 from __future__ import annotations
@@ -17,9 +19,11 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 class FakeVLMServer:
     """Scripted chat-completions endpoint; use as a context manager."""
 
-    def __init__(self, answers: list[str] | None = None) -> None:
+    def __init__(self, answers: list[str] | None = None, hang: bool = False) -> None:
         self.answers: deque[str] = deque(answers or [])
         self.requests: list[dict] = []
+        self.hang = hang
+        self._closed = threading.Event()
         self._lock = threading.Lock()
         server = self
 
@@ -47,6 +51,9 @@ class FakeVLMServer:
                         }
                     )
                     answer = server.answers.popleft() if server.answers else None
+                if server.hang:
+                    server._closed.wait(300.0)
+                    return
                 if self.path.rstrip("/") != "/v1/chat/completions":
                     self._reply(404, {"error": {"message": f"no route {self.path}"}})
                     return
@@ -85,6 +92,7 @@ class FakeVLMServer:
         return self
 
     def __exit__(self, *exc) -> None:
+        self._closed.set()
         self._httpd.shutdown()
         self._httpd.server_close()
         self._thread.join(timeout=5)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tref6_ros.pipeline import motion
-from tref6_ros.robot import Gen3
+from tref6_ros.robot import Gen3, PlanningStopped
 from tref6_ros.skill import Demonstration, Skill
 from tref6_ros.skill.synthetic import DoorScene, door_demonstration
 
@@ -103,3 +103,25 @@ def test_a_task_phase_out_of_reach_is_still_refused(model):
                            goal_scaling="paper", task_start=None, dt=0.01,
                            velocity_fraction=0.8, max_duration=120.0)
     assert info.value.stage == "inverse kinematics"
+
+
+def test_a_stop_request_ends_a_far_frames_ik_between_waypoints(model):
+    # A frame 3 m away: every waypoint fails after its full iterations (tens of seconds in
+    # all). The stop predicate is asked before each waypoint and each joint-space attempt.
+    demo = door_demonstration(DEMO_SCENE)
+    skill = Skill.learn(demo, DEMO_SCENE.frame(), task_start_index=int(
+        np.flatnonzero(demo.gripper >= 0.5)[0]))
+    far = DoorScene(hinge=(3.0, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
+                    hinge_point_height=-0.10)
+    asked = []
+
+    def stop() -> bool:
+        asked.append(1)
+        return len(asked) > 25
+
+    with pytest.raises(PlanningStopped):
+        motion.plan_motion(skill, model, far.frame(), np.asarray(HOME), mode="tref6",
+                           goal_scaling="paper", task_start=far.handle(), dt=0.01,
+                           velocity_fraction=0.8, max_duration=120.0, stop=stop)
+    assert len(asked) == 26  # it stopped at the first True, after 25 waypoints
+    assert not issubclass(PlanningStopped, ValueError)  # not a refusal

@@ -63,3 +63,30 @@ def test_guarded_callbacks_stop_running_once_closed():
     node._guard.close(timeout=1.0, grace=0.0)
     node.on_tick("after")
     assert node.calls == ["before"]
+
+
+def test_a_node_process_is_told_from_a_test_runner_or_an_importer():
+    from tref6_ros.nodes.stopping import started_as_node
+
+    assert started_as_node(["python", "-m", "tref6_ros.nodes.dmp_node", "--ros-args"])
+    assert started_as_node(["python3", "/opt/ws/lib/tref6_ros/record_node"],
+                           "/opt/ws/lib/tref6_ros/record_node")
+    assert not started_as_node(["python", "-m", "pytest", "-q"], "/usr/bin/pytest")
+    assert not started_as_node(["python", "-m", "tref6_ros.nodes.node_support"])
+    assert not started_as_node(["python", "-m", "other.nodes.dmp_node"])
+    assert not started_as_node(["python", "/usr/bin/tref6-demo"], "/usr/bin/tref6-demo")
+    assert not started_as_node()  # this process: a test runner
+
+
+def test_no_guarded_callback_starts_once_the_process_is_stopping():
+    from tref6_ros.nodes.stopping import STOP
+
+    node = _Node()
+    node.on_tick("before")
+    STOP.set()
+    try:
+        node.on_tick("stopping")
+    finally:
+        STOP.clear()
+    node.on_tick("after")  # (a test process goes on; a node process would be gone)
+    assert node.calls == ["before", "after"]

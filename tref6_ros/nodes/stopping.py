@@ -5,7 +5,9 @@ then its own, 20-300 ms apart), and SIGTERM if a node is slow. So:
 
 - :func:`catch_stop_signals` runs first thing in a node process (``tref6_ros.nodes`` calls it
   on import when :func:`started_as_node`): before :func:`spinning`, a signal ends the process
-  at once with exit code 0 (nothing to clean up yet; the imports alone take seconds).
+  at once with exit code 0 (nothing to clean up yet; the imports alone take seconds). Only a
+  signal in the interpreter's own start-up, before any tref6_ros code runs (about 0.15 s),
+  still meets Python's defaults.
 - Once the node spins, a signal only sets :data:`STOP`: the spin loop of
   :func:`~tref6_ros.nodes.node_support.run_node` shuts the node down in order and long work
   polls :data:`STOP` (``stop=STOP.is_set``) to give up. Repeated signals change nothing.
@@ -17,7 +19,6 @@ then its own, 20-300 ms apart), and SIGTERM if a node is slow. So:
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
 import sys
@@ -75,6 +76,8 @@ def exit_process(code: int) -> NoReturn:
         except (AttributeError, OSError, ValueError):
             pass
     try:
+        import ctypes  # here: the module is imported first thing in a node process
+
         ctypes.CDLL(None).fflush(None)  # rcutils logs through C stdio
     except (OSError, AttributeError):
         pass
