@@ -377,9 +377,8 @@ def run_node(
         traceback.print_exc()
         code = 1
     _shut_down(parser.prog, node)
-    # `spinner` stays referenced until here: its finished tasks are never garbage-collected
-    # into "The following exception was never retrieved".
-    del spinner
+    # `spinner` is still referenced here: its tasks (some failed on the destroyed node's
+    # handles) are never garbage-collected into "The following exception was never retrieved".
     stopping.exit_process(code)
 
 
