@@ -349,7 +349,11 @@ def run_node(
 
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
-    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+    from rclpy.executors import (
+        ExternalShutdownException,
+        MultiThreadedExecutor,
+        SingleThreadedExecutor,
+    )
     from rclpy.signals import SignalHandlerOptions
 
     # `kill -USR1 <pid>` prints every thread's Python stack: how a hung node tells where it is.
@@ -373,6 +377,8 @@ def run_node(
     except (InvalidParameterValueException, ParameterException) as exc:
         print(f"{parser.prog}: {exc}", file=sys.stderr)
         code = 2
+    except ExternalShutdownException:  # rclpy.shutdown() from elsewhere: a clean stop
+        pass
     except Exception:  # noqa: BLE001 - a fault: its traceback, then the same orderly stop
         traceback.print_exc()
         code = 1
