@@ -8,7 +8,6 @@ the tests only require exit code 0 within EXIT_TIMEOUT s and no "never retrieved
 """
 
 import signal
-import subprocess
 import time
 
 import numpy as np
@@ -45,33 +44,41 @@ FAR_SCENE = DoorScene(hinge=(3.0, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30
                       hinge_point_height=-0.10)  # 3 m away: every waypoint fails, slowly
 
 
-def stop_with(proc: NodeProcess, signals: list[tuple[int, float]]) -> tuple[int | None, float]:
-    """Send ``signals`` ((signal, pause after it), ...); return (exit code, s from the first).
+def stop_with(proc: NodeProcess, signals: list[tuple[int, float]]
+              ) -> tuple[int | None, float, int]:
+    """Send ``signals`` ((signal, pause after it), ...) unless the process has exited; return
+    (exit code, s from the first signal to the exit (to about 10 ms), signals sent).
 
     A process still running after EXIT_TIMEOUT s prints its stacks (SIGUSR1) and is killed:
     exit code None.
     """
     started = time.monotonic()
+    due, sent = started, 0
     for signum, pause in signals:
-        proc.proc.send_signal(signum)  # a no-op once the process has exited
-        time.sleep(pause)
-    try:
-        code = proc.proc.wait(max(0.0, EXIT_TIMEOUT - (time.monotonic() - started)))
-    except subprocess.TimeoutExpired:
+        while time.monotonic() < due and proc.alive():
+            time.sleep(0.005)
+        if proc.alive():
+            proc.proc.send_signal(signum)
+            sent += 1
+        due += pause
+    while proc.alive() and time.monotonic() - started < EXIT_TIMEOUT:
+        time.sleep(0.01)
+    seconds = time.monotonic() - started
+    if proc.alive():
         proc.proc.send_signal(signal.SIGUSR1)
         time.sleep(2.0)
         proc.proc.kill()
         proc.proc.wait(5.0)
-        return None, float("inf")
-    return code, time.monotonic() - started
+        return None, float("inf"), sent
+    return proc.proc.returncode, seconds, sent
 
 
 def assert_stopped_cleanly(proc: NodeProcess, signals: list[tuple[int, float]], case: str
                            ) -> float:
     """Stop ``proc`` with ``signals``: exit code 0, no traceback, no "never retrieved"."""
-    code, seconds = stop_with(proc, signals)
+    code, seconds, sent = stop_with(proc, signals)
     names = "+".join(f"{signal.Signals(s).name}" for s, _ in signals)
-    print(f"{case}: {proc.name} {names} exit {code} after {seconds:.2f} s")
+    print(f"{case}: {proc.name} {names} ({sent} sent) exit {code} after {seconds:.2f} s")
     output = proc.output()
     assert code == 0, f"{proc.name} ({case}, {names}): exit code {code}\n{output}"
     for text in ("never retrieved", "Traceback"):
