@@ -307,6 +307,10 @@ def test_second_subscriber_gets_the_first_message(graph, bag):
             "rate": 1.0,
             "start_delay": 0.0,
             "autostart": False,
+            # The writer sees a match before the listener's reader has matched it (DDS
+            # discovery is asymmetric); on a loaded 2-core machine the reader side lagged
+            # more than the default 0.5 s settle and missed 1.5 s of messages.
+            "match_settle": 2.0,
         },
         ros_args=["-r", "__node:=replay_match"],
     )
