@@ -5,8 +5,10 @@
 record_node:
   output_dir:
     type: string
-    default_value: out/demos
-    description: directory for the recorded bags (created if missing)
+    default_value: ~/.ros/tref6/demos
+    description: >-
+      directory for the recorded bags (created if missing); '~' is expanded when a recording
+      starts, a relative path is taken from the node's working directory
   bag_prefix:
     type: string
     default_value: demo
@@ -45,3 +47,34 @@ record_node:
     type: bool
     default_value: false
     description: start recording at start-up (else on ~/start)
+  auto_record:
+    type: bool
+    default_value: false
+    description: >-
+      record one demonstration by itself: start on the first joint state, stop when
+      auto_stop_topic reports the state 'done' (replay_node's end of playback) or after
+      auto_stop_idle s without a joint state; later ones on ~/start
+    read_only: true
+  auto_stop_topic:
+    type: string
+    default_value: /replay_node/status
+    description: >-
+      with auto_record: a std_msgs/String JSON status topic whose state 'done' ends the
+      recording ('' = only the idle timeout)
+    read_only: true
+  auto_stop_idle:
+    type: double
+    default_value: 3.0
+    description: >-
+      with auto_record: stop once no joint state arrived for this long (s; 0 = only on
+      auto_stop_topic's 'done')
+    validation:
+      bounds<>: [0.0, 3600.0]
+  auto_stop_settle:
+    type: double
+    default_value: 0.5
+    description: >-
+      with auto_record: after the 'done' status, stop once no joint state arrived for this
+      long (s), so that the replay's last messages are in
+    validation:
+      bounds<>: [0.0, 60.0]

@@ -2,11 +2,22 @@
 
 Subscribes ``/joint_states`` and the camera topics (colour raw and compressed, depth raw and
 compressedDepth, both camera_info; all remappable with ``-r``). ``~/start`` opens a bag and
-records every message as received (raw CDR, receive-time stamps); ``~/stop`` adds the
+records every message as received (raw CDR, receive-time stamps) into ``output_dir``
+(default ``~/.ros/tref6/demos``, expanded when a recording starts); ``~/stop`` adds the
 end-effector path, closes the bag and publishes, latched, the path on ``/tref6/demo/path`` and
 the start-state snapshot (the joint state and camera frames current when recording started)
 under ``/tref6/demo/snapshot/``. Messages are written as they arrive, so bad input (a malformed
-joint state, a camera without info) never loses what is recorded.
+joint state, a camera without info) never loses what is recorded. A failed ``~/start`` is
+reported on ``~/status`` and in the log as well as in the service reply.
+
+With ``auto_record`` the node records one demonstration by itself (no ``~/start``): from the
+first joint state until ``auto_stop_topic`` (replay_node's ``~/status``) reports ``done`` and
+the joint states have been quiet for ``auto_stop_settle`` s, or until none arrived for
+``auto_stop_idle`` s. That is how ``ros2 launch tref6_ros tref6.launch.py mode:=demo`` records.
+
+Joint states that are malformed, or outside the robot model's joint limits, are kept in the
+bag but left out of the path, and counted (``bad_joint_states``,
+``out_of_limit_joint_states`` in the stop status and reply).
 
 The path holds TOOL poses, the convention every consumer of ``/tref6/demo/path`` relies on
 (:mod:`tref6_ros.skill.reading`): the forward kinematics of the recorded joint states through
@@ -31,7 +42,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from msg_adapters.joint_state import ARM_JOINTS, gripper_closure, joint_state_to_arrays
@@ -91,6 +102,7 @@ topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
   publishes   <gripper_topic>  std_msgs/Float64MultiArray on stop (latched; with a gripper joint)
   publishes   <snapshot_prefix>/{joint_states,color/image_raw,depth/image_raw,...} on stop (latched)
   publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
+  subscribes  <auto_stop_topic>  std_msgs/String JSON status (with auto_record; 'done' stops)
 services:
   ~/start  std_srvs/Trigger: open a new bag and start recording
   ~/stop   std_srvs/Trigger: add the end-effector path, close the bag, publish path + snapshot"""
@@ -109,6 +121,7 @@ class Recording:
         self.joint_positions: list[np.ndarray] = []
         self.gripper: list[float] = []  # knuckle position per joint sample, NaN when absent
         self.bad_joint_states = 0
+        self.out_of_limit_joint_states = 0
         self.snapshot = dict(snapshot)
         self.started = time.monotonic()
 
@@ -126,6 +139,10 @@ class RecordNode(Node):
         self._latest: dict[str, bytes] = {}
         self._topics: dict[str, str] = {}
         self._snapshot_pubs: dict[str, Any] = {}
+        self._limits: Any = None  # (joint_1..7 lower, upper) of the robot model, False if none
+        self._auto = "waiting" if self.params["auto_record"] else "off"
+        self._auto_done_seen = False
+        self._last_joint_state = time.monotonic()
         self._path_pub = self.create_publisher(PathMsg, self.params["path_topic"], LATCHED_QOS)
         self._gripper_pub = self.create_publisher(
             Float64MultiArray, self.params["gripper_topic"], LATCHED_QOS
@@ -140,13 +157,46 @@ class RecordNode(Node):
             self._topics[key] = sub.topic_name
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._group)
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._group)
-        self._status.report(
-            "info", "idle", f"ready: call ~/start to record ({', '.join(self._topics.values())})"
-        )
+        streams = ", ".join(self._topics.values())
+        if self._auto == "waiting":
+            self._joint_limits()  # loaded now, not while the first messages queue up
+            self._start_auto_stop()
+            self._status.report("info", "idle", f"ready: auto_record starts recording on the "
+                                f"first joint state ({streams})")
+        else:
+            self._status.report("info", "idle", f"ready: call ~/start to record ({streams})")
         if self.params["autostart"]:
-            ok, text = self.start()
-            if not ok:
-                self._status.report("error", "error", text)
+            self.start()
+
+    def _start_auto_stop(self) -> None:
+        """auto_record's end: the status topic's 'done' and a timer watching the joint states."""
+        topic = self.params["auto_stop_topic"].strip()
+        if topic:
+            self.create_subscription(String, topic, self._on_auto_stop_status, 10,
+                                     callback_group=self._group)
+        self.create_timer(0.1, self._check_auto_stop, callback_group=self._group)
+
+    def _on_auto_stop_status(self, msg: String) -> None:
+        try:
+            state = json.loads(msg.data).get("state")
+        except (ValueError, AttributeError):
+            return
+        if state == "done" and self._auto == "recording":
+            self._auto_done_seen = True
+
+    def _check_auto_stop(self) -> None:
+        if self._auto != "recording" or self._recording is None:
+            return
+        quiet = time.monotonic() - self._last_joint_state
+        idle = float(self.params["auto_stop_idle"])
+        if self._auto_done_seen and quiet >= float(self.params["auto_stop_settle"]):
+            why = f"{self.params['auto_stop_topic']} reported 'done'"
+        elif idle > 0.0 and quiet >= idle:
+            why = f"no joint state for {idle:g} s"
+        else:
+            return
+        self.get_logger().info(f"auto_record: stopping ({why})")
+        self.stop()
 
     # ------------------------------------------------------------------ incoming messages
     def _callback(self, key: str) -> Any:
@@ -156,6 +206,11 @@ class RecordNode(Node):
         return on_message
 
     def _on_message(self, key: str, data: bytes) -> None:
+        if key == "joint_states":
+            self._last_joint_state = time.monotonic()
+            if self._auto == "waiting":
+                self._auto = "recording"
+                self.start()
         with self._lock:
             if key not in self._latest:
                 self._status.report(
@@ -194,10 +249,51 @@ class RecordNode(Node):
                     f"far; still recorded in the bag): {exc}"
                 )
             return
+        outside = self._outside_limits(sample.positions)
+        if outside:
+            rec.out_of_limit_joint_states += 1
+            if rec.out_of_limit_joint_states in (1, 10, 100, 1000):
+                self._status.report(
+                    "warn", "recording",
+                    f"joint state outside the joint limits left out of the end-effector path "
+                    f"({rec.out_of_limit_joint_states} so far; still recorded in the bag): "
+                    f"{outside}", out_of_limit_joint_states=rec.out_of_limit_joint_states)
+            return
         stamp = to_nanoseconds(msg.header.stamp) or self.get_clock().now().nanoseconds
         rec.joint_times.append(stamp)
         rec.joint_positions.append(sample.positions)
         rec.gripper.append(np.nan if sample.gripper is None else sample.gripper)
+
+    def _joint_limits(self) -> Any:
+        """(lower, upper) of joint_1..joint_7 from the robot model (False when unavailable)."""
+        if self._limits is None:
+            try:
+                from tref6_ros.robot import Gen3
+
+                limits = Gen3().limits
+                index = limits.order_of(ARM_JOINTS)
+                self._limits = (limits.lower[index], limits.upper[index])
+            except (ImportError, ValueError, OSError) as exc:
+                self._limits = False
+                self.get_logger().warning(f"robot model unavailable ({exc}): joint states are "
+                                          "not checked against the joint limits")
+        return self._limits
+
+    def _outside_limits(self, positions: np.ndarray) -> str:
+        """'' if ``positions`` (ARM_JOINTS order) are within the limits, else the bad joint."""
+        limits = self._joint_limits()
+        if not limits:
+            return ""
+        from tref6_ros.robot.limits import LIMIT_TOLERANCE
+
+        lower, upper = limits
+        bad = np.flatnonzero((positions < lower - LIMIT_TOLERANCE)
+                             | (positions > upper + LIMIT_TOLERANCE))
+        if not bad.size:
+            return ""
+        j = int(bad[0])
+        return (f"{ARM_JOINTS[j]} = {float(positions[j]):.4f} rad, limits "
+                f"[{float(lower[j]):.4f}, {float(upper[j]):.4f}]")
 
     # ------------------------------------------------------------------ services
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -209,10 +305,16 @@ class RecordNode(Node):
         return response
 
     def start(self) -> tuple[bool, str]:
-        """Open a new bag and start recording; return (success, message)."""
+        """Open a new bag and start recording; return (success, message).
+
+        A failure is also reported on ``~/status`` and in the log.
+        """
+        self._joint_limits()
         with self._lock:
             if self._recording is not None:
-                return False, f"already recording to {self._recording.path}"
+                text = f"~/start refused: already recording to {self._recording.path}"
+                self._status.report("warn", "recording", text)
+                return False, text
             stamp = datetime.now().strftime("%Y%m%d_%H%M%S_%f")
             path = (
                 Path(self.params["output_dir"]).expanduser()
@@ -221,7 +323,9 @@ class RecordNode(Node):
             try:
                 rec = Recording(path, self._latest)
             except (ValueError, OSError) as exc:
-                return False, f"cannot open a bag under {self.params['output_dir']}: {exc}"
+                text = f"~/start failed: cannot open a bag under {path.parent}: {exc}"
+                self._status.report("error", "error", text, bag=str(path))
+                return False, text
             self._recording = rec
         self._status.report("info", "recording", f"recording to {path}", bag=str(path))
         return True, f"recording to {path}"
@@ -232,6 +336,8 @@ class RecordNode(Node):
             rec, self._recording = self._recording, None
         if rec is None:
             return False, "not recording"
+        if self._auto == "recording":
+            self._auto = "done"  # one demonstration: later ones on ~/start
         gripper_msg = self._gripper_signal(rec)
         path_msg, path_note = self._finish(rec, gripper_msg)
         gripper_msg = gripper_msg if path_msg is not None else None
@@ -249,6 +355,7 @@ class RecordNode(Node):
             "gripper_signal": gripper_msg is not None,
             "snapshot": published,
             "bad_joint_states": rec.bad_joint_states,
+            "out_of_limit_joint_states": rec.out_of_limit_joint_states,
         }
         level = "info" if path_msg is not None else "warn"
         self._status.report(level, "stopped", f"recorded {rec.path}: {path_note}", **summary)
