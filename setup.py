@@ -33,6 +33,18 @@ TOOLS = {
 
 
 
+def bag_data_files() -> list[tuple[str, list[str]]]:
+    """The shipped bags (``bags/<name>/``, about 26 MB) for ``share/tref6_ros/bags/<name>``.
+
+    ``ros2 launch tref6_ros tref6.launch.py mode:=demo bag:=door_demo_fixed`` finds them there
+    by name (:func:`tref6_ros.launch_modes.resolve_bag`).
+    """
+    return [(f"share/{PACKAGE}/bags/{folder.name}",
+             sorted(str(f.relative_to(HERE)) for f in folder.iterdir() if f.is_file()))
+            for folder in sorted((HERE / "bags").glob("*/"))
+            if (folder / "metadata.yaml").is_file()]
+
+
 def params_files() -> list[str]:
     """Write ``build/params/<node>.yaml`` from each node's schema; their paths for data_files."""
     sys.path.insert(0, str(HERE))
@@ -53,6 +65,8 @@ setup(
                                           + glob("config/*.xml")) + params_files()),
         (f"share/{PACKAGE}/config/schema", sorted(glob("config/schema/*.yaml"))),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        (f"share/{PACKAGE}/bags", ["bags/README.md"]),
+        *bag_data_files(),
     ],
     package_data={PACKAGE: ["py.typed"]},
     install_requires=["setuptools"],

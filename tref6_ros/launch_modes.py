@@ -351,9 +351,9 @@ def _default_scene(task: str | None, camera: str | None) -> str | None:
 
 
 def bag_dirs_for(share_dir: str | Path | None) -> list[Path]:
-    """Where bags named by name are looked up: ``<share>/bags``, then the source checkout's."""
+    """Where bags given by name are looked up: ``<share>/bags``, then the source checkout's."""
     dirs = [Path(share_dir) / "bags"] if share_dir else []
     checkout = Path(__file__).resolve().parents[1] / "bags"
-    if checkout not in dirs:
+    if checkout.is_dir() and checkout not in dirs:
         dirs.append(checkout)
     return dirs
