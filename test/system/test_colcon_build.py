@@ -109,6 +109,14 @@ def test_ament_index_marker_and_share_files(install):
         assert (share / "tref6_ros" / "config" / name).is_file(), name
     for name in setup_py_nodes():
         assert (share / "tref6_ros" / "config" / "schema" / f"{name}.yaml").is_file(), name
+    # The shipped bags, found by name by `ros2 launch ... bag:=door_demo_fixed`.
+    shipped = sorted(p.parent.name for p in (REPO / "bags").glob("*/metadata.yaml"))
+    bags = share / "tref6_ros" / "bags"
+    installed = sorted(p.parent.name for p in bags.glob("*/metadata.yaml"))
+    assert installed == shipped and len(shipped) >= 2
+    for name in shipped:
+        for part in (REPO / "bags" / name).iterdir():
+            assert (bags / name / part.name).is_file(), part
 
 
 def test_installed_params_file_is_what_the_installed_node_prints(install):

@@ -1,29 +1,35 @@
-"""launch/tref6.launch.py: compiles, names the package's executables, builds a sane description.
+"""launch/tref6.launch.py: compiles, declares the modes' arguments, starts what plan_launch says.
 
 `launch` and `launch_ros` are not installed here, so the file cannot be run by ros2 launch.
-Beyond compiling it, the tests execute generate_launch_description() against recording
-stand-ins of the Jazzy launch API: each stand-in module exposes only the names that exist in
-Jazzy's launch / launch_ros (a misspelt or non-Jazzy import fails), and records the arguments
-every action is built with, so the nodes, parameters and conditions can be checked. The share
+Beyond compiling it, the tests execute generate_launch_description() and its OpaqueFunction
+against recording stand-ins of the Jazzy launch API: each stand-in module exposes only the
+names that exist in Jazzy's launch / launch_ros (a misspelt or non-Jazzy import fails), and
+records the arguments every action is built with, so the nodes and their parameters can be
+compared with tref6_ros.launch_modes.plan_launch (tested itself in test/core). The share
 directory is a temporary one holding the params files setup.py generates (all but one, whose
-absence must be announced).
+absence must be announced) and one bag, found there by name.
 """
 
 import ast
 import importlib.util
 import os
 import py_compile
+import shutil
 import sys
 import types
+from types import SimpleNamespace
 
 import pytest
 from ros_helpers import REPO
 
+from tref6_ros.launch_modes import ARGUMENTS, PIPELINE_NODES, LaunchRefused, plan_launch
 from tref6_ros.parameters import write_params_files
 
 LAUNCH_FILE = REPO / "launch" / "tref6.launch.py"
 PIPELINE = {"record_node", "infer_node", "ground_node", "frame_node", "dmp_node"}
 OPTIONAL = {"replay_node", "arm_sim_node"}
+SHARED_BAG = "demo_in_share"
+"""A demonstration bag only the stand-in share directory holds (bags/<SHARED_BAG>)."""
 UNINSTALLED = "frame_node"
 """The node whose params file the stand-in share directory lacks."""
 # Public names of the Jazzy packages (launch 3.4, launch_ros 0.26) the file may import.
@@ -90,8 +96,9 @@ def node_module(name):
 
 @pytest.fixture
 def share_dir(tmp_path):
-    """A share directory with the generated params file of every node but UNINSTALLED."""
+    """A share directory: the params file of every node but UNINSTALLED, and one bag."""
     write_params_files(sorted((PIPELINE | OPTIONAL) - {UNINSTALLED}), tmp_path / "config")
+    shutil.copytree(REPO / "bags" / "door_demo_fixed", tmp_path / "bags" / SHARED_BAG)
     return tmp_path
 
 
@@ -128,6 +135,15 @@ def description(monkeypatch, share_dir):
     return ld.args[0], Recorded.created
 
 
+def run_opaque(description, **arguments):
+    """The actions the launch's OpaqueFunction returns for ``arguments`` (as ros2 launch does)."""
+    entities, _ = description
+    (opaque,) = of_type(entities, "OpaqueFunction")
+    Recorded.created = []
+    context = SimpleNamespace(launch_configurations={k: str(v) for k, v in arguments.items()})
+    return opaque.kwargs["function"](context)
+
+
 def of_type(entities, name):
     return [e for e in entities if type(e).__name__ == name]
 
@@ -136,10 +152,9 @@ def test_launch_file_compiles(tmp_path):
     py_compile.compile(str(LAUNCH_FILE), cfile=str(tmp_path / "launch.pyc"), doraise=True)
 
 
-def test_launch_file_names_the_issue_executables():
-    assert set(module_constant(LAUNCH_FILE, "PIPELINE_NODES")) == PIPELINE
-    assert set(module_constant(LAUNCH_FILE, "OPTIONAL_NODES")) == OPTIONAL
+def test_launch_file_names_the_package_and_the_pipeline():
     assert module_constant(LAUNCH_FILE, "PACKAGE") == "tref6_ros"
+    assert set(PIPELINE_NODES) == PIPELINE
 
 
 @pytest.mark.parametrize("name", sorted(PIPELINE | OPTIONAL))
@@ -153,49 +168,64 @@ def test_every_launched_executable_is_installed_by_setup_py(name):
     assert schema.is_file(), f"config/schema/{name}.yaml is missing"
 
 
-def test_description_starts_each_executable_once_with_its_config(description, share_dir):
+def test_arguments_are_declared_with_their_defaults_and_nothing_else_starts(description):
     entities, _ = description
-    nodes = of_type(entities, "Node")
-    executables = [n.kwargs["executable"] for n in nodes]
-    assert sorted(executables) == sorted(PIPELINE | OPTIONAL)
-    for node in nodes:
-        name = node.kwargs["executable"]
-        assert node.kwargs["package"] == "tref6_ros" and node.kwargs["name"] == name
-        params = node.kwargs["parameters"]
-        config = os.path.join(str(share_dir), "config", f"{name}.yaml")
-        if name != UNINSTALLED:
-            assert params[0] == config
-        else:
-            assert not any(isinstance(p, str) for p in params)
-        assert isinstance(params[-1], dict) and "use_sim_time" in params[-1]
-
-
-def test_missing_configs_are_announced(description):
-    entities, _ = description
-    announced = " ".join(e.kwargs["msg"] for e in of_type(entities, "LogInfo"))
-    for name in PIPELINE | OPTIONAL:
-        assert (f"config/{name}.yaml" in announced) == (name == UNINSTALLED)
-
-
-def test_optional_nodes_are_conditional_and_arguments_are_declared(description):
-    entities, created = description
-    nodes = {n.kwargs["executable"]: n for n in of_type(entities, "Node")}
-    for name in PIPELINE:
-        assert nodes[name].kwargs.get("condition") is None
-    replay = nodes["replay_node"].kwargs["condition"]
-    assert type(replay).__name__ == "IfCondition"
-    (not_equals,) = replay.args
-    assert type(not_equals).__name__ == "NotEqualsSubstitution"
-    bag, empty = not_equals.args
-    assert type(bag).__name__ == "LaunchConfiguration" and bag.args == ("bag",) and empty == ""
-    assert nodes["replay_node"].kwargs["parameters"][-1]["bag_path"].args[0] is bag
-    arm = nodes["arm_sim_node"].kwargs["condition"]
-    assert type(arm).__name__ == "IfCondition" and arm.args[0].args == ("sim_arm",)
     declared = {d.args[0]: d.kwargs for d in of_type(entities, "DeclareLaunchArgument")}
-    assert declared["bag"]["default_value"] == ""
-    assert declared["sim_arm"]["default_value"] == "false"
-    used = {c.args[0] for c in created if type(c).__name__ == "LaunchConfiguration"}
-    assert used <= set(declared), f"undeclared launch arguments {used - set(declared)}"
-    from tref6_ros.robot import NAMED_POSES
+    assert set(declared) == set(ARGUMENTS)
+    for name, (default, text) in ARGUMENTS.items():
+        assert declared[name]["default_value"] == default
+        assert declared[name]["description"] == text
+    assert declared["mode"]["default_value"] == "live"
+    assert not of_type(entities, "Node"), "nodes start only from the OpaqueFunction"
 
-    assert set(declared["arm_pose"]["choices"]) == set(NAMED_POSES)
+
+MODES = {
+    "demo": {"mode": "demo", "bag": SHARED_BAG},
+    "scene": {"mode": "scene", "bag": "door_hinge_right-left_angled_fixed"},
+    "live": {"mode": "live"},
+}
+
+
+@pytest.mark.parametrize("mode", sorted(MODES))
+def test_each_mode_starts_the_planned_nodes_with_config_then_overrides(description, share_dir,
+                                                                        mode):
+    from tref6_ros.launch_modes import bag_dirs_for
+
+    actions = run_opaque(description, **MODES[mode])
+    plan = plan_launch({**{k: d for k, (d, _) in ARGUMENTS.items()}, **MODES[mode]},
+                       bag_dirs_for(share_dir))
+    nodes = of_type(actions, "Node")
+    assert [n.kwargs["name"] for n in nodes] == [s.name for s in plan.nodes]
+    for node, spec in zip(nodes, plan.nodes, strict=True):
+        assert node.kwargs["package"] == "tref6_ros"
+        assert node.kwargs["executable"] == spec.executable
+        params = node.kwargs["parameters"]
+        assert params[-1] == spec.parameters
+        config = os.path.join(str(share_dir), "config", f"{spec.executable}.yaml")
+        assert params[:-1] == ([] if spec.executable == UNINSTALLED else [config])
+        assert node.kwargs["remappings"] == list(spec.remappings)
+        assert spec.executable in setup_py_nodes()
+    notes = " ".join(a.kwargs["msg"] for a in of_type(actions, "LogInfo"))
+    assert all(note in notes for note in plan.notes)
+    started = {n.kwargs["executable"] for n in nodes}
+    assert (f"config/{UNINSTALLED}.yaml" in notes) == (UNINSTALLED in started)
+
+
+def test_demo_mode_plays_the_bag_found_in_the_share_directory(description, share_dir):
+    actions = run_opaque(description, **MODES["demo"])
+    (replay,) = [n for n in of_type(actions, "Node") if n.kwargs["name"] == "replay_node"]
+    assert replay.kwargs["parameters"][-1]["bag_path"] == str(share_dir / "bags" / SHARED_BAG)
+    names = {n.kwargs["name"] for n in of_type(actions, "Node")}
+    assert names == PIPELINE | {"replay_node"}
+
+
+@pytest.mark.parametrize(("arguments", "reason"), [
+    ({"mode": "demo", "bag": SHARED_BAG, "sim_arm": "true"}, "two publishers"),
+    ({"mode": "demo", "bag": "door_demo"}, "unknown bag"),
+    ({"mode": "live", "bag": SHARED_BAG}, "real driver"),
+    ({"mode": "scene", "bag": SHARED_BAG, "bgas": "x"}, "unknown launch argument"),
+])
+def test_refused_arguments_start_no_node(description, arguments, reason):
+    with pytest.raises(LaunchRefused, match=reason):
+        run_opaque(description, **arguments)
+    assert not [c for c in Recorded.created if type(c).__name__ == "Node"]
