@@ -99,6 +99,7 @@ def share_dir(tmp_path):
     """A share directory: the params file of every node but UNINSTALLED, and one bag."""
     write_params_files(sorted((PIPELINE | OPTIONAL) - {UNINSTALLED}), tmp_path / "config")
     shutil.copytree(REPO / "bags" / "door_demo_fixed", tmp_path / "bags" / SHARED_BAG)
+    shutil.copy(REPO / "config" / "fastdds_profile.xml", tmp_path / "config")
     return tmp_path
 
 
@@ -126,6 +127,7 @@ def description(monkeypatch, share_dir):
         return str(share_dir)
 
     monkeypatch.setattr(ament, "get_package_share_directory", share)
+    monkeypatch.delenv("FASTRTPS_DEFAULT_PROFILES_FILE", raising=False)
     Recorded.created = []
     spec = importlib.util.spec_from_file_location("tref6_launch_under_test", LAUNCH_FILE)
     module = importlib.util.module_from_spec(spec)
@@ -209,6 +211,18 @@ def test_each_mode_starts_the_planned_nodes_with_config_then_overrides(descripti
     assert all(note in notes for note in plan.notes)
     started = {n.kwargs["executable"] for n in nodes}
     assert (f"config/{UNINSTALLED}.yaml" in notes) == (UNINSTALLED in started)
+
+
+def test_the_nodes_get_the_package_fast_dds_profile_unless_one_is_set(description, share_dir,
+                                                                     monkeypatch):
+    actions = run_opaque(description, **MODES["scene"])
+    (profile,) = of_type(actions, "SetEnvironmentVariable")
+    assert profile.args == ("FASTRTPS_DEFAULT_PROFILES_FILE",
+                            str(share_dir / "config" / "fastdds_profile.xml"))
+    first_node = actions.index(of_type(actions, "Node")[0])
+    assert actions.index(profile) < first_node
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", "/my/profile.xml")
+    assert not of_type(run_opaque(description, **MODES["scene"]), "SetEnvironmentVariable")
 
 
 def test_demo_mode_plays_the_bag_found_in_the_share_directory(description, share_dir):
