@@ -265,14 +265,16 @@ class RecordNode(Node):
         rec.gripper.append(np.nan if sample.gripper is None else sample.gripper)
 
     def _joint_limits(self) -> Any:
-        """(lower, upper) of joint_1..joint_7 from the robot model (False when unavailable)."""
+        """(lower, upper) of joint_1..joint_7, tolerance included (False without a robot model)."""
         if self._limits is None:
             try:
                 from tref6_ros.robot import Gen3
+                from tref6_ros.robot.limits import LIMIT_TOLERANCE
 
                 limits = Gen3().limits
                 index = limits.order_of(ARM_JOINTS)
-                self._limits = (limits.lower[index], limits.upper[index])
+                self._limits = (limits.lower[index] - LIMIT_TOLERANCE,
+                                limits.upper[index] + LIMIT_TOLERANCE)
             except (ImportError, ValueError, OSError) as exc:
                 self._limits = False
                 self.get_logger().warning(f"robot model unavailable ({exc}): joint states are "
@@ -284,11 +286,8 @@ class RecordNode(Node):
         limits = self._joint_limits()
         if not limits:
             return ""
-        from tref6_ros.robot.limits import LIMIT_TOLERANCE
-
         lower, upper = limits
-        bad = np.flatnonzero((positions < lower - LIMIT_TOLERANCE)
-                             | (positions > upper + LIMIT_TOLERANCE))
+        bad = np.flatnonzero((positions < lower) | (positions > upper))
         if not bad.size:
             return ""
         j = int(bad[0])
