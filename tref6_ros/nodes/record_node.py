@@ -158,8 +158,10 @@ class RecordNode(Node):
         self.create_service(Trigger, "~/start", self._on_start, callback_group=self._group)
         self.create_service(Trigger, "~/stop", self._on_stop, callback_group=self._group)
         streams = ", ".join(self._topics.values())
+        # The robot model is loaded now: loaded by ~/start it would hold up the recording
+        # while the demonstration's first messages go by.
+        self._joint_limits()
         if self._auto == "waiting":
-            self._joint_limits()  # loaded now, not while the first messages queue up
             self._start_auto_stop()
             self._status.report("info", "idle", f"ready: auto_record starts recording on the "
                                 f"first joint state ({streams})")
@@ -308,7 +310,6 @@ class RecordNode(Node):
 
         A failure is also reported on ``~/status`` and in the log.
         """
-        self._joint_limits()
         with self._lock:
             if self._recording is not None:
                 text = f"~/start refused: already recording to {self._recording.path}"
