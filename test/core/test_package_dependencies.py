@@ -52,8 +52,6 @@ IMPORT_KEYS = {
 KEYS_WITHOUT_IMPORT = {
     "ament_python": "the build type",
     "libusb-1.0": "open3d's import loads libusb-1.0.so.0 (rosdep/base.yaml)",
-    "diagnostic_msgs": "published on /diagnostics by the health part of issue 14 (another "
-                       "branch); drop this entry once that is merged",
     "python3-pytest": "the tests (test_depend)",
     "ament_copyright": "the tests (test_depend, ament_lint)",
 }
@@ -65,6 +63,12 @@ PIP_ONLY = {
 }
 """Imports without a rosdep key, only inside the functions of optional features (the
 Grounded-SAM backend, a benchmark's comparison): the requirements file that names them."""
+PIP_REQUIRED = {
+    "mcap": "requirements.txt",
+}
+"""Required imports without a rosdep key (mcap checks the chunk CRCs of every bag read,
+tref6_ros.bag_chunks): a pip requirement of requirements.txt, which the README's ROS section
+installs beside rosdep's keys."""
 VERIFIED_KEYS = set(IMPORT_KEYS.values()) | set(KEYS_WITHOUT_IMPORT)
 
 
@@ -129,9 +133,9 @@ def imports(at_module_level: bool = False) -> dict[str, bool]:
 
 
 def test_every_import_has_a_known_key_or_a_pip_requirement():
-    unknown = sorted(set(imports()) - set(IMPORT_KEYS) - set(PIP_ONLY))
+    unknown = sorted(set(imports()) - set(IMPORT_KEYS) - set(PIP_ONLY) - set(PIP_REQUIRED))
     assert unknown == [], f"imports without a rosdep key or pip requirement: {unknown}"
-    for module, requirements in PIP_ONLY.items():
+    for module, requirements in (PIP_ONLY | PIP_REQUIRED).items():
         names = (REPO / requirements).read_text().lower().replace("-", "_")
         assert module.lower() in names, f"{module} is not in {requirements}"
 
