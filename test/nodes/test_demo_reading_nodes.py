@@ -77,7 +77,9 @@ def test_record_then_infer_gives_the_chain_s_point_with_a_tool_offset(graph, nod
     for k, t in enumerate(recording.times):
         stamp = T0_NS + int(round(t * 1e9))
         pub.publish(joint_state_msg(names, q[k], stamp_ns=stamp))
-        time.sleep(0.0005)
+        # ~400 Hz: record_node's joint-state queue (200) then holds 0.5 s of a stall on a
+        # loaded machine (at 2 kHz it lost 24 of 1486 once).
+        time.sleep(0.0025)
     time.sleep(0.5)
     stopped = graph.trigger("/record_node/stop")
     assert stopped is not None and stopped.success, recorder.output()

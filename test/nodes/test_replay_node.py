@@ -199,7 +199,9 @@ def test_a_chunk_failing_its_crc_is_named_and_skipped(graph, bag, tmp_path):
     inboxes, status = subscribe_all(graph, "replay_damaged")
     node = NodeProcess(
         "replay_node",
-        {"bag_path": str(damaged), "rate": 0.0, "start_delay": 0.2},
+        # A 2 s match settle: the test's reader can match the writer well after the writer
+        # matched it (DDS discovery is asymmetric); a burst sent before that is lost to it.
+        {"bag_path": str(damaged), "rate": 0.0, "start_delay": 0.2, "match_settle": 2.0},
         ros_args=["-r", "__node:=replay_damaged"],
     )
     try:
