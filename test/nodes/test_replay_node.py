@@ -199,9 +199,11 @@ def test_a_chunk_failing_its_crc_is_named_and_skipped(graph, bag, tmp_path):
     inboxes, status = subscribe_all(graph, "replay_damaged")
     node = NodeProcess(
         "replay_node",
-        # A 2 s match settle: the test's reader can match the writer well after the writer
-        # matched it (DDS discovery is asymmetric); a burst sent before that is lost to it.
-        {"bag_path": str(damaged), "rate": 0.0, "start_delay": 0.2, "match_settle": 2.0},
+        # Wait for the test's subscriptions (in a long run the new node discovered them only
+        # after its matching wait had agreed on none), then a 2 s match settle: the test's
+        # reader can match the writer after the writer matched it (discovery is asymmetric).
+        {"bag_path": str(damaged), "rate": 0.0, "start_delay": 0.2, "match_settle": 2.0,
+         "wait_for_subscribers": True, "subscriber_timeout": 30.0},
         ros_args=["-r", "__node:=replay_damaged"],
     )
     try:
