@@ -56,6 +56,21 @@ def node_env(extra: dict[str, str] | None = None) -> dict[str, str]:
     return env
 
 
+def node_help(module: str) -> str:
+    """The output of ``<module> --help`` (it must exit 0), run with no ROS graph to reach."""
+    result = subprocess.run(
+        [sys.executable, "-m", f"tref6_ros.nodes.{module}", "--help"],
+        capture_output=True,
+        text=True,
+        env=node_env({"ROS_DOMAIN_ID": "0", "ROS_LOCALHOST_ONLY": "1"}),
+        cwd=REPO,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert f"usage: {module}" in result.stdout
+    return result.stdout
+
+
 class NodeProcess:
     """A node started as ``python -m tref6_ros.nodes.<name>`` with output captured to files."""
 

@@ -1,11 +1,9 @@
 """arm_sim_node as a process over real DDS: executes validated trajectories, rejects bad ones."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from ros_helpers import REPO, NodeProcess, node_env, status_of, wait_until
+from ros_helpers import NodeProcess, node_help, status_of, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
@@ -81,17 +79,8 @@ def assert_stays_at(states, q, seconds=1.0):
 
 
 def test_help_needs_no_ros_graph():
-    env = node_env({"ROS_DOMAIN_ID": "0"})
-    result = subprocess.run(
-        [sys.executable, "-m", "tref6_ros.nodes.arm_sim_node", "--help"],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=REPO,
-        timeout=60,
-    )
-    assert result.returncode == 0, result.stderr
-    assert "usage: arm_sim_node" in result.stdout and TOPIC in result.stdout
+    out = node_help("arm_sim_node")
+    assert TOPIC in out
 
 
 def test_starts_at_home_with_every_joint(io):

@@ -9,8 +9,6 @@ door's true arc.
 
 import dataclasses
 import re
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -18,7 +16,14 @@ import pytest
 import ros_helpers
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
-from ros_helpers import HOME, REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
+from ros_helpers import (
+    HOME,
+    GraphClient,
+    NodeProcess,
+    node_help,
+    status_of,
+    wait_until,
+)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
@@ -145,19 +150,9 @@ def tool_path(model, msg):
 
 
 def test_help_needs_no_ros_graph():
-    env = node_env({"ROS_DOMAIN_ID": "0", "ROS_LOCALHOST_ONLY": "1"})
-    result = subprocess.run(
-        [sys.executable, "-m", "tref6_ros.nodes.dmp_node", "--help"],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=REPO,
-        timeout=60,
-    )
-    assert result.returncode == 0, result.stderr
-    assert "usage: dmp_node" in result.stdout
+    out = node_help("dmp_node")
     for text in ("~/execute", "/tref6/rollout", "dry_run", "{tref6|baseline}"):
-        assert text in result.stdout
+        assert text in out
 
 
 # ----------------------------------------------------------------------------- over DDS

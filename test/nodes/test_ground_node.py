@@ -22,7 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from fake_vlm_server import Failure, FakeVLMServer
 from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
-from ros_helpers import REPO, GraphClient, NodeProcess, node_env, status_of, wait_until
+from ros_helpers import GraphClient, NodeProcess, node_help, status_of, wait_until
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from std_msgs.msg import Float64MultiArray, Header, String
 
@@ -216,19 +216,10 @@ def counts(inbox):
 
 # ----------------------------------------------------------------------------- no graph
 def test_help_needs_no_ros_graph():
-    result = subprocess.run(
-        [sys.executable, "-m", "tref6_ros.nodes.ground_node", "--help"],
-        capture_output=True,
-        text=True,
-        env=node_env({"ROS_DOMAIN_ID": "0"}),
-        cwd=REPO,
-        timeout=60,
-    )
-    assert result.returncode == 0, result.stderr
-    assert "usage: ground_node" in result.stdout
+    out = node_help("ground_node")
     for text in ("~/ground_scene", "/tref6/task_frame", "vlm_api_key_env", "{fixed|wrist}",
                  "ALIGNED TO COLOUR"):
-        assert text in result.stdout
+        assert text in out
 
 
 def test_node_loads_open3d_without_plotly_and_dash():

@@ -1,13 +1,11 @@
 """infer_node as a process over real DDS: inference, latching, service, parameters, bad input."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
-from ros_helpers import REPO, NodeProcess, node_env, params_file, status_of
+from ros_helpers import NodeProcess, node_help, params_file, status_of
 from std_msgs.msg import Float64MultiArray, String
 
 from msg_adapters.path import arrays_to_path, point_stamped_to_array
@@ -57,18 +55,8 @@ def wait_status(status, predicate, start=0):
 
 
 def test_help_needs_no_ros_graph():
-    env = node_env({"ROS_DOMAIN_ID": "0", "ROS_LOCALHOST_ONLY": "1"})
-    result = subprocess.run(
-        [sys.executable, "-m", "tref6_ros.nodes.infer_node", "--help"],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=REPO,
-        timeout=60,
-    )
-    assert result.returncode == 0, result.stderr
-    assert "usage: infer_node" in result.stdout
-    assert "/tref6/influence_point" in result.stdout and "~/infer" in result.stdout
+    out = node_help("infer_node")
+    assert "/tref6/influence_point" in out and "~/infer" in out
 
 
 def test_params_file_defaults_and_override(graph, node, io):
