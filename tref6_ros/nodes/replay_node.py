@@ -98,7 +98,7 @@ def qos_for(topic: str, msgtype: str, latched_in_bag: bool) -> Any:
     return DEFAULT_QOS
 
 
-def burst_qos(qos: Any, count: int) -> Any:
+def delivery_qos(qos: Any, count: int) -> Any:
     """``qos`` for publishing ``count`` messages that every reliable subscriber must receive.
 
     A reliable volatile KEEP_LAST 10 writer overwrites samples before slower subscribers have
@@ -279,7 +279,7 @@ class ReplayNode(Node):
                 self._status.report("error", "warn", f"skipping {topic}: {exc}")
                 continue
             qos = qos_for(topic, info.msgtype, is_latched(info.qos))
-            qos = burst_qos(qos, info.count)
+            qos = delivery_qos(qos, info.count)
             if topic in self._topic_pubs and self._topic_depth[topic] != qos.depth:
                 self.destroy_publisher(self._topic_pubs.pop(topic))
             if topic not in self._topic_pubs:
