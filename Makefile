@@ -17,12 +17,18 @@ all: test
 
 setup: $(STAMP)
 
-# System libraries: open3d needs libusb-1.0 at import time.
+# System libraries: open3d needs libusb-1.0 at import time; MuJoCo's offscreen rendering
+# without a GPU needs OSMesa.
 system-deps:
 	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
 	  echo "installing libusb-1.0-0 (needed by open3d)"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq libusb-1.0-0; \
+	fi
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa.so'; then \
+	  echo "installing libosmesa6 (MuJoCo's CPU renderer, MUJOCO_GL=osmesa)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq libosmesa6; \
 	fi
 
 $(STAMP): $(REQS) setup.py | system-deps

@@ -60,6 +60,7 @@ PIP_ONLY = {
     "torch": "requirements-grounded-sam.txt",
     "transformers": "requirements-grounded-sam.txt",
     "movement_primitives": "requirements-dev.txt",
+    "mujoco": "requirements.txt",
 }
 """Imports without a rosdep key, only inside the functions of optional features (the
 Grounded-SAM backend, a benchmark's comparison): the requirements file that names them."""

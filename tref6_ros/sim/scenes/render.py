@@ -2,7 +2,7 @@
 
 One ray per pixel centre through the (possibly distorted) camera model gives exact depth;
 colour is the hit part's albedo times Lambert shading from one directional light plus an
-ambient term; the hit part's index is the segmentation truth.
+ambient term, times the light's colour; the hit part's index is the segmentation truth.
 """
 
 from __future__ import annotations
@@ -28,11 +28,15 @@ class Lighting:
         Direction *towards* the light in ``base_link`` (normalised on use).
     ambient, diffuse
         Weights of the two terms.
+    colour
+        RGB of the light, multiplying the shaded colour (its intensity and colour
+        temperature; white by default).
     """
 
     direction: tuple[float, float, float] = (-0.4, 0.3, 1.0)
     ambient: float = 0.4
     diffuse: float = 0.6
+    colour: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 @dataclass
@@ -107,6 +111,7 @@ def render(
     albedo = np.zeros((len(parts) + 1, 3), dtype=np.float32)
     albedo[1:] = np.stack([p.albedo for p in parts])
     colour = albedo[ids] * (255.0 * shade.astype(np.float32))[:, None]
+    colour *= np.asarray(lighting.colour, dtype=np.float32)
     rgb = np.rint(np.clip(colour, 0.0, 255.0)).astype(np.uint8)
 
     return RenderResult(

@@ -1,0 +1,253 @@
+"""MuJoCo as a second renderer: a scene's solids as MJCF, rendered offscreen as RGB-D.
+
+:func:`scene_mjcf` writes one MJCF model of :class:`~tref6_ros.sim.scenes.solids.Solid`
+shapes: native box, cylinder, capsule and ellipsoid geoms, one matte material per colour,
+a directional light with the scene's direction and colour casting shadows, a shadowless one
+carrying the ambient term, the headlight off, and a camera with the
+:class:`~tref6_ros.perception.camera.PinholeCamera`'s intrinsics. MuJoCo's ``focalpixel``,
+``principalpixel`` and ``resolution`` camera attributes give fx != fy and an off-centre
+principal point exactly (no crop or resize). Lens distortion is not modelled: a camera with
+distortion is refused. :class:`MujocoRenderer` renders colour, depth (MuJoCo's depth buffer
+linearised to optical-frame z in metres by ``mujoco.Renderer``) and geom ids; close it (or
+use it as a context manager).
+
+CPU rendering: without a display or a GPU, ``MUJOCO_GL`` is set to ``osmesa`` (Debian's
+``libosmesa6``) before MuJoCo is imported; ``egl`` where a GPU render node exists; an
+explicit ``MUJOCO_GL`` is kept.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from tref6_ros.perception.camera import PinholeCamera
+from tref6_ros.sim.scenes.render import Lighting, RenderResult
+from tref6_ros.sim.scenes.solids import Solid
+
+__all__ = ["MujocoRenderer", "gl_backend", "render_mujoco", "scene_mjcf"]
+
+#: Near and far clipping planes (m); the model's extent is 1 m so these are absolute.
+ZNEAR, ZFAR = 0.02, 30.0
+#: MuJoCo geom sizes are half sizes (radius kept).
+_HALF = {"box": (0.5, 0.5, 0.5), "cylinder": (1.0, 0.5), "capsule": (1.0, 0.5),
+         "ellipsoid": (1.0, 1.0, 1.0)}
+#: Optical frame (z forward, y down) -> MuJoCo camera frame (looks along -z, y up).
+_OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
+
+
+def gl_backend() -> str:
+    """Set and return ``MUJOCO_GL``: kept if set, else glfw with a display, egl with a GPU
+    render node, osmesa (CPU) otherwise.
+    """
+    if not os.environ.get("MUJOCO_GL"):
+        if os.environ.get("DISPLAY"):
+            os.environ["MUJOCO_GL"] = "glfw"
+        elif glob.glob("/dev/dri/renderD*") or os.path.exists("/dev/nvidia0"):
+            os.environ["MUJOCO_GL"] = "egl"
+        else:
+            os.environ["MUJOCO_GL"] = "osmesa"
+    return os.environ["MUJOCO_GL"]
+
+
+def _numbers(values) -> str:
+    return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
+
+
+def _pose(T: np.ndarray) -> str:
+    q = Rotation.from_matrix(T[:3, :3]).as_quat()  # x, y, z, w
+    return f'pos="{_numbers(T[:3, 3])}" quat="{_numbers([q[3], q[0], q[1], q[2]])}"'
+
+
+def _camera_xml(camera: PinholeCamera) -> str:
+    if camera.has_distortion:
+        raise ValueError("the MuJoCo renderer has no lens distortion: pass an ideal pinhole")
+    T = np.eye(4)
+    T[:3, :3] = camera.T_base_camera[:3, :3] @ _OPTICAL_TO_MJ
+    T[:3, 3] = camera.T_base_camera[:3, 3]
+    w, h = camera.width, camera.height
+    # MuJoCo's principal point is the image centre's offset from it (measured against the
+    # raycaster: both axes negated); OpenCV pixel centres sit at integer coordinates, so
+    # the centre is ((w - 1) / 2, (h - 1) / 2).
+    offset = ((w - 1) / 2.0 - camera.cx, (h - 1) / 2.0 - camera.cy)
+    sensor = (w * 1e-5, h * 1e-5)  # any sensor size: focal and principal scale with it
+    return (
+        f'<camera name="rgbd" {_pose(T)} resolution="{w} {h}" sensorsize="{_numbers(sensor)}" '
+        f'focalpixel="{_numbers([camera.fx, camera.fy])}" principalpixel="{_numbers(offset)}"/>'
+    )
+
+
+def scene_mjcf(
+    solids: list[Solid],
+    camera: PinholeCamera | None = None,
+    lighting: Lighting | None = None,
+    *,
+    shadows: bool = True,
+    model_name: str = "tref6_scene",
+) -> str:
+    """MJCF text of a static scene of ``solids`` (geoms without collisions), lit and seen.
+
+    Parameters
+    ----------
+    solids
+        The shapes; geom ``i`` is ``solids[i]`` (named ``"<part>_<i>"``).
+    camera
+        Adds a camera ``"rgbd"`` with its pose and intrinsics (ideal pinhole only).
+    lighting
+        One directional light: its direction (towards the light), diffuse and ambient
+        weights times its colour; the defaults of :class:`Lighting` when ``None``.
+    shadows
+        Whether the light casts shadows (the raycaster has none).
+    """
+    if not solids:
+        raise ValueError("scene_mjcf needs at least one solid")
+    lighting = lighting or Lighting()
+    colour = np.asarray(lighting.colour, dtype=float)
+    towards = np.asarray(lighting.direction, dtype=float)
+    towards = towards / np.linalg.norm(towards)
+    width = max(camera.width if camera else 640, 64)
+    height = max(camera.height if camera else 480, 64)
+    materials, geoms = [], []
+    for i, s in enumerate(solids):
+        materials.append(
+            f'<material name="m{i}" rgba="{_numbers(s.albedo)} 1" specular="0" shininess="0" '
+            'reflectance="0"/>'
+        )
+        size = np.asarray(s.size) * np.asarray(_HALF[s.kind])
+        geoms.append(
+            f'<geom name={quoteattr(f"{s.name}_{i}")} type="{s.kind}" size="{_numbers(size)}" '
+            f'{_pose(s.T)} material="m{i}"/>'
+        )
+    light = (
+        f'<light name="sun" directional="true" pos="{_numbers(3.0 * towards)}" '
+        f'dir="{_numbers(-towards)}" diffuse="{_numbers(lighting.diffuse * colour)}" '
+        'ambient="0 0 0" specular="0 0 0" '
+        f'castshadow="{"true" if shadows else "false"}"/>\n'
+        # MuJoCo's shadows take a light's ambient term too: the ambient comes from a second,
+        # shadowless light so that shadowed surfaces keep it, as in the raycaster.
+        f'    <light name="sky" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0 0 0" '
+        f'ambient="{_numbers(lighting.ambient * colour)}" specular="0 0 0" castshadow="false"/>'
+    )
+    return "\n".join(
+        [
+            f'<mujoco model="{model_name}">',
+            "  <statistic extent=\"1\" center=\"0 0 0\"/>",
+            "  <visual>",
+            f'    <global offwidth="{width}" offheight="{height}"/>',
+            f'    <map znear="{ZNEAR}" zfar="{ZFAR}"/>',
+            '    <quality shadowsize="4096"/>',
+            '    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>',
+            "  </visual>",
+            '  <default><geom contype="0" conaffinity="0"/></default>',
+            "  <asset>",
+            *("    " + m for m in materials),
+            "  </asset>",
+            "  <worldbody>",
+            "    " + light,
+            *("    " + g for g in geoms),
+            *(["    " + _camera_xml(camera)] if camera is not None else []),
+            "  </worldbody>",
+            "</mujoco>",
+        ]
+    )
+
+
+def _cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
+    """Cosine between the viewing ray and the surface normal estimated from the depth map."""
+    h, w = depth.shape
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    rays = np.stack([(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, np.ones_like(u)], -1)
+    points = rays * depth[..., None]
+    du = np.gradient(points, axis=1)
+    dv = np.gradient(points, axis=0)
+    normal = np.cross(du, dv)
+    norm = np.linalg.norm(normal, axis=-1) * np.linalg.norm(rays, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.abs(np.einsum("hwk,hwk->hw", normal, rays)) / norm
+    return np.where(np.isfinite(depth), np.nan_to_num(cos, nan=1.0), np.nan).astype(np.float32)
+
+
+class MujocoRenderer:
+    """An offscreen MuJoCo renderer of one static scene at one camera.
+
+    Parameters
+    ----------
+    solids, camera, lighting, shadows
+        As :func:`scene_mjcf`.
+
+    The model is compiled once; :meth:`render` may be called repeatedly. Call
+    :meth:`close` (or use ``with``): MuJoCo's GL context is freed there, not at exit.
+    """
+
+    def __init__(
+        self,
+        solids: list[Solid],
+        camera: PinholeCamera,
+        lighting: Lighting | None = None,
+        *,
+        shadows: bool = True,
+    ) -> None:
+        gl_backend()
+        import mujoco
+
+        self._mujoco = mujoco
+        self.camera = camera
+        self.solids = list(solids)
+        self.xml = scene_mjcf(self.solids, camera, lighting, shadows=shadows)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as err:
+            raise ValueError(f"MuJoCo could not compile the scene: {err}") from err
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+        self._renderer = mujoco.Renderer(self.model, camera.height, camera.width)
+
+    def render(self) -> RenderResult:
+        """Colour, depth (optical z, m; NaN for nothing), ids (1 + solid index) and the
+        incidence cosine (from the depth map's local normals).
+        """
+        if self._renderer is None:
+            raise ValueError("this MujocoRenderer is closed")
+        r = self._renderer
+        r.update_scene(self.data, camera="rgbd")
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(self.data, camera="rgbd")
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(self.data, camera="rgbd")
+        seg = r.render()
+        r.disable_segmentation_rendering()
+        geom = seg[..., 0].astype(np.int32)
+        is_geom = seg[..., 1] == int(self._mujoco.mjtObj.mjOBJ_GEOM)
+        ids = np.where(is_geom & (geom >= 0), geom + 1, 0).astype(np.int32)
+        depth = np.where((depth > 0) & (depth < 0.999 * ZFAR) & (ids > 0), depth, np.nan)
+        depth = depth.astype(np.float32)
+        return RenderResult(
+            rgb=rgb, depth=depth, ids=ids, cos_incidence=_cos_incidence(depth, self.camera)
+        )
+
+    def close(self) -> None:
+        """Free the GL context (idempotent)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> MujocoRenderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def render_mujoco(
+    solids: list[Solid], camera: PinholeCamera, lighting: Lighting | None = None
+) -> RenderResult:
+    """Render ``solids`` once with MuJoCo (the renderer is closed before returning)."""
+    with MujocoRenderer(solids, camera, lighting) as renderer:
+        return renderer.render()
