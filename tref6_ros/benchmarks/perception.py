@@ -214,7 +214,22 @@ def main(argv: list[str] | None = None) -> int:
         default=0.01,
         help="std (m, per axis) of the simulated influence-point error",
     )
+    randomised = parser.add_argument_group(
+        "randomised suite", "procedural scenes on two renderers (perception_randomised)"
+    )
+    randomised.add_argument("--randomised", action="store_true", help="run that suite instead")
+    randomised.add_argument("--scenes", type=int, default=250, help="drawn scenes in all")
+    randomised.add_argument("--workers", type=int, default=2, help="worker processes")
+    randomised.add_argument("--renderers", default="open3d,mujoco", help="comma-separated")
+    randomised.add_argument("--segmenter", default="offline", choices=("offline", "grounded_sam"))
     args = parser.parse_args(argv)
+    if args.randomised:
+        from tref6_ros.benchmarks import perception_randomised
+
+        return perception_randomised.main(
+            argv, args.out, args.scenes, max(1, args.workers),
+            [r for r in args.renderers.split(",") if r], args.segmenter,
+        )
     cameras = [c for c in args.cameras.split(",") if c]
     if not cameras or set(cameras) - {"fixed", "wrist"} or args.seeds < 1:
         parser.error("--cameras takes fixed and/or wrist, --seeds at least 1")
