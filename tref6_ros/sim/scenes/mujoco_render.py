@@ -6,10 +6,11 @@ a directional light with the scene's direction and colour casting shadows, a sha
 carrying the ambient term, the headlight off, and a camera with the
 :class:`~tref6_ros.perception.camera.PinholeCamera`'s intrinsics. MuJoCo's ``focalpixel``,
 ``principalpixel`` and ``resolution`` camera attributes give fx != fy and an off-centre
-principal point exactly (no crop or resize). Lens distortion is not modelled: a camera with
-distortion is refused. :class:`MujocoRenderer` renders colour, depth (MuJoCo's depth buffer
-linearised to optical-frame z in metres by ``mujoco.Renderer``) and geom ids; close it (or
-use it as a context manager).
+principal point exactly (no crop or resize). One sample per pixel (no multisampling), as
+the raycaster casts one ray per pixel; shadow maps of 2048 px. Lens distortion is not
+modelled: a camera with distortion is refused. :class:`MujocoRenderer` renders colour,
+depth (MuJoCo's depth buffer linearised to optical-frame z in metres by ``mujoco.Renderer``)
+and geom ids; close it (or use it as a context manager).
 
 CPU rendering: without a display or a GPU, ``MUJOCO_GL`` is set to ``osmesa`` (Debian's
 ``libosmesa6``) before MuJoCo is imported; ``egl`` where a GPU render node exists; an
@@ -139,7 +140,7 @@ def scene_mjcf(
             "  <visual>",
             f'    <global offwidth="{width}" offheight="{height}"/>',
             f'    <map znear="{ZNEAR}" zfar="{ZFAR}"/>',
-            '    <quality shadowsize="4096"/>',
+            '    <quality shadowsize="2048" offsamples="0"/>',
             '    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>',
             "  </visual>",
             '  <default><geom contype="0" conaffinity="0"/></default>',

@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import open3d as o3d
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.perception.camera import PinholeCamera
@@ -527,7 +528,7 @@ def _camera(rng, r: Ranges, target: np.ndarray, n: np.ndarray) -> tuple[PinholeC
 def _gripper(rng, cam: PinholeCamera, point: np.ndarray, surf_n: np.ndarray, scale: float):
     """A two-finger gripper on the line of sight to a point beside ``point``."""
     side = np.cross(surf_n, rng.normal(size=3))
-    beside = point + side / np.linalg.norm(side) * rng.uniform(0.6, 1.6) * scale
+    beside = point + side / np.linalg.norm(side) * (0.05 + rng.uniform(0.3, 1.5) * scale)
     ray = beside - cam.position
     at = cam.position + ray * rng.uniform(0.55, 0.8)
     T = frame_from_axes(at, np.cross(ray, [0.0, 0.0, 1.0]) + 1e-6 * side, z=-ray)
@@ -545,6 +546,19 @@ def _visible(solids: list[Solid], cam: PinholeCamera, names: tuple[str, ...]) ->
     ids = render(to_parts(solids), small).ids
     return {name: int(np.isin(ids, [i + 1 for i, s in enumerate(solids)
                                     if s.name == name]).sum()) for name in names}
+
+
+def _visible_at(solids: list[Solid], cam: PinholeCamera, point: np.ndarray) -> bool:
+    """Whether the ray to ``point`` reaches it (no solid more than 5 mm in front of it)."""
+    origin = cam.position
+    ray = np.asarray(point) - origin
+    dist = float(np.linalg.norm(ray))
+    scene = o3d.t.geometry.RaycastingScene()
+    for part in to_parts(solids):
+        scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(part.mesh))
+    rays = np.concatenate([origin, ray / dist])[None].astype(np.float32)
+    t = float(scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()[0])
+    return t > dist - 0.005
 
 
 def generate(seed: int, split: str = "tuning", task: str | None = None) -> RandomisedScene:
@@ -579,7 +593,8 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
             gripper = _gripper(rng, cam, truth.influence_point, surf.n, scale)
             with_gripper = _visible(solids + gripper, cam, names)
             occluded = 1.0 - with_gripper[names[0]] / seen[names[0]]
-            if occluded <= 0.5 and with_gripper[names[1]] >= 3:
+            point_seen = _visible_at(solids + gripper, cam, truth.influence_point)
+            if occluded <= 0.5 and with_gripper[names[1]] >= 3 and point_seen:
                 solids += gripper
             else:
                 occluded = 0.0
