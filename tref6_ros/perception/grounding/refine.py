@@ -22,13 +22,18 @@ point; the influence point itself only picks the segment (the one nearest to it)
 
 ``anchor="nearest"`` uses that plain rule for every class.
 
-Normal. Rods: their axis, pointing to the camera's side (up for a camera looking down).
-Everything else: the normal of the visible surface at the refined point, estimated from the
-points within ``normal_radius_m`` (at most ``normal_max_nn``) by open3d's KD-tree and a PCA,
-oriented towards the camera. The points are, with ``normal_support="surface"`` (default),
-the inliers of an open3d RANSAC plane through the valid depth points around the feature
-(a 16 mm seam alone is too narrow for a 3-degree normal), else only the feature's own
-points (``"mask"``).
+Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up
+for a camera looking down). Everything else: the normal of the surface that carries the
+feature, estimated from the points within ``normal_radius_m`` (at most ``normal_max_nn``) of
+the refined point by open3d's KD-tree and a PCA, oriented towards the camera. The points are,
+with ``normal_support="surface"`` (default), the inliers of an open3d RANSAC plane through the
+valid depth points around the feature *without the feature's own pixels* (its mask dilated by
+``exclude_px``: a seam standing 4 mm proud of a door would tilt the fit) and without the
+pixels at depth discontinuities (``edge_jump_m``, scaled like the segmenter's); a feature so
+large that nothing else is near (a board, a plane) keeps its own points. ``"mask"``: only
+the feature's own points. Every fit reports its uncertainty (:class:`SurfaceFit`): the
+standard deviation of the normal's (or the axis's) direction from the inliers' covariance,
+sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
 
 Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
 moved along their principal axis to the middle of their extent there (2nd-98th percentile),
@@ -38,13 +43,14 @@ points centre ~1 cm above its middle).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
 
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.shapes import Segment, dominant_plane, pca
+from tref6_ros.perception.grounding.segmentation import depth_edges
+from tref6_ros.perception.grounding.shapes import Segment, dilate, dominant_plane, pca
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -66,6 +72,10 @@ class RefineParams:
     rod_top_band_m: float = 0.006
     max_normal_deviation_deg: float = 25.0
     anchor: str = "shape"
+    exclude_px: int = 2
+    edge_jump_m: float = 0.015
+    max_normal_std_deg: float = 0.5
+    max_radius_growth: float = 2.0
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -76,6 +86,38 @@ class RefineParams:
             raise ValueError(f"anchor must be 'shape' or 'nearest', got {self.anchor!r}")
         if self.normal_radius_m <= 0 or self.normal_max_nn < 3:
             raise ValueError("normal_radius_m must be > 0 and normal_max_nn >= 3")
+        if self.exclude_px < 0 or self.edge_jump_m <= 0:
+            raise ValueError("exclude_px must be >= 0 and edge_jump_m > 0")
+        if self.max_normal_std_deg <= 0 or self.max_radius_growth < 1:
+            raise ValueError("max_normal_std_deg must be > 0 and max_radius_growth >= 1")
+
+
+@dataclass(frozen=True)
+class SurfaceFit:
+    """A fitted direction: the surface normal (or a rod's axis) and how well it is known.
+
+    Attributes
+    ----------
+    normal : (3,) unit vector, towards the camera's side.
+    std_deg : standard deviation of its direction, degrees (from the inliers' covariance).
+    inliers : number of points the fit rests on.
+    """
+
+    normal: np.ndarray
+    std_deg: float
+    inliers: int
+
+
+def direction_std_deg(values: np.ndarray, n: int, axis: bool = False) -> float:
+    """Standard deviation (deg) of a PCA direction fitted to ``n`` points.
+
+    ``values`` are the covariance's eigenvalues (ascending). A plane's normal (the smallest
+    eigenvector) tilts by sqrt(l0 / ((n - 3) l1)); a line's axis (``axis=True``, the largest)
+    by sqrt(l1 / ((n - 3) l2)).
+    """
+    lo, hi = (values[1], values[2]) if axis else (values[0], values[1])
+    dof = max(n - 3, 1)
+    return float(np.degrees(np.sqrt(max(lo, 0.0) / (dof * max(hi, 1e-12)))))
 
 
 def require_points(segment: Segment, what: str, params: RefineParams) -> None:
@@ -161,16 +203,12 @@ def image_width_px(image: RGBD, points: np.ndarray) -> float:
     return float(np.sqrt(max(np.linalg.eigvalsh(np.cov(uv.T))[0], 0.0)))
 
 
-def _surface_support(
+def _support_window(
     image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
-) -> np.ndarray:
-    """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
-
-    A first plane from the feature's own nearby points selects the valid depth points around
-    it that lie within a slab about that plane; an open3d RANSAC plane through them keeps its
-    inliers, and of those only the points whose own open3d normal (estimated over a third of
-    the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
-    wall meeting the feature's surface at an edge stays out.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Valid points within ``normal_radius_m`` of the anchor (strided), whether each is the
+    feature's own (its mask), whether each may carry the surface (not the feature's dilated
+    mask, not a depth edge), and the inlier distance at the anchor's range.
     """
     radius = params.normal_radius_m
     u, v = image.pixel_of(anchor, "refined point")
@@ -180,14 +218,41 @@ def _surface_support(
     box = image.box_mask(round(u) - half, round(v) - half, round(u) + half + 1, round(v) + half + 1)
     points, index = image.points_of(box)
     close = np.linalg.norm(points - anchor, axis=1) <= radius
-    points, index = points[close], index[close]
-    step = -(-len(points) // SUPPORT_POINTS)  # a close camera sees thousands
-    points, own = points[::step], segment.mask.ravel()[index[::step]]
+    step = -(-int(close.sum()) // SUPPORT_POINTS)  # a close camera sees thousands
+    points, index = points[close][::step], index[close][::step]
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    own = segment.mask.ravel()[index]
+    near_feature = dilate(segment.mask, params.exclude_px).ravel()[index]
+    carrier = ~(near_feature | dilate(edges, 1).ravel()[index])
+    return points, own, carrier, inlier
+
+
+def _surface_support(
+    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
+) -> np.ndarray:
+    """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
+
+    A first plane from the feature's own nearby points selects the valid depth points around
+    it that lie within a slab about that plane; of those, the ones off the feature (dilated
+    mask) and off depth edges are the candidates (all of them when too few are left: a
+    feature filling the window is its own surface); an open3d RANSAC plane through them keeps
+    its inliers, and of those only the points whose own open3d normal (estimated over a third
+    of the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
+    wall meeting the feature's surface at an edge stays out.
+    """
+    radius = params.normal_radius_m
+    points, own, carrier, inlier = _support_window(image, segment, anchor, params)
     if own.sum() >= params.min_normal_points and image_width_px(image, points[own]) >= (
         params.min_width_px
     ):
         first = pca(points[own])[1][:, 0]
-        points = points[np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier]
+        slab = np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier
+        points, carrier = points[slab], carrier[slab]
+    if carrier.sum() >= max(params.min_normal_points, 0.2 * len(points)) and image_width_px(
+        image, points[carrier]
+    ) >= params.min_width_px:
+        points = points[carrier]
     if len(points) < params.min_normal_points:
         return points
     keep = dominant_plane(points, inlier)
@@ -200,11 +265,14 @@ def _surface_support(
 
 def surface_normal(
     image: RGBD, segment: Segment, shape: str, anchor: np.ndarray, params: RefineParams
-) -> np.ndarray:
+) -> SurfaceFit:
     """Unit normal at the refined point (module docstring), pointing towards the camera.
 
     The normal is the smallest principal direction of the ``normal_max_nn`` support points
-    nearest the anchor within ``normal_radius_m`` (open3d KD-tree).
+    nearest the anchor within ``normal_radius_m`` (open3d KD-tree); for a rod, its axis. When
+    the normal's standard deviation exceeds ``max_normal_std_deg`` (a narrow strip of
+    surface beside a seam, a noisy sensor), the window grows by 1.5 up to
+    ``max_radius_growth`` times the radius, keeping the last fit that succeeded.
 
     Raises
     ------
@@ -212,14 +280,37 @@ def surface_normal(
         "normal undefined" when too few points lie near the anchor, or they are collinear,
         or they do not lie on a surface.
     """
-    to_camera = image.camera.position - anchor
     if shape == ROD:
         if segment.extents[0] < 3.0 * max(segment.extents[1], 1e-6):
             raise ValueError(
                 "normal undefined: the rod's points show no clear axis "
                 f"(extents {np.round(segment.extents, 3).tolist()} m)"
             )
-        return rod_axis(segment, image)[1]
+        values = pca(segment.points)[0]
+        std = direction_std_deg(values, segment.n_points, axis=True)
+        return SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+    radius, fit = params.normal_radius_m, None
+    while fit is None or (
+        params.normal_support == "surface"
+        and fit.std_deg > params.max_normal_std_deg
+        and radius * 1.5 <= params.max_radius_growth * params.normal_radius_m + 1e-9
+    ):
+        if fit is not None:  # too few points for a sure normal: a wider window
+            radius *= 1.5
+        try:
+            fit = _plane_fit(image, segment, anchor, replace(params, normal_radius_m=radius))
+        except ValueError:
+            if fit is None:
+                raise
+            break
+    return fit
+
+
+def _plane_fit(
+    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
+) -> SurfaceFit:
+    """The normal from the support within ``params.normal_radius_m`` (see surface_normal)."""
+    to_camera = image.camera.position - anchor
     if params.normal_support == "surface":
         support = _surface_support(image, segment, anchor, params)
     else:
@@ -252,7 +343,8 @@ def surface_normal(
             "normal undefined: the points near the refined point do not lie on "
             f"a surface (eigenvalue ratio {values[0] / values[1]:.2f})"
         )
-    return _towards(vectors[:, 0], to_camera)
+    normal = _towards(vectors[:, 0], to_camera)
+    return SurfaceFit(normal, direction_std_deg(values, len(idx)), len(idx))
 
 
 def interaction_centre(segment: Segment) -> np.ndarray:

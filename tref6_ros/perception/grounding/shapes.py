@@ -107,6 +107,13 @@ def _disk(radius: int) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
 
+def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
+    """(H, W) bool: ``mask`` grown by a disc of ``radius`` pixels (itself when 0)."""
+    if radius <= 0:
+        return np.asarray(mask, dtype=bool)
+    return cv2.dilate(np.asarray(mask, dtype=np.uint8), _disk(radius)).astype(bool)
+
+
 def stand_out_fractions(
     mask: np.ndarray, depth: np.ndarray, params: ShapeParams
 ) -> tuple[float, float]:

@@ -56,6 +56,12 @@ class TaskFrameResult:
         ``geometry``, ``total``).
     depth_tolerance_scale : how much the depth tolerances were widened for this frame's
         measured depth noise (1 = the reference sensor's or quieter).
+    normal_std_deg : standard deviation of the normal's (a rod's axis's) direction, degrees,
+        from the covariance of the points it was fitted to.
+    normal_inliers : number of those points.
+    confidence : how sure the segmenter is of the feature's segment, in [0, 1] (see
+        :attr:`~tref6_ros.perception.grounding.segmentation.Candidate.confidence`; 1 for a
+        backend that gives none).
     """
 
     frame: TaskFrame
@@ -68,6 +74,9 @@ class TaskFrameResult:
     feature_shape: str
     timings_s: dict[str, float] = field(default_factory=dict)
     depth_tolerance_scale: float = 1.0
+    normal_std_deg: float = 0.0
+    normal_inliers: int = 0
+    confidence: float = 1.0
 
     def summary(self) -> dict[str, Any]:
         """The result's numbers for status lines (positions to 0.1 mm, axes to 1e-4).
@@ -82,7 +91,10 @@ class TaskFrameResult:
             out["refined_point"] = self.refined_point.round(4).tolist()
         out.update(interaction_point=self.interaction_point.round(4).tolist(),
                    feature_shape=self.feature_shape,
-                   depth_tolerance_scale=round(self.depth_tolerance_scale, 2))
+                   depth_tolerance_scale=round(self.depth_tolerance_scale, 2),
+                   normal_std_deg=round(self.normal_std_deg, 3),
+                   normal_inliers=self.normal_inliers,
+                   confidence=round(self.confidence, 3))
         return out
 
     def debug_image(
@@ -199,7 +211,8 @@ def extract_task_frame(
     interaction_point = interaction_centre(interaction_seg)
     refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams)
     pixel_of(camera, refined, "refined point")
-    normal = surface_normal(image, feature_seg, shape, refined, rparams)
+    fit = surface_normal(image, feature_seg, shape, refined, rparams)
+    normal = fit.normal
     try:
         frame = TaskFrame.from_normal_and_interaction(refined, normal, interaction_point)
     except ValueError as err:
@@ -224,4 +237,6 @@ def extract_task_frame(
         shape,
         timings,
         image.tolerance_scale,
+        fit.std_deg,
+        fit.inliers,
     )
