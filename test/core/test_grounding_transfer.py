@@ -15,7 +15,7 @@ import pytest
 
 from tref6_ros.perception.grounding import extract_task_frame
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.segmentation import OfflineSegmenter
+from tref6_ros.perception.grounding.segmentation import GroundingAmbiguous, OfflineSegmenter
 from tref6_ros.pipeline.success import frame_errors
 from tref6_ros.sim.scenes import make_scene
 
@@ -101,16 +101,16 @@ def test_door_words_keep_their_parts():
     assert _iou(handle.segment.mask, scene.truth.interaction_mask) > 0.8
 
 
-def test_hint_breaks_ties_between_substitutes():
-    # Two rods, neither red: the hint picks the one it is on.
+def test_a_hint_on_a_part_of_another_colour_is_refused():
+    # Two rods, neither cyan: the point and the colour word disagree, and the segmenter says
+    # so instead of taking the rod under the point (issue 16: a wrong frame is worse than none).
     scene = make_scene("peg", "blue_cap-yellow_rod", seed=0, distractors=True)
     truth = scene.truth
     frame, seg = _frame(scene), OfflineSegmenter()
     for part in ("rod", "rod_green"):
-        target = truth.mask(part)
-        hint = frame.points_of(target)[0].mean(axis=0)
-        found = seg.find(frame, "vertical thin cyan pin", hint=hint)
-        assert _iou(found.segment.mask, target) > 0.85, part
+        hint = frame.points_of(truth.mask(part))[0].mean(axis=0)
+        with pytest.raises(GroundingAmbiguous, match="no cyan segment within 0.06 m"):
+            seg.find(frame, "vertical thin cyan pin", hint=hint)
 
 
 def test_a_jpeg_fringe_is_not_taken_for_the_stain():

@@ -9,7 +9,12 @@
 """
 
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.segmentation import OfflineSegmenter, Segmenter, make_segmenter
+from tref6_ros.perception.grounding.segmentation import (
+    GroundingAmbiguous,
+    OfflineSegmenter,
+    Segmenter,
+    make_segmenter,
+)
 from tref6_ros.perception.grounding.task_frame import TaskFrameResult, extract_task_frame
 from tref6_ros.perception.grounding.vlm import VLM, Descriptions, OpenAIVLM, describe, make_vlm
 
@@ -17,6 +22,7 @@ __all__ = [
     "RGBD",
     "VLM",
     "Descriptions",
+    "GroundingAmbiguous",
     "OfflineSegmenter",
     "OpenAIVLM",
     "Segmenter",

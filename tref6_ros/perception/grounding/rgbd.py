@@ -121,6 +121,13 @@ class RGBD:
         return cv2.cvtColor(self.rgb, cv2.COLOR_RGB2HSV)
 
     @cached_property
+    def hue_chroma(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Cast-corrected CIELAB hue, chroma and chroma threshold (see ``vocabulary``)."""
+        from tref6_ros.perception.grounding.vocabulary import hue_chroma
+
+        return hue_chroma(self.rgb)
+
+    @cached_property
     def valid(self) -> np.ndarray:
         """(H, W) bool: pixels with a depth reading."""
         return np.isfinite(self.depth)

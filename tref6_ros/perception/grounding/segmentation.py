@@ -62,8 +62,10 @@ from tref6_ros.perception.grounding.vocabulary import (
     STAIN,
     STRIP,
     FeatureQuery,
+    chroma_mask,
     colour_mask,
     colour_of,
+    has_hue,
     parse_description,
     same_family,
 )
@@ -95,6 +97,36 @@ FRINGE_FRACTION = 0.2
 #: Candidates keep at most this many 3D points for their shape class (a strided sample).
 SAMPLE_POINTS = 3000
 
+#: A named colour's segments all fitting the noun less than this (an unrelated class) give
+#: way to another colour's segment of exactly the noun's class (strong shape evidence).
+WEAK_FIT = 0.5
+#: Weight a shape class compatible with nothing in the noun still keeps: a preference, no veto.
+SHAPE_FLOOR = 0.25
+#: Segments whose distances to the hint differ by less than this (m) are equally near (the
+#: size of the features themselves: a seam's width, a stain's radius).
+TIE_M = 0.01
+#: Without a hint, a same-class segment of the named colour with at least this fraction of
+#: the best one's points is an equal rival (nothing in the words tells them apart).
+RIVAL_FRACTION = 0.5
+
+
+class GroundingAmbiguous(ValueError):
+    """The cues disagree or do not single out one segment; the message names the ambiguity.
+
+    A wrong task frame is worse than none: :func:`extract_task_frame` passes it on.
+    """
+
+
+def preference(score: float) -> float:
+    """Weight of a shape compatibility ``score``: SHAPE_FLOOR + (1 - SHAPE_FLOOR) x score."""
+    return SHAPE_FLOOR + (1.0 - SHAPE_FLOOR) * float(score)
+
+
+def _touching(a: Candidate, b: Candidate) -> bool:
+    """Whether two candidates are parts of one thing (their pixel masks touch or overlap)."""
+    grown = cv2.dilate(a.segment.mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    return bool(np.any(grown & b.segment.mask))
+
 
 class Segmenter(Protocol):
     """A segmentation backend: one description in, one (H, W) bool mask out."""
@@ -114,6 +146,7 @@ class Candidate:
     shape: str
     score: float = 0.0
     distance: float = field(default=np.inf)
+    confidence: float = 1.0
 
 
 def depth_edges(depth: np.ndarray, jump_m: float) -> np.ndarray:
@@ -141,6 +174,8 @@ class OfflineSegmenter:
     depth_edge_m : depth step (at 1 m; scaled by range squared) that separates components.
     open_px, close_px : radii of the morphological opening / closing of each colour mask.
     plane_split_m : RANSAC inlier distance when splitting parts off a same-coloured plane.
+    hint_radius_m : with a hint, a segment of the named colour must come this near it (the
+        offline VLM's ``search_radius_m``: the demonstration's words were read there).
     shape : thresholds of :class:`~tref6_ros.perception.grounding.shapes.ShapeParams`.
     """
 
@@ -153,8 +188,12 @@ class OfflineSegmenter:
         open_px: int = 0,
         close_px: int = 1,
         plane_split_m: float = 0.008,
+        hint_radius_m: float = 0.06,
         shape: dict[str, Any] | None = None,
     ) -> None:
+        if hint_radius_m <= 0:
+            raise ValueError(f"hint_radius_m must be positive, got {hint_radius_m}")
+        self.hint_radius_m = float(hint_radius_m)
         self.min_component_px = int(min_component_px)
         self.depth_edge_m = float(depth_edge_m)
         self.open_px, self.close_px = int(open_px), int(close_px)
@@ -192,9 +231,17 @@ class OfflineSegmenter:
         front.ravel()[segment.index[height > 2.0 * inlier]] = True
         return self._components(image, front)
 
-    def candidates(self, image: RGBD, colour: str) -> list[Candidate]:
-        """Every segment of ``colour`` (with depth readings), classified."""
-        masks = self._components(image, colour_mask(image.hsv, colour))
+    def candidates(self, image: RGBD, colour: str, by_hue: bool = False) -> list[Candidate]:
+        """Every segment of ``colour`` (with depth readings), classified.
+
+        By the colour's HSV range, or with ``by_hue`` by its cast-corrected Lab hue
+        (:func:`~tref6_ros.perception.grounding.vocabulary.chroma_mask`: light the HSV
+        ranges were not set for).
+        """
+        if by_hue:
+            masks = self._components(image, chroma_mask(*image.hue_chroma, colour))
+        else:
+            masks = self._components(image, colour_mask(image.hsv, colour))
         small = [m for m in masks if np.count_nonzero(m) <= SAMPLE_POINTS]
         if small:  # one back-projection for all the small ones
             image.points_of(np.logical_or.reduce(small))
@@ -224,13 +271,17 @@ class OfflineSegmenter:
     ) -> Candidate:
         """The candidate that best answers ``description`` (the rule in the module docstring).
 
-        Best = highest shape compatibility, the named colour first; among equals the one
-        nearest ``hint`` (3D distance of its closest point), or without a hint the one with
-        the most points (named colour) or the same colour family and the clearest shape trait
-        (another colour).
+        With a hint (a demonstration's influence point) the named colour's segment nearest to
+        it is taken, the shape noun ranking only segments equally near; without one the
+        shape noun ranks the named colour's segments (never vetoing one), and another
+        colour is taken only on strong shape evidence (with a warning). The result's
+        ``confidence`` says how clearly it won.
 
         Raises
         ------
+        GroundingAmbiguous
+            When the cues disagree: no segment of the named colour within ``hint_radius_m``
+            of the hint, or two segments of the named colour answer equally well.
         ValueError
             If the description names no known colour (and there is no hint to read one
             from), or no segment of that colour has depth readings and none of another
@@ -241,10 +292,14 @@ class OfflineSegmenter:
         )
         colour = self._query_colour(image, query, hint)
         found = self._colour_pool(image, colour, query, hint)
+        if hint is not None:
+            if has_hue(colour) and not any(c.distance <= self.hint_radius_m for c in found):
+                found += self._scored(self.candidates(image, colour, by_hue=True), query, hint)
+            return self._nearest_hint(found, colour, query, hint)
         best_score = max((c.score for c in found), default=0.0)
-        if query.shape is not None and best_score < 1.0:
+        if query.shape is not None and best_score < WEAK_FIT:
             other = self._other_colours(image, colour, query, hint, best_score)
-            if other is not None:
+            if other is not None and (best_score == 0.0 or other.score == 1.0):
                 _LOG.warning(
                     "offline segmenter: no %s segment of shape class %s (%r); took the %s %s "
                     "(compatibility %.1f) instead",
@@ -255,6 +310,7 @@ class OfflineSegmenter:
                     other.shape,
                     other.score,
                 )
+                other.confidence = 0.5 * preference(other.score)
                 return other
         if not found:
             also = f", and no segment of another colour fits the shape class {query.shape}"
@@ -262,7 +318,7 @@ class OfflineSegmenter:
                 f"mask empty: no {colour} segment with depth readings for {query.text!r}"
                 + (also if query.shape is not None else "")
             )
-        if best_score == 0.0:
+        if query.shape is not None and best_score == 0.0:
             _LOG.warning(
                 "offline segmenter: no segment of any colour fits shape class %s (%r); %s has %s",
                 query.shape,
@@ -270,10 +326,67 @@ class OfflineSegmenter:
                 colour,
                 [c.shape for c in found],
             )
-        pool = [c for c in found if c.score == best_score]
-        if hint is not None:
-            return min(pool, key=lambda c: c.distance)
-        return max(pool, key=lambda c: c.segment.n_points)
+        return self._best_by_shape(found, colour, query)
+
+    def _nearest_hint(
+        self, found: list[Candidate], colour: str, query: FeatureQuery, hint: np.ndarray
+    ) -> Candidate:
+        """The named colour's segment nearest the hint (shape ranks the equally near ones)."""
+        where = np.round(np.asarray(hint, float), 3).tolist()
+        near = [c for c in found if c.distance <= self.hint_radius_m]
+        if not near:
+            nearest = min((c.distance for c in found), default=np.inf)
+            raise GroundingAmbiguous(
+                f"no {colour} segment within {self.hint_radius_m} m of the point {where} for "
+                f"{query.text!r} (nearest {nearest:.3f} m): the colour and the point disagree"
+            )
+        closest = min(c.distance for c in near)
+        tied = [c for c in near if c.distance <= closest + TIE_M]
+        tied.sort(key=lambda c: (-c.score, c.distance))
+        best = tied[0]
+        rival = next((c for c in tied[1:] if c.score >= best.score), None)
+        if rival is not None and not _touching(best, rival):
+            raise GroundingAmbiguous(
+                f"two {colour} segments of shape class {best.shape} and {rival.shape} lie "
+                f"within {TIE_M} m of each other's distance to the point {where} for "
+                f"{query.text!r} ({best.distance:.3f} and {rival.distance:.3f} m)"
+            )
+        runner = min((c.distance for c in found if c is not best), default=np.inf)
+        separation = min(1.0, max(0.0, runner - best.distance) / TIE_M)
+        if rival is None and len(tied) > 1:
+            separation = max(separation, 1.0 - tied[1].score / max(best.score, 1e-9))
+        proximity = 1.0 - best.distance / self.hint_radius_m
+        best.confidence = preference(best.score) * max(separation, 0.5) * max(proximity, 0.5)
+        return best
+
+    def _best_by_shape(
+        self, found: list[Candidate], colour: str, query: FeatureQuery
+    ) -> Candidate:
+        """The named colour's segment the shape noun prefers; refuse on an equal rival."""
+        ranked = sorted(found, key=lambda c: (-c.score, -c.segment.n_points))
+        best = ranked[0]
+        rivals = [
+            c
+            for c in ranked[1:]
+            if c.score >= best.score
+            and c.segment.n_points >= RIVAL_FRACTION * best.segment.n_points
+            and not _touching(best, c)
+        ]
+        if rivals and query.shape is not None and best.score > 0.0:
+            rival = rivals[0]
+            raise GroundingAmbiguous(
+                f"two {colour} segments answer {query.text!r} equally well (shape class "
+                f"{best.shape}, {best.segment.n_points} and {rival.segment.n_points} points, "
+                f"centres {np.round(best.segment.centroid, 3).tolist()} and "
+                f"{np.round(rival.segment.centroid, 3).tolist()}); give the influence point or "
+                "a more specific description"
+            )
+        runner = ranked[1] if len(ranked) > 1 else None
+        margin = 1.0 if runner is None else 1.0 - preference(runner.score) / preference(best.score)
+        if runner is not None and runner.score >= best.score:  # a fringe of the same class
+            margin = 1.0 - runner.segment.n_points / best.segment.n_points
+        best.confidence = preference(best.score) * max(margin, 0.5)
+        return best
 
     @staticmethod
     def _query_colour(image: RGBD, query: FeatureQuery, hint: np.ndarray | None) -> str:

@@ -176,6 +176,9 @@ def extract_task_frame(
 
     Raises
     ------
+    GroundingAmbiguous
+        (a ValueError) When the segmenter's cues disagree: no segment of the named colour
+        near the influence point, or two segments answering the description equally well.
     ValueError
         With the reason: bad images, influence point not finite / behind the camera /
         outside the image, a mask empty or with too few valid depth points, the normal
@@ -195,7 +198,12 @@ def extract_task_frame(
 
     timings = {}
     t0 = time.perf_counter()
-    feature_mask = np.asarray(segmenter.segment(image, feature, hint=point), dtype=bool)
+    confidence = 1.0
+    if isinstance(segmenter, OfflineSegmenter):  # the one backend that rates its answer
+        found = segmenter.find(image, feature, hint=point)
+        feature_mask, confidence = found.segment.mask, found.confidence
+    else:
+        feature_mask = np.asarray(segmenter.segment(image, feature, hint=point), dtype=bool)
     timings["segment_feature"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     interaction_mask = np.asarray(segmenter.segment(image, interaction, hint=None), dtype=bool)
@@ -239,4 +247,5 @@ def extract_task_frame(
         image.tolerance_scale,
         fit.std_deg,
         fit.inliers,
+        confidence,
     )

@@ -5,12 +5,19 @@ colour (the first colour word) and one shape class (the first shape noun that is
 modifier of the next shape noun: "door handle" is a handle, "whiteboard brush" a brush).
 Colours are OpenCV HSV ranges (H in [0, 180), S and V in [0, 255]); shape classes are what the
 3D points of a segment look like (see :mod:`~tref6_ros.perception.grounding.shapes`).
+
+Under light the HSV ranges were not set for (dim, coloured), :func:`chroma_mask` reads a
+chromatic colour word as a hue in CIELAB with the lightness left out: the image's colour cast
+(the median a*, b* of its least chromatic half, grey-world on the neutral surfaces) removed,
+a pixel has the colour whose hue (the HSV range's centre, in Lab) is nearest to its own, if
+its chroma stands out of the neutral pixels' chroma noise (median + 6 x 1.4826 MAD).
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -105,6 +112,10 @@ COLOUR_RANGES: dict[str, list[tuple[tuple[int, int, int], tuple[int, int, int]]]
 
 #: The colours without a hue (neutral tones); the others are chromatic.
 ACHROMATIC = ("grey", "white", "black")
+#: Chromatic colours told apart by lightness, not hue (brown is a dark orange): no Lab hue.
+BY_LIGHTNESS = ("brown",)
+#: A chroma (Lab units) this small is neutral whatever the measured noise.
+MIN_CHROMA = 8.0
 
 #: Words that mean one of the colours above.
 COLOUR_ALIASES: dict[str, str] = {
@@ -195,3 +206,69 @@ def colour_of(hsv_pixels: np.ndarray) -> str:
         counts[name] = int(inside.sum())
     best = max(counts, key=counts.get)
     return best if counts[best] > 0 else "grey"
+
+
+def _hue_centre(colour: str) -> float:
+    """Circular mean (OpenCV hue units) of the centres of a colour's HSV hue ranges."""
+    angles = [np.pi * (lo[0] + hi[0]) / 180.0 for lo, hi in COLOUR_RANGES[colour]]
+    if len(angles) > 1 and max(angles) - min(angles) > np.pi:  # red wraps around 0
+        angles = [a - 2 * np.pi if a > np.pi else a for a in angles]
+    return float(np.mean(angles) * 90.0 / np.pi) % 180.0
+
+
+@lru_cache(maxsize=1)
+def lab_hues() -> dict[str, float]:
+    """Lab hue angle (rad) of each chromatic colour's HSV centre (saturated, bright)."""
+    import cv2
+
+    out = {}
+    for name in COLOUR_RANGES:
+        if name in ACHROMATIC or name in BY_LIGHTNESS:
+            continue
+        hsv = np.array([[[round(_hue_centre(name)), 255, 220]]], np.uint8)
+        rgb = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB).astype(np.float32) / 255.0
+        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)[0, 0]
+        out[name] = float(np.arctan2(lab[2], lab[1]))
+    return out
+
+
+def hue_chroma(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(hue angle rad, chroma, chroma threshold) of an RGB image in cast-corrected CIELAB.
+
+    The cast is the median (a*, b*) of the least chromatic half of the pixels; the threshold
+    is their chroma's median + 6 robust standard deviations (at least :data:`MIN_CHROMA`).
+    """
+    import cv2
+
+    lab = cv2.cvtColor(np.asarray(rgb, np.float32) / 255.0, cv2.COLOR_RGB2Lab)
+    a, b = lab[..., 1], lab[..., 2]
+    chroma = np.hypot(a, b)
+    neutral = chroma <= np.median(chroma)
+    a = a - np.median(a[neutral])
+    b = b - np.median(b[neutral])
+    chroma = np.hypot(a, b)
+    base = chroma[neutral]
+    centre = float(np.median(base))
+    spread = 1.4826 * float(np.median(np.abs(base - centre)))
+    return np.arctan2(b, a), chroma, max(MIN_CHROMA, centre + 6.0 * spread)
+
+
+def chroma_mask(hue: np.ndarray, chroma: np.ndarray, threshold: float, colour: str) -> np.ndarray:
+    """(H, W) bool: pixels chromatic enough whose Lab hue is nearest ``colour``'s.
+
+    Raises
+    ------
+    ValueError
+        If ``colour`` has no hue of its own (neutral tones, brown).
+    """
+    hues = lab_hues()
+    if colour not in hues:
+        raise ValueError(f"colour {colour!r} has no Lab hue; hue colours: {sorted(hues)}")
+    names = list(hues)
+    gaps = np.stack([np.abs(np.angle(np.exp(1j * (hue - hues[n])))) for n in names])
+    return (chroma >= threshold) & (np.argmin(gaps, axis=0) == names.index(colour))
+
+
+def has_hue(colour: str) -> bool:
+    """Whether :func:`chroma_mask` can read ``colour`` (a chromatic colour told by hue)."""
+    return colour in lab_hues()
