@@ -78,6 +78,8 @@ COMPATIBILITY: dict[tuple[str, str], float] = {
     (OBJECT, HANDLE): 0.8,
     (HANDLE, OBJECT): 0.8,
     (HANDLE, ROD): 0.6,
+    (HANDLE, STRIP): 0.4,  # a plain bar handle barely standing out reads as a strip
+    (HANDLE, STAIN): 0.3,  # ... a flat knob or plate as a stain
     (OBJECT, ROD): 0.3,
     (STRIP, ROD): 0.5,
     (ROD, STRIP): 0.5,

@@ -53,8 +53,9 @@ def _shoot(parts: list[Part], eye, target, up=(0.0, 0.0, 1.0), seed=0, **truth) 
 def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal",
          seed: int = 0) -> Built:
     """A wood door (0.45 x 0.7 m) in a white wall, a blue seam along its hinge edge standing
-    ``proud_m`` out of the face, a grey handle (``horizontal`` / ``vertical`` bar or ``knob``),
-    seen by a camera below the handle looking up at it."""
+    ``proud_m`` out of the face, a grey handle (``horizontal`` / ``vertical`` bar on two feet,
+    a ``plain`` flat bar on the face, or a ``knob``), seen from below the handle, looking up.
+    """
     yaw = np.deg2rad(yaw_deg)
     n = np.array([-np.cos(yaw), -np.sin(yaw), 0.0])  # door face normal, towards the robot
     across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # along the face, horizontal
@@ -72,7 +73,11 @@ def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal
                                   frame_from_axes(seam_at + 0.5 * proud_m * n, across, z=n)),
                       BLUE))
     grip = face + 0.16 * across
-    if handle == "knob":
+    if handle == "plain":  # a flat vertical bar on the face, no standoffs
+        centre_h = grip + 0.006 * n
+        parts.append(Part("handle", box((0.02, 0.16, 0.012), frame_from_axes(
+            grip + 0.006 * n, across, z=n)), GREY))
+    elif handle == "knob":
         centre_h = grip + 0.03 * n
         parts.append(Part("handle", cylinder(0.022, 0.025, frame_from_axes(centre_h, across, z=n)),
                           GREY))
@@ -93,8 +98,10 @@ def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal
 
 def tilted_board(tilt_deg: float = 75.0, stain: str = "blue", distractor: str | None = "orange",
                  seed: int = 0, far_same: bool = False) -> Built:
-    """A white board on the table tilted ``tilt_deg`` about y (0 = flat), a blue stain disc on
-    it, a distractor stain of ``distractor`` colour, a red cube beside it (the interaction)."""
+    """A white board on the table tilted ``tilt_deg`` about y (0 = flat), a stain disc on it
+    (``stain`` colour), a distractor stain of ``distractor`` colour, with ``far_same`` a
+    second stain of the stain's colour 18 cm away, a red cube beside it (the interaction); the
+    camera looks down from above, so a steep board is foreshortened."""
     tilt = np.deg2rad(tilt_deg)
     n = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])  # faces the robot (-x) as it tilts
     along = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
