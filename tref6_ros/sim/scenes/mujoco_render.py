@@ -7,7 +7,7 @@ carrying the ambient term, the headlight off, and a camera with the
 :class:`~tref6_ros.perception.camera.PinholeCamera`'s intrinsics. MuJoCo's ``focalpixel``,
 ``principalpixel`` and ``resolution`` camera attributes give fx != fy and an off-centre
 principal point exactly (no crop or resize). One sample per pixel (no multisampling), as
-the raycaster casts one ray per pixel; shadow maps of 2048 px. Lens distortion is not
+the raycaster casts one ray per pixel; shadow maps of 2048 px over 2 m. Lens distortion is not
 modelled: a camera with distortion is refused. :class:`MujocoRenderer` renders colour,
 depth (MuJoCo's depth buffer linearised to optical-frame z in metres by ``mujoco.Renderer``)
 and geom ids; close it (or use it as a context manager).
@@ -139,7 +139,7 @@ def scene_mjcf(
             "  <statistic extent=\"1\" center=\"0 0 0\"/>",
             "  <visual>",
             f'    <global offwidth="{width}" offheight="{height}"/>',
-            f'    <map znear="{ZNEAR}" zfar="{ZFAR}"/>',
+            f'    <map znear="{ZNEAR}" zfar="{ZFAR}" shadowclip="2"/>',
             '    <quality shadowsize="2048" offsamples="0"/>',
             '    <headlight active="0" ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>',
             "  </visual>",

@@ -11,7 +11,8 @@ model on. What is drawn (ranges in :class:`Ranges`):
   taped flush or standing proud, and a handle (vertical or horizontal bar, knob, recessed
   grip, D-shaped) for ``door``; a rod on the surface, with or without a base, for ``peg``;
 - distractors of other colours near the feature and of the same colour farther away;
-- lighting: intensity, direction, colour temperature (and the ambient share);
+- lighting: intensity, direction, colour temperature (and the ambient share), seen through
+  the camera's imperfect auto white balance (its estimate within +-15 % of the temperature);
 - the camera: image size (424-1280 px wide), fx, fy != fx by up to 1 %, off-centre principal
   point, distance, oblique view angle to the surface normal (rod axis), roll;
 - partial occlusion of the feature's surroundings by a gripper between camera and surface.
@@ -319,7 +320,8 @@ def _wiping(rng, surf: _Surface, r: Ranges):
         feature_part="stain",
         interaction_part="tool",
     )
-    params = {"stain_shape": shape, "stain_radius_m": radius, "colour": colour}
+    params = {"stain_shape": shape, "stain_radius_m": radius, "colour": colour,
+              "interaction_colour": tool_colour}
     return [*solids, tool], truth, params, (where, margin)
 
 
@@ -373,7 +375,7 @@ def _peg(rng, surf: _Surface, r: Ranges):
         interaction_part="object",
     )
     params = {"rod_radius_m": radius, "rod_height_m": height, "base": base_h > 0,
-              "colour": colour}
+              "colour": colour, "interaction_colour": obj_colour}
     return [*solids, obj], truth, params, (where, 2.5 * radius + 0.02)
 
 
@@ -468,16 +470,22 @@ def _door(rng, surf: _Surface, r: Ranges):
         interaction_part="handle",
     )
     params = {"hinge": hinge, "handle": kind, "seam": "proud" if proud else "flush",
-              "seam_thickness_m": seam_t, "colour": colour}
+              "seam_thickness_m": seam_t, "colour": colour, "interaction_colour": h_colour}
     return [seam, *handle], truth, params, (foot, 0.05)
 
 
-def _distractors(rng, surf: _Surface, r: Ranges, colour: str, feature_at, keep: float):
-    """Other-colour things near the feature, same-colour ones at least 0.18 m from it."""
+def _distractors(rng, surf: _Surface, r: Ranges, params: dict, feature_at, keep: float):
+    """Other-colour things near the feature, same-colour ones at least 0.18 m from it.
+
+    None has the interaction's colour: its phrase is grounded without a point, so it must
+    name one thing in the scene.
+    """
     out = []
+    colour = params["colour"]
     n_other = int(rng.integers(r.other_colour[0], r.other_colour[1] + 1))
     n_same = int(rng.integers(r.same_colour[0], r.same_colour[1] + 1))
-    others = [c for c in COLOURS if c not in (colour, "grey", "black")]
+    avoid = (colour, params["interaction_colour"], "grey", "black")
+    others = [c for c in COLOURS if c not in avoid]
     for k in range(n_other + n_same):
         same = k >= n_other
         c = colour if same else str(rng.choice(others))
@@ -579,7 +587,7 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
         surf, support = _surface(rng, task, r)
         build = {"door": _door, "wiping": _wiping, "peg": _peg}[task]
         feature_solids, truth, params, (feature_at, keep) = build(rng, surf, r)
-        distract, n_other, n_same = _distractors(rng, surf, r, params["colour"], feature_at, keep)
+        distract, n_other, n_same = _distractors(rng, surf, r, params, feature_at, keep)
         solids = _environment(rng) + support + feature_solids + distract
         cam, cam_params = _camera(rng, r, truth.influence_point, surf.n)
         names = (truth.feature_part, truth.interaction_part)
@@ -601,7 +609,11 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
         break
     else:
         raise ValueError(f"no visible scene drawn for seed {seed} ({split}, {task})")
-    tint = kelvin_rgb(_u(rng, r.kelvin)) * _u(rng, r.intensity)
+    kelvin = _u(rng, r.kelvin)
+    # The camera's auto white balance estimates the light within +-15 % of its temperature:
+    # what remains in the image is the light's colour over the estimate's.
+    balance = kelvin_rgb(kelvin) / kelvin_rgb(kelvin * rng.uniform(0.85, 1.15))
+    tint = balance / balance.max() * _u(rng, r.intensity)
     elevation, azimuth = rng.uniform(np.deg2rad(20), np.pi / 2), rng.uniform(0, 2 * np.pi)
     towards = (np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
                np.sin(elevation))
@@ -610,7 +622,7 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
                         colour=tuple(float(c) for c in tint))
     truth.params = {**params, **cam_params, "surface": surf.kind,
                     "tilt_deg": float(np.degrees(np.arccos(np.clip(surf.n[2], -1, 1)))),
-                    "intensity": float(tint.max()), "occluded": occluded,
+                    "intensity": float(tint.max()), "kelvin": kelvin, "occluded": occluded,
                     "other_colour": n_other, "same_colour": n_same}
     guess_rng = np.random.default_rng([int(seed), stream, 99])
     guess = truth.influence_point + guess_rng.normal(0.0, POINT_ERROR_M, 3)
