@@ -53,6 +53,7 @@ class Row:
     origin_mm: float = float("nan")
     angle_deg: float = float("nan")
     seconds: float = float("nan")
+    render_s: float = float("nan")
     reason: str = ""
     params: dict = field(default_factory=dict)
     overlay: dict | None = None
@@ -74,11 +75,13 @@ def run_scene(job: tuple[str, int, tuple[str, ...], str]) -> list[Row]:
     spec = generate(seed, split)
     rows = []
     for renderer in renderers:
+        t0 = time.perf_counter()
         scene = render_randomised(spec, renderer)
+        render_s = time.perf_counter() - t0
         truth = scene.truth
         row = Row(split, seed, spec.task, renderer, backend,
                   (scene.camera.width, scene.camera.height), truth.feature, truth.interaction,
-                  params=dict(spec.params))
+                  render_s=render_s, params=dict(spec.params))
         origin = None
         t0 = time.perf_counter()
         try:
@@ -203,6 +206,11 @@ def _figures(rows: list[Row], out: Path) -> None:
     markers = {"truth": ("lime", "o"), "guess": ("yellow", "x"), "returned": ("red", "+")}
     for ax, r in zip(axes.ravel(), failures, strict=False):
         ax.imshow(r.overlay["rgb"])
+        h, w = r.overlay["rgb"].shape[:2]
+        cu, cv = np.clip(r.overlay["uv"]["truth"], 0, [w - 1, h - 1])
+        half = 0.3 * w  # zoom on the truth, a window of 60 % of the image width
+        ax.set_xlim(max(0, cu - half), min(w, cu + half))
+        ax.set_ylim(min(h, cv + 0.75 * half), max(0, cv - 0.75 * half))
         for name, uv in r.overlay["uv"].items():
             colour, marker = markers[name]
             ax.scatter([uv[0]], [uv[1]], s=90, c=colour, marker=marker, label=name)
@@ -251,6 +259,15 @@ def _report(rows: list[Row], command: str, elapsed: float, workers: int, backend
     held = [r for r in rows if r.split != "tuning"]
     for key in ("surface", "handle", "seam", "stain_shape", "base"):
         lines += [f"### Held-out (both) by {key}", "", *_breakdown(held, key), ""]
+    lines += ["## Rendering time per 640x480 frame (scene build, colour, depth, ids, noise)", "",
+              "| renderer | frames | median (ms) | p95 (ms) |", "|---|---|---|---|"]
+    for renderer in sorted({r.renderer for r in rows}, key=RENDERERS.index):
+        t = np.array([r.render_s for r in rows if r.renderer == renderer
+                      and r.size == (640, 480)])
+        if t.size:
+            lines.append(f"| {renderer} | {t.size} | {1e3 * np.median(t):.0f} "
+                         f"| {1e3 * np.percentile(t, 95):.0f} |")
+    lines.append("")
     fails = [r for r in rows if r.outcome != "ok" and r.split != "tuning"]
     lines += ["## Held-out failures", ""]
     if fails:
