@@ -22,18 +22,19 @@ point; the influence point itself only picks the segment (the one nearest to it)
 
 ``anchor="nearest"`` uses that plain rule for every class.
 
-Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up
-for a camera looking down). Everything else: the normal of the surface that carries the
-feature, estimated from the points within ``normal_radius_m`` (at most ``normal_max_nn``) of
-the refined point by open3d's KD-tree and a PCA, oriented towards the camera. The points are,
-with ``normal_support="surface"`` (default), the inliers of an open3d RANSAC plane through the
-valid depth points around the feature *without the feature's own pixels* (its mask dilated by
-``exclude_px``: a seam standing 4 mm proud of a door would tilt the fit) and without the
-pixels at depth discontinuities (``edge_jump_m``, scaled like the segmenter's); a feature so
-large that nothing else is near (a board, a plane) keeps its own points. ``"mask"``: only
-the feature's own points. Every fit reports its uncertainty (:class:`SurfaceFit`): the
-standard deviation of the normal's (or the axis's) direction from the inliers' covariance,
-sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
+Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up for a
+camera looking down); a rod seen along its axis (no clear one in its points) stands on the
+surface around it, whose normal is taken. Everything else: the normal of the surface that
+carries the feature, estimated from the points within ``normal_radius_m`` (at most
+``normal_max_nn``) of the refined point by open3d's KD-tree and a PCA, oriented towards the
+camera. The points are, with ``normal_support="surface"`` (default), the inliers of an open3d
+RANSAC plane through the valid depth points around the feature *without the feature's own
+pixels* (its mask dilated by ``exclude_px``: a seam standing 4 mm proud of a door would tilt
+the fit) and without the pixels at depth discontinuities (``edge_jump_m``, scaled like the
+segmenter's); a feature so large that nothing else is near (a board, a plane) keeps its own
+points. ``"mask"``: only the feature's own points. Every fit reports its uncertainty
+(:class:`SurfaceFit`): the standard deviation of the normal's (or the axis's) direction from
+the inliers' covariance, sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
 
 Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
 moved along their principal axis to the middle of their extent there (2nd-98th percentile),
@@ -264,12 +265,19 @@ def _surface_support(
 
 
 def surface_normal(
-    image: RGBD, segment: Segment, shape: str, anchor: np.ndarray, params: RefineParams
+    image: RGBD,
+    segment: Segment,
+    shape: str,
+    anchor: np.ndarray,
+    params: RefineParams,
+    stands_out: bool = True,
 ) -> SurfaceFit:
     """Unit normal at the refined point (module docstring), pointing towards the camera.
 
     The normal is the smallest principal direction of the ``normal_max_nn`` support points
-    nearest the anchor within ``normal_radius_m`` (open3d KD-tree); for a rod, its axis. When
+    nearest the anchor within ``normal_radius_m`` (open3d KD-tree); for a rod, its axis (or,
+    when its points show none and it ``stands_out`` of its surroundings, the normal of the
+    surface it stands on). When
     the normal's standard deviation exceeds ``max_normal_std_deg`` (a narrow strip of
     surface beside a seam, a noisy sensor), the window grows by 1.5 up to
     ``max_radius_growth`` times the radius, keeping the last fit that succeeded.
@@ -282,10 +290,12 @@ def surface_normal(
     """
     if shape == ROD:
         if segment.extents[0] < 3.0 * max(segment.extents[1], 1e-6):
-            raise ValueError(
-                "normal undefined: the rod's points show no clear axis "
-                f"(extents {np.round(segment.extents, 3).tolist()} m)"
-            )
+            if not stands_out:  # a flush mark called a pin: nothing stands on the surface
+                raise ValueError(
+                    "normal undefined: the rod's points show no clear axis (extents "
+                    f"{np.round(segment.extents, 3).tolist()} m) and it does not stand out"
+                )
+            return _standing_on(image, segment, params)
         values = pca(segment.points)[0]
         std = direction_std_deg(values, segment.n_points, axis=True)
         return SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
@@ -304,6 +314,43 @@ def surface_normal(
                 raise
             break
     return fit
+
+
+def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> SurfaceFit:
+    """A rod seen along its axis (its points show none): the normal of what it stands on.
+
+    The surface is the valid depth around the rod's silhouette (a ring ``normal_radius_m``
+    wide at the rod's range, its dilated mask and depth edges left out): its RANSAC plane's
+    normal, towards the camera's side, is the axis of a rod standing on it.
+
+    Raises
+    ------
+    ValueError
+        "normal undefined" when too few points surround the rod or they lie on no plane.
+    """
+    extents = np.round(segment.extents, 3).tolist()
+    z = max(float(np.median(image.camera.to_camera(segment.points)[:, 2])), 1e-3)
+    outer = max(params.exclude_px + 2, round(params.normal_radius_m * image.camera.fx / z))
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    ring = dilate(segment.mask, outer) & ~dilate(segment.mask, params.exclude_px + 1)
+    points, _ = image.points_of(ring & ~dilate(edges, 1))
+    points = points[:: -(-len(points) // SUPPORT_POINTS)] if len(points) else points
+    if len(points) < params.min_normal_points:
+        raise ValueError(
+            f"normal undefined: the rod's points show no clear axis (extents {extents} m) "
+            f"and only {len(points)} surface points surround it"
+        )
+    inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
+    support = points[dominant_plane(points, inlier)]
+    values, vectors = pca(support)
+    if len(support) < params.min_normal_points or values[0] > params.max_flatness * values[1]:
+        raise ValueError(
+            f"normal undefined: the rod's points show no clear axis (extents {extents} m) "
+            "and the surface around it is no plane"
+        )
+    normal = _towards(vectors[:, 0], image.camera.position - segment.centroid)
+    return SurfaceFit(normal, direction_std_deg(values, len(support)), len(support))
 
 
 def _plane_fit(

@@ -16,6 +16,10 @@ from tref6_ros.perception.grounding.config import section
 if TYPE_CHECKING:
     from tref6_ros.perception.camera import PinholeCamera
 
+#: A mask needing more than this fraction of the frame's valid pixels back-projected has the
+#: whole frame back-projected at once (one pass instead of many).
+FULL_BACKPROJECTION = 0.2
+
 
 @dataclass(eq=False)
 class RGBD:
@@ -94,7 +98,10 @@ class RGBD:
         cache, done = self._point_cache
         index = np.flatnonzero(mask & self.valid)
         missing = index[~done[index]]
-        if missing.size:
+        if missing.size > FULL_BACKPROJECTION * self._n_valid:  # a plane: all at once
+            cache[:] = self.camera.depth_to_points(self.depth).reshape(-1, 3)
+            done[:] = True
+        elif missing.size:
             todo = np.zeros(self.depth.shape, dtype=bool)
             todo.ravel()[missing] = True
             cache[missing] = self.camera.depth_to_points(self.depth, todo)
@@ -126,6 +133,10 @@ class RGBD:
         from tref6_ros.perception.grounding.vocabulary import hue_chroma
 
         return hue_chroma(self.rgb)
+
+    @cached_property
+    def _n_valid(self) -> int:
+        return int(np.count_nonzero(self.valid))
 
     @cached_property
     def valid(self) -> np.ndarray:

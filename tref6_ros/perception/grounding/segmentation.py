@@ -37,7 +37,7 @@ A description without a shape noun is read by its colour alone (nothing else to 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import cv2
@@ -104,11 +104,9 @@ SAMPLE_POINTS = 3000
 WEAK_FIT = 0.5
 #: Weight a shape class compatible with nothing in the noun still keeps: a preference, no veto.
 SHAPE_FLOOR = 0.25
-#: Segments whose distances to the hint differ by less than this (m) are equally near (the
-#: size of the features themselves: a seam's width, a stain's radius).
-TIE_M = 0.01
-#: Without a hint, a same-class segment of the named colour with at least this fraction of
-#: the best one's points is an equal rival (nothing in the words tells them apart).
+#: A second segment of the named colour scoring more than this fraction of the best one's
+#: likelihood (with a hint) or points (same shape class, without a hint) is an equal rival:
+#: not twice less likely, nothing in the words tells them apart.
 RIVAL_FRACTION = 0.5
 
 
@@ -240,6 +238,17 @@ class OfflineSegmenter:
         (:func:`~tref6_ros.perception.grounding.vocabulary.chroma_mask`: light the HSV
         ranges were not set for).
         """
+        found = image.memo(("candidates", self._key, colour, by_hue),
+                           lambda: self._candidates(image, colour, by_hue))
+        return [replace(c) for c in found]  # the caller scores its own copies
+
+    @property
+    def _key(self) -> tuple:
+        """What the candidates of an image depend on (memo key)."""
+        return (self.min_component_px, self.depth_edge_m, self.open_px, self.close_px,
+                self.plane_split_m, self.shape_params)
+
+    def _candidates(self, image: RGBD, colour: str, by_hue: bool) -> list[Candidate]:
         if by_hue:
             masks = self._components(image, chroma_mask(*image.hue_chroma, colour))
         else:
@@ -269,15 +278,20 @@ class OfflineSegmenter:
 
     # ------------------------------------------------------------------ selection
     def find(
-        self, image: RGBD, description: str | FeatureQuery, hint: np.ndarray | None = None
+        self,
+        image: RGBD,
+        description: str | FeatureQuery,
+        hint: np.ndarray | None = None,
+        near: np.ndarray | None = None,
     ) -> Candidate:
         """The candidate that best answers ``description`` (the rule in the module docstring).
 
-        With a hint (a demonstration's influence point) the named colour's segment nearest to
-        it is taken, the shape noun ranking only segments equally near; without one the
-        shape noun ranks the named colour's segments (never vetoing one), and another
-        colour is taken only on strong shape evidence (with a warning). The result's
-        ``confidence`` says how clearly it won.
+        With a hint (a demonstration's influence point) the named colour's segment the hint
+        makes most likely is taken (:meth:`_nearest_hint`); without one the shape noun ranks
+        the named colour's segments (never vetoing one), and another colour is taken only on
+        strong shape evidence (with a warning). The result's ``confidence`` says how clearly
+        it won. ``near`` (the other feature's centre, for the interaction) only breaks a tie
+        between equal rivals (:meth:`_best_by_shape`).
 
         Raises
         ------
@@ -328,12 +342,18 @@ class OfflineSegmenter:
                 colour,
                 [c.shape for c in found],
             )
-        return self._best_by_shape(found, colour, query)
+        return self._best_by_shape(found, colour, query, near)
 
     def _nearest_hint(
         self, found: list[Candidate], colour: str, query: FeatureQuery, hint: np.ndarray
     ) -> Candidate:
-        """The named colour's segment nearest the hint (shape ranks the equally near ones)."""
+        """The named colour's segment the hint and the shape noun make most likely.
+
+        Likelihood = exp(-d^2 / (2 s^2)) x :func:`preference`, with d the segment's distance
+        to the hint and s = ``hint_radius_m`` / 2 (the radius is two standard deviations of
+        the hint's error): a segment where the point is beats one a few centimetres off, and
+        a seam beats the door it lies on even when the door's pixels come nearer the point.
+        """
         where = np.round(np.asarray(hint, float), 3).tolist()
         near = [c for c in found if c.distance <= self.hint_radius_m]
         if not near:
@@ -342,29 +362,41 @@ class OfflineSegmenter:
                 f"no {colour} segment within {self.hint_radius_m} m of the point {where} for "
                 f"{query.text!r} (nearest {nearest:.3f} m): the colour and the point disagree"
             )
-        closest = min(c.distance for c in near)
-        tied = [c for c in near if c.distance <= closest + TIE_M]
-        tied.sort(key=lambda c: (-c.score, c.distance))
-        best = tied[0]
-        rival = next((c for c in tied[1:] if c.score >= best.score), None)
-        if rival is not None and not _touching(best, rival):
-            raise GroundingAmbiguous(
-                f"two {colour} segments of shape class {best.shape} and {rival.shape} lie "
-                f"within {TIE_M} m of each other's distance to the point {where} for "
-                f"{query.text!r} ({best.distance:.3f} and {rival.distance:.3f} m)"
+        sigma = 0.5 * self.hint_radius_m
+        for cand in near:
+            cand.confidence = preference(cand.score) * float(
+                np.exp(-0.5 * (cand.distance / sigma) ** 2)
             )
-        runner = min((c.distance for c in found if c is not best), default=np.inf)
-        separation = min(1.0, max(0.0, runner - best.distance) / TIE_M)
-        if rival is None and len(tied) > 1:
-            separation = max(separation, 1.0 - tied[1].score / max(best.score, 1e-9))
-        proximity = 1.0 - best.distance / self.hint_radius_m
-        best.confidence = preference(best.score) * max(separation, 0.5) * max(proximity, 0.5)
+        near.sort(key=lambda c: -c.confidence)
+        best = near[0]
+        rival = next(
+            (c for c in near[1:] if c.confidence > RIVAL_FRACTION * best.confidence
+             and not _touching(best, c)),
+            None,
+        )
+        if rival is not None:
+            raise GroundingAmbiguous(
+                f"two {colour} segments near the point {where} answer {query.text!r} about "
+                f"equally well ({best.shape} at {best.distance:.3f} m, {rival.shape} at "
+                f"{rival.distance:.3f} m)"
+            )
+        runner = near[1].confidence if len(near) > 1 else 0.0
+        best.confidence *= 1.0 - runner / best.confidence
         return best
 
     def _best_by_shape(
-        self, found: list[Candidate], colour: str, query: FeatureQuery
+        self,
+        found: list[Candidate],
+        colour: str,
+        query: FeatureQuery,
+        near: np.ndarray | None = None,
     ) -> Candidate:
-        """The named colour's segment the shape noun prefers; refuse on an equal rival."""
+        """The named colour's segment the shape noun prefers; refuse on an equal rival.
+
+        Equal rivals (same compatibility, at least ``RIVAL_FRACTION`` of the points, apart)
+        are told apart by ``near`` when one's centre is at most ``RIVAL_FRACTION`` as far
+        from it as the next one's.
+        """
         ranked = sorted(found, key=lambda c: (-c.score, -c.segment.n_points))
         best = ranked[0]
         rivals = [
@@ -374,6 +406,12 @@ class OfflineSegmenter:
             and c.segment.n_points >= RIVAL_FRACTION * best.segment.n_points
             and not _touching(best, c)
         ]
+        if rivals and query.shape is not None and best.score > 0.0 and near is not None:
+            tied = sorted([best, *rivals], key=lambda c: np.linalg.norm(c.segment.centroid - near))
+            d0, d1 = (float(np.linalg.norm(c.segment.centroid - near)) for c in tied[:2])
+            if d0 <= RIVAL_FRACTION * d1:  # one of them lies by the other feature
+                tied[0].confidence = preference(tied[0].score) * (1.0 - d0 / d1)
+                return tied[0]
         if rivals and query.shape is not None and best.score > 0.0:
             rival = rivals[0]
             raise GroundingAmbiguous(
@@ -411,7 +449,9 @@ class OfflineSegmenter:
         found = self._scored(self.candidates(image, colour), query, hint)
         if query.shape in PROTRUDING and max((c.score for c in found), default=0) < 1:
             planes = [c for c in found if c.shape == PLANE]
-            found += self._scored(self.split_candidates(image, planes), query, hint)
+            parts = image.memo(("split", self._key, colour),
+                               lambda: self.split_candidates(image, planes))
+            found += self._scored([replace(c) for c in parts], query, hint)
         return found
 
     def _other_colours(

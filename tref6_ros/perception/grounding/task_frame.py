@@ -206,7 +206,12 @@ def extract_task_frame(
         feature_mask = np.asarray(segmenter.segment(image, feature, hint=point), dtype=bool)
     timings["segment_feature"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    interaction_mask = np.asarray(segmenter.segment(image, interaction, hint=None), dtype=bool)
+    if isinstance(segmenter, OfflineSegmenter):  # equal rivals: the one by the feature
+        near = image.points_of(feature_mask)[0]
+        near = near.mean(axis=0) if len(near) else None
+        interaction_mask = segmenter.find(image, interaction, near=near).segment.mask
+    else:
+        interaction_mask = np.asarray(segmenter.segment(image, interaction, hint=None), bool)
     timings["segment_interaction"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -219,7 +224,8 @@ def extract_task_frame(
     interaction_point = interaction_centre(interaction_seg)
     refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams)
     pixel_of(camera, refined, "refined point")
-    fit = surface_normal(image, feature_seg, shape, refined, rparams)
+    stands_out = feature_seg.stand_out_fraction > shape_params.stand_out
+    fit = surface_normal(image, feature_seg, shape, refined, rparams, stands_out)
     normal = fit.normal
     try:
         frame = TaskFrame.from_normal_and_interaction(refined, normal, interaction_point)
