@@ -282,6 +282,15 @@ def _blob(rng, surf: _Surface, where, colour: str, name: str, radius: float, sha
     return solids, np.asarray(where) + g[inside].mean(axis=0)
 
 
+def _truth(influence, normal, grasp, constraint: Constraint, label: str,
+           phrases: tuple[str, str], parts: tuple[str, str]) -> SceneTruth:
+    """A scene's truth: the feature's and the interaction's phrases and part names."""
+    return SceneTruth(influence_point=influence, surface_normal=normal,
+                      interaction_point=grasp, constraint=constraint, task_label=label,
+                      feature=phrases[0], interaction=phrases[1], feature_part=parts[0],
+                      interaction_part=parts[1])
+
+
 def _wiping(rng, surf: _Surface, r: Ranges):
     colour = str(rng.choice(FEATURE_COLOURS["wiping"]))
     shape = str(rng.choice(STAINS))
@@ -309,17 +318,9 @@ def _wiping(rng, surf: _Surface, r: Ranges):
     )
     tool_noun = str(rng.choice(["sponge", "brush", "eraser"]))
     interaction = _phrase(rng, ("{c} {n}", "the {c} {n}"), c=tw, n=tool_noun)
-    truth = SceneTruth(
-        influence_point=influence,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*spot, size[2]),
-        constraint=Constraint("plane", influence, surf.n),
-        task_label="wipe the stain off the surface",
-        feature=feature,
-        interaction=interaction,
-        feature_part="stain",
-        interaction_part="tool",
-    )
+    truth = _truth(influence, surf.n, surf.at(*spot, size[2]),
+                   Constraint("plane", influence, surf.n), "wipe the stain off the surface",
+                   (feature, interaction), ("stain", "tool"))
     params = {"stain_shape": shape, "stain_radius_m": radius, "colour": colour,
               "interaction_colour": tool_colour}
     return [*solids, tool], truth, params, (where, margin)
@@ -363,17 +364,8 @@ def _peg(rng, surf: _Surface, r: Ranges):
     obj_noun = {"cube": ("cube", "block"), "cap": ("cap", "lid")}[obj_kind]
     interaction = _phrase(rng, ("{c} {n}", "the {c} {n}"), c=_words(rng, obj_colour),
                           n=str(rng.choice(obj_noun)))
-    truth = SceneTruth(
-        influence_point=top,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*spot, s),
-        constraint=Constraint("axis", top, surf.n),
-        task_label="drop the object onto the rod",
-        feature=feature,
-        interaction=interaction,
-        feature_part="rod",
-        interaction_part="object",
-    )
+    truth = _truth(top, surf.n, surf.at(*spot, s), Constraint("axis", top, surf.n),
+                   "drop the object onto the rod", (feature, interaction), ("rod", "object"))
     params = {"rod_radius_m": radius, "rod_height_m": height, "base": base_h > 0,
               "colour": colour, "interaction_colour": obj_colour}
     return [*solids, obj], truth, params, (where, 2.5 * radius + 0.02)
@@ -458,17 +450,9 @@ def _door(rng, surf: _Surface, r: Ranges):
         "d_shaped": ("{c} D handle", "curved {c} handle", "{c} door handle"),
     }[kind]
     interaction = _phrase(rng, handle_words, c=hw)
-    truth = SceneTruth(
-        influence_point=influence,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*at, front),
-        constraint=Constraint("axis", influence, axis_dir),
-        task_label="open the door",
-        feature=feature,
-        interaction=interaction,
-        feature_part="seam",
-        interaction_part="handle",
-    )
+    truth = _truth(influence, surf.n, surf.at(*at, front),
+                   Constraint("axis", influence, axis_dir), "open the door",
+                   (feature, interaction), ("seam", "handle"))
     params = {"hinge": hinge, "handle": kind, "seam": "proud" if proud else "flush",
               "seam_thickness_m": seam_t, "colour": colour, "interaction_colour": h_colour}
     return [seam, *handle], truth, params, (foot, 0.05)
