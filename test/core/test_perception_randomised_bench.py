@@ -14,8 +14,8 @@ def test_outcomes_separate_ok_inaccurate_and_wrong_frames():
 
 def test_scenes_are_split_into_tuning_and_held_out_seeds():
     split = jobs(10)
-    assert [s for s, _ in split].count("tuning") == 4
-    assert [s for s, _ in split].count("held-out") == 4
+    assert [s for s, _ in split].count("tuning") == 3
+    assert [s for s, _ in split].count("held-out") == 5
     assert [s for s, _ in split].count("held-out-wide") == 2
 
 

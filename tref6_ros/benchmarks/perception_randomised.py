@@ -33,7 +33,7 @@ ORIGIN_OK_M, ANGLE_OK_DEG = 0.01, 3.0
 ORIGIN_WRONG_M, ANGLE_WRONG_DEG = 0.03, 10.0
 SUCCESS_TARGET, WRONG_TARGET, TIME_TARGET_S = 0.95, 0.01, 0.100
 #: Share of the scenes per split (in seed order).
-SPLIT_SHARES = {"tuning": 0.4, "held-out": 0.4, "held-out-wide": 0.2}
+SPLIT_SHARES = {"tuning": 0.3, "held-out": 0.5, "held-out-wide": 0.2}
 TASK_NAMES = {"door": "door / handle", "wiping": "wiping / stain", "peg": "peg / rod"}
 
 
@@ -53,6 +53,7 @@ class Row:
     origin_mm: float = float("nan")
     angle_deg: float = float("nan")
     seconds: float = float("nan")
+    cpu_s: float = float("nan")
     render_s: float = float("nan")
     reason: str = ""
     params: dict = field(default_factory=dict)
@@ -83,15 +84,15 @@ def run_scene(job: tuple[str, int, tuple[str, ...], str]) -> list[Row]:
                   (scene.camera.width, scene.camera.height), truth.feature, truth.interaction,
                   render_s=render_s, params=dict(spec.params))
         origin = None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             result = extract_task_frame(scene.rgb, scene.depth, scene.camera, spec.guess,
                                         truth.feature, truth.interaction, segmenter=backend)
         except ValueError as err:
-            row.seconds = time.perf_counter() - t0
+            row.seconds, row.cpu_s = time.perf_counter() - t0, time.process_time() - c0
             row.reason = f"{type(err).__name__}: {err}"
         else:
-            row.seconds = time.perf_counter() - t0
+            row.seconds, row.cpu_s = time.perf_counter() - t0, time.process_time() - c0
             origin = result.frame.origin
             row.origin_mm = 1e3 * float(np.linalg.norm(origin - truth.influence_point))
             cos = float(np.clip(result.frame.rotation[:, 2] @ truth.surface_normal, -1.0, 1.0))
@@ -123,18 +124,22 @@ def _rate(rows: list[Row], outcome: str) -> float:
     return float(np.mean([r.outcome == outcome for r in rows])) if rows else float("nan")
 
 
-def _time_cols(rows: list[Row]) -> tuple[str, str]:
-    t = np.array([r.seconds for r in rows if r.size == (640, 480) and np.isfinite(r.seconds)])
-    if not t.size:
-        return "-", "-"
-    return f"{1e3 * np.median(t):.0f}", f"{1e3 * np.percentile(t, 95):.0f}"
+def _time_cols(rows: list[Row]) -> tuple[str, str, str]:
+    """Wall-clock median and p95, CPU-time median (ms) of the 640x480 extractions."""
+    sel = [r for r in rows if r.size == (640, 480) and np.isfinite(r.seconds)]
+    if not sel:
+        return "-", "-", "-"
+    t = np.array([r.seconds for r in sel])
+    cpu = np.array([r.cpu_s for r in sel])
+    return (f"{1e3 * np.median(t):.0f}", f"{1e3 * np.percentile(t, 95):.0f}",
+            f"{1e3 * np.median(cpu):.0f}")
 
 
 def _table(rows: list[Row], targets: bool) -> list[str]:
     lines = [
         "| task | renderer | backend | scenes | within 1 cm / 3 deg | wrong frame | refused "
-        "| inaccurate | ms / 640x480 median | p95 | verdict |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| inaccurate | ms / 640x480 median | p95 | CPU ms median | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for task in TASKS:
         for renderer in sorted({r.renderer for r in rows}, key=RENDERERS.index):
@@ -142,7 +147,7 @@ def _table(rows: list[Row], targets: bool) -> list[str]:
             if not sel:
                 continue
             ok, wrong = _rate(sel, "ok"), _rate(sel, "wrong frame")
-            med, p95 = _time_cols(sel)
+            med, p95, cpu = _time_cols(sel)
             verdict = "-"
             if targets:
                 t_ok = med == "-" or float(med) <= 1e3 * TIME_TARGET_S
@@ -151,7 +156,7 @@ def _table(rows: list[Row], targets: bool) -> list[str]:
             lines.append(
                 f"| {TASK_NAMES[task]} | {renderer} | {sel[0].backend} | {len(sel)} "
                 f"| {100 * ok:.1f} % | {100 * wrong:.1f} % | {100 * _rate(sel, 'refused'):.1f} % "
-                f"| {100 * _rate(sel, 'inaccurate'):.1f} % | {med} | {p95} | {verdict} |"
+                f"| {100 * _rate(sel, 'inaccurate'):.1f} % | {med} | {p95} | {cpu} | {verdict} |"
             )
     return lines
 
@@ -250,7 +255,8 @@ def _report(rows: list[Row], command: str, elapsed: float, workers: int, backend
         f"a frame returned > {1e3 * ORIGIN_WRONG_M:.0f} mm or > {ANGLE_WRONG_DEG:.0f} deg off; "
         "refused: ValueError (counted apart); inaccurate: a frame between the two. Targets "
         f"(held-out): ok >= {100 * SUCCESS_TARGET:.0f} %, wrong <= {100 * WRONG_TARGET:.0f} %, "
-        f"median <= {1e3 * TIME_TARGET_S:.0f} ms per 640x480 frame (extract_task_frame alone).",
+        f"median <= {1e3 * TIME_TARGET_S:.0f} ms per 640x480 frame (extract_task_frame alone, "
+        "wall clock; the CPU time beside it is less sensitive to the machine's load).",
         "",
     ]
     for split in SPLIT_SHARES:
