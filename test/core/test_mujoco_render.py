@@ -5,7 +5,8 @@ import pytest
 
 from tref6_ros.perception.camera import PinholeCamera
 from tref6_ros.perception.mounting import look_at
-from tref6_ros.sim.scenes.mujoco_render import MujocoRenderer, gl_backend, scene_mjcf
+from tref6_ros.sim.scenes import make_scene
+from tref6_ros.sim.scenes.mujoco_render import MujocoRenderer, gl_backend, render_mujoco, scene_mjcf
 from tref6_ros.sim.scenes.primitives import frame_from_axes, translation
 from tref6_ros.sim.scenes.render import Lighting, render
 from tref6_ros.sim.scenes.solids import Solid, to_parts
@@ -69,3 +70,13 @@ def test_mjcf_and_refusals():
     renderer.close()
     with pytest.raises(ValueError, match="closed"):
         renderer.render()
+
+
+def test_the_projects_own_scene_renders_as_meshes_with_the_same_depth():
+    scene = make_scene("door", "demo", noise=False, resolution=(320, 240))
+    result = render_mujoco(scene.parts, scene.camera, Lighting())
+    both = np.isfinite(scene.exact_depth) & np.isfinite(result.depth)
+    assert both.mean() > 0.9
+    assert np.percentile(np.abs(scene.exact_depth - result.depth)[both], 99) < 0.003
+    seam = scene.truth.mask("seam")
+    assert np.mean(result.ids[seam] == scene.truth.ids[seam]) > 0.95

@@ -1,16 +1,17 @@
 """MuJoCo as a second renderer: a scene's solids as MJCF, rendered offscreen as RGB-D.
 
 :func:`scene_mjcf` writes one MJCF model of :class:`~tref6_ros.sim.scenes.solids.Solid`
-shapes: native box, cylinder, capsule and ellipsoid geoms, one matte material per colour,
-a directional light with the scene's direction and colour casting shadows, a shadowless one
-carrying the ambient term, the headlight off, and a camera with the
+shapes (native box, cylinder, capsule and ellipsoid geoms) or of open3d-meshed parts (mesh
+geoms, so the project's own scenes render too): one matte material per colour, a directional
+light with the scene's direction and colour casting shadows, a shadowless one carrying the
+ambient term, the headlight off, and a camera with the
 :class:`~tref6_ros.perception.camera.PinholeCamera`'s intrinsics. MuJoCo's ``focalpixel``,
 ``principalpixel`` and ``resolution`` camera attributes give fx != fy and an off-centre
-principal point exactly (no crop or resize). One sample per pixel (no multisampling), as
-the raycaster casts one ray per pixel; shadow maps of 2048 px over 2 m. Lens distortion is not
-modelled: a camera with distortion is refused. :class:`MujocoRenderer` renders colour,
-depth (MuJoCo's depth buffer linearised to optical-frame z in metres by ``mujoco.Renderer``)
-and geom ids; close it (or use it as a context manager).
+principal point exactly (no crop or resize). One sample per pixel (no multisampling), as the
+raycaster casts one ray per pixel; shadow maps of 2048 px over 2 m. Lens distortion is not
+modelled: a camera with distortion is refused. :class:`MujocoRenderer` renders colour, depth
+(MuJoCo's depth buffer linearised to optical-frame z in metres by ``mujoco.Renderer``) and
+geom ids; close it (or use it as a context manager).
 
 CPU rendering: without a display or a GPU, ``MUJOCO_GL`` is set to ``osmesa`` (Debian's
 ``libosmesa6``) before MuJoCo is imported; ``egl`` where a GPU render node exists; an
@@ -27,6 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.perception.camera import PinholeCamera
+from tref6_ros.sim.scenes.primitives import Part
 from tref6_ros.sim.scenes.render import Lighting, RenderResult
 from tref6_ros.sim.scenes.solids import Solid
 
@@ -83,7 +85,7 @@ def _camera_xml(camera: PinholeCamera) -> str:
 
 
 def scene_mjcf(
-    solids: list[Solid],
+    solids: list[Solid | Part],
     camera: PinholeCamera | None = None,
     lighting: Lighting | None = None,
     *,
@@ -95,7 +97,9 @@ def scene_mjcf(
     Parameters
     ----------
     solids
-        The shapes; geom ``i`` is ``solids[i]`` (named ``"<part>_<i>"``).
+        The shapes; geom ``i`` is ``solids[i]`` (named ``"<part>_<i>"``). A
+        :class:`~tref6_ros.sim.scenes.primitives.Part` (an open3d mesh, e.g. of
+        ``make_scene(...).parts``) becomes a mesh geom, so the project's own scenes render too.
     camera
         Adds a camera ``"rgbd"`` with its pose and intrinsics (ideal pinhole only).
     lighting
@@ -118,9 +122,18 @@ def scene_mjcf(
             f'<material name="m{i}" rgba="{_numbers(s.albedo)} 1" specular="0" shininess="0" '
             'reflectance="0"/>'
         )
+        name = quoteattr(f"{s.name}_{i}")
+        if isinstance(s, Part):  # a triangle mesh already placed in base_link
+            faces = " ".join(str(int(k)) for k in np.asarray(s.mesh.triangles).ravel())
+            materials.append(
+                f'<mesh name="mesh{i}" vertex="{_numbers(np.asarray(s.mesh.vertices))}" '
+                f'face="{faces}" inertia="shell"/>'
+            )
+            geoms.append(f'<geom name={name} type="mesh" mesh="mesh{i}" material="m{i}"/>')
+            continue
         size = np.asarray(s.size) * np.asarray(_HALF[s.kind])
         geoms.append(
-            f'<geom name={quoteattr(f"{s.name}_{i}")} type="{s.kind}" size="{_numbers(size)}" '
+            f'<geom name={name} type="{s.kind}" size="{_numbers(size)}" '
             f'{_pose(s.T)} material="m{i}"/>'
         )
     light = (
@@ -186,7 +199,7 @@ class MujocoRenderer:
 
     def __init__(
         self,
-        solids: list[Solid],
+        solids: list[Solid | Part],
         camera: PinholeCamera,
         lighting: Lighting | None = None,
         *,
@@ -247,7 +260,7 @@ class MujocoRenderer:
 
 
 def render_mujoco(
-    solids: list[Solid], camera: PinholeCamera, lighting: Lighting | None = None
+    solids: list[Solid | Part], camera: PinholeCamera, lighting: Lighting | None = None
 ) -> RenderResult:
     """Render ``solids`` once with MuJoCo (the renderer is closed before returning)."""
     with MujocoRenderer(solids, camera, lighting) as renderer:
