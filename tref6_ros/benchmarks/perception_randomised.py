@@ -194,10 +194,11 @@ def _figures(rows: list[Row], out: Path) -> None:
         ax.axhline(100 * SUCCESS_TARGET, color="k", ls="--", lw=1, label="95 % target")
         ax.set_xticks(range(len(groups)), [f"{t}\n{r}" for t, r in groups], fontsize=8)
         ax.set(title=f"{split}", ylabel="share of scenes (%)", ylim=(0, 100))
-    np.atleast_1d(axes)[-1].legend(loc="lower right", fontsize=8)
+    handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center right", fontsize=8)
     fig.suptitle("Grounding on randomised scenes: outcome per task and renderer "
                  "(ok = within 1 cm / 3 deg; wrong = > 3 cm or > 10 deg)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 0.9, 1.0))
     fig.savefig(out / "perception_randomised.png", dpi=80)
     plt.close(fig)
 
