@@ -33,3 +33,11 @@ def test_the_suite_runs_on_a_few_scenes_and_names_its_backend(tmp_path, capsys):
     assert "Grounded-SAM: not run" in report
     assert (tmp_path / "perception_randomised.png").stat().st_size > 1000
     assert "scenes" in capsys.readouterr().out  # progress lines
+
+
+def test_grounded_sam_without_weights_is_not_run_and_says_why(tmp_path, capsys):
+    argv = ["--randomised", "--scenes", "3", "--segmenter", "grounded_sam", "--out",
+            str(tmp_path)]
+    assert perception.main(argv) == 2
+    assert "grounded_sam not run" in capsys.readouterr().out
+    assert not (tmp_path / "perception_randomised.md").exists()

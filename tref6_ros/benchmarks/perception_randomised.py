@@ -292,11 +292,21 @@ def _report(rows: list[Row], command: str, elapsed: float, workers: int, backend
 
 def main(argv: list[str], out: Path, scenes: int, workers: int, renderers: list[str],
          backend: str) -> int:
-    """Run the suite (called by ``tref6-bench perception --randomised``); 0 when the
-    held-out targets are met.
+    """Run the suite (called by ``tref6-bench perception --randomised``).
+
+    Returns 0 when the held-out targets are met, 1 when not, 2 when the backend cannot run
+    here (Grounded-SAM without weights).
     """
     if set(renderers) - set(RENDERERS) or not renderers:
         raise ValueError(f"renderers must be among {RENDERERS}, got {renderers}")
+    if backend != "offline":
+        from tref6_ros.perception.grounding import make_segmenter
+
+        try:
+            make_segmenter(backend)
+        except (ValueError, ImportError) as err:
+            print(f"{backend} not run: {err} (set its weights in grounding.yaml)", flush=True)
+            return 2
     out.mkdir(parents=True, exist_ok=True)
     command = " ".join(["tref6-bench", "perception", *map(shlex.quote, argv)])
     todo = [(split, seed, tuple(renderers), backend) for split, seed in jobs(scenes)]
