@@ -32,6 +32,8 @@ def test_the_suite_runs_on_a_few_scenes_and_names_its_backend(tmp_path, capsys):
     assert any("| mujoco | offline |" in r for r in rows)
     assert "Grounded-SAM: not run" in report
     assert (tmp_path / "perception_randomised.png").stat().st_size > 1000
+    csv_rows = (tmp_path / "perception_randomised.csv").read_text().splitlines()
+    assert len(csv_rows) == 1 + 2 * 5 and csv_rows[0].startswith("split,seed,task")
     assert "scenes" in capsys.readouterr().out  # progress lines
 
 

@@ -17,6 +17,7 @@ weights are configured (grounding.yaml ``segmentation.grounded_sam``), not on th
 
 from __future__ import annotations
 
+import csv
 import os
 import platform
 import shlex
@@ -286,8 +287,20 @@ def _report(rows: list[Row], command: str, elapsed: float, workers: int, backend
     else:
         lines.append("None.")
     lines += ["", "Figures: `perception_randomised.png` (outcomes), "
-              "`perception_randomised_failures.png` (overlays of held-out failures).", ""]
+              "`perception_randomised_failures.png` (overlays of held-out failures); every "
+              "extraction: `perception_randomised.csv`.", ""]
     return "\n".join(lines)
+
+
+def _write_rows(rows: list[Row], path: Path) -> None:
+    """Every extraction as a CSV row (scene, renderer, outcome, errors, times, reason)."""
+    keys = ("split", "seed", "task", "renderer", "backend", "outcome", "origin_mm", "angle_deg",
+            "seconds", "cpu_s", "render_s", "feature", "interaction", "reason")
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow([*keys, "width", "height"])
+        for r in rows:
+            writer.writerow([getattr(r, k) for k in keys] + list(r.size))
 
 
 def main(argv: list[str], out: Path, scenes: int, workers: int, renderers: list[str],
@@ -328,6 +341,7 @@ def main(argv: list[str], out: Path, scenes: int, workers: int, renderers: list[
     _figures(rows, out)
     text = _report(rows, command, elapsed, workers, backend)
     (out / "perception_randomised.md").write_text(text)
+    _write_rows(rows, out / "perception_randomised.csv")
     held = [r for r in rows if r.split == "held-out"]
     print("\n".join(text.splitlines()[:30]), flush=True)
     passed = all(
