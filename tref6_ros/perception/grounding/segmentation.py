@@ -54,6 +54,7 @@ from tref6_ros.perception.grounding.shapes import (
     pca,
 )
 from tref6_ros.perception.grounding.vocabulary import (
+    ACHROMATIC,
     COLOUR_RANGES,
     HANDLE,
     OBJECT,
@@ -108,6 +109,10 @@ SHAPE_FLOOR = 0.25
 #: likelihood (with a hint) or points (same shape class, without a hint) is an equal rival:
 #: not twice less likely, nothing in the words tells them apart.
 RIVAL_FRACTION = 0.5
+#: Without a hint, shape preferences within this ratio are equally good (a rod for a
+#: handle, 0.7, against an object, 0.85): ranking such candidates by class alone would be a
+#: coin toss.
+RIVAL_PREFERENCE = 0.75
 
 
 class GroundingAmbiguous(ValueError):
@@ -313,6 +318,9 @@ class OfflineSegmenter:
                 found += self._scored(self.candidates(image, colour, by_hue=True), query, hint)
             return self._nearest_hint(found, colour, query, hint)
         best_score = max((c.score for c in found), default=0.0)
+        if colour in ACHROMATIC and query.shape is not None and best_score < WEAK_FIT:
+            found += self._scored(self.candidates(image, colour, by_hue=True), query, hint)
+            best_score = max((c.score for c in found), default=0.0)
         if query.shape is not None and best_score < WEAK_FIT:
             other = self._other_colours(image, colour, query, hint, best_score)
             if other is not None and (best_score == 0.0 or other.score == 1.0):
@@ -393,7 +401,8 @@ class OfflineSegmenter:
     ) -> Candidate:
         """The named colour's segment the shape noun prefers; refuse on an equal rival.
 
-        Equal rivals (same compatibility, at least ``RIVAL_FRACTION`` of the points, apart)
+        Equal rivals (shape preference within ``RIVAL_PREFERENCE``, at least
+        ``RIVAL_FRACTION`` of the points, apart)
         are told apart by ``near`` when one's centre is at most ``RIVAL_FRACTION`` as far
         from it as the next one's.
         """
@@ -402,7 +411,7 @@ class OfflineSegmenter:
         rivals = [
             c
             for c in ranked[1:]
-            if c.score >= best.score
+            if preference(c.score) >= RIVAL_PREFERENCE * preference(best.score)
             and c.segment.n_points >= RIVAL_FRACTION * best.segment.n_points
             and not _touching(best, c)
         ]

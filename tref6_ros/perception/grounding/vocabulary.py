@@ -10,7 +10,8 @@ Under light the HSV ranges were not set for (dim, coloured), :func:`chroma_mask`
 chromatic colour word as a hue in CIELAB with the lightness left out: the image's colour cast
 (the median a*, b* of its least chromatic half, grey-world on the neutral surfaces) removed,
 a pixel has the colour whose hue (the HSV range's centre, in Lab) is nearest to its own, if
-its chroma stands out of the neutral pixels' chroma noise (median + 6 x 1.4826 MAD).
+its chroma stands out of the neutral pixels' chroma noise (median + 6 x 1.4826 MAD); below
+that it is neutral (grey, white and black alike).
 """
 
 from __future__ import annotations
@@ -256,11 +257,16 @@ def hue_chroma(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 def chroma_mask(hue: np.ndarray, chroma: np.ndarray, threshold: float, colour: str) -> np.ndarray:
     """(H, W) bool: pixels chromatic enough whose Lab hue is nearest ``colour``'s.
 
+    A neutral tone (grey, white, black) is every pixel below the chroma threshold: under
+    coloured light, lightness does not tell a metal handle from a white wall, depth does.
+
     Raises
     ------
     ValueError
         If ``colour`` has no hue of its own (neutral tones, brown).
     """
+    if colour in ACHROMATIC:  # lightness left out: one neutral class for grey, white, black
+        return chroma < threshold
     hues = lab_hues()
     if colour not in hues:
         raise ValueError(f"colour {colour!r} has no Lab hue; hue colours: {sorted(hues)}")
@@ -270,5 +276,7 @@ def chroma_mask(hue: np.ndarray, chroma: np.ndarray, threshold: float, colour: s
 
 
 def has_hue(colour: str) -> bool:
-    """Whether :func:`chroma_mask` can read ``colour`` (a chromatic colour told by hue)."""
-    return colour in lab_hues()
+    """Whether :func:`chroma_mask` can read ``colour`` (a chromatic colour told by hue, or
+    a neutral tone).
+    """
+    return colour in lab_hues() or colour in ACHROMATIC
