@@ -229,18 +229,38 @@ def _support_window(
     return points, own, carrier, inlier
 
 
+def _stands_proud(carrier: np.ndarray, own: np.ndarray, inlier: float) -> bool:
+    """Whether the feature's points lie off the plane of the surface around it.
+
+    Off = their median distance from the surrounding points' RANSAC plane exceeds the
+    surrounding inliers' robust spread (1.4826 MAD, one standard deviation): a seam standing
+    3-5 mm proud on a good sensor is; flush tape is not, nor is a proud seam lost in a noisy
+    sensor's scatter (its points then steady the fit more than they tilt it).
+    """
+    if len(own) < 3 or len(carrier) < 3:
+        return len(own) >= 3
+    keep = dominant_plane(carrier, inlier)
+    centre = carrier[keep].mean(axis=0)
+    normal = pca(carrier[keep])[1][:, 0]
+    spread = 1.4826 * float(np.median(np.abs((carrier[keep] - centre) @ normal)))
+    offset = abs(float(np.median((own - centre) @ normal)))
+    return offset > max(spread, 1e-4)
+
+
 def _surface_support(
-    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
+    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams, exclude: bool = True
 ) -> np.ndarray:
     """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
 
     A first plane from the feature's own nearby points selects the valid depth points around
     it that lie within a slab about that plane; of those, the ones off the feature (dilated
     mask) and off depth edges are the candidates (all of them when too few are left: a
-    feature filling the window is its own surface); an open3d RANSAC plane through them keeps
+    feature filling the window is its own surface), with the feature's own points back in
+    when it lies flush (:func:`_stands_proud`); an open3d RANSAC plane through them keeps
     its inliers, and of those only the points whose own open3d normal (estimated over a third
     of the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
-    wall meeting the feature's surface at an edge stays out.
+    wall meeting the feature's surface at an edge stays out (unless that drops more than half
+    the inliers: then the per-point normals are noise, not another surface).
     """
     radius = params.normal_radius_m
     points, own, carrier, inlier = _support_window(image, segment, anchor, params)
@@ -249,19 +269,23 @@ def _surface_support(
     ):
         first = pca(points[own])[1][:, 0]
         slab = np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier
-        points, carrier = points[slab], carrier[slab]
-    if carrier.sum() >= max(params.min_normal_points, 0.2 * len(points)) and image_width_px(
-        image, points[carrier]
-    ) >= params.min_width_px:
-        points = points[carrier]
+        points, carrier, own = points[slab], carrier[slab], own[slab]
+    enough = carrier.sum() >= max(params.min_normal_points, 0.2 * len(points))
+    if exclude and enough and image_width_px(image, points[carrier]) >= params.min_width_px:
+        if _stands_proud(points[carrier], points[own], inlier):
+            points = points[carrier]
+        else:  # flush with its surface: its points are more of that surface
+            points = points[carrier | own]
     if len(points) < params.min_normal_points:
         return points
     keep = dominant_plane(points, inlier)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius / 3.0, 30))
     aligned = np.abs(np.asarray(cloud.normals) @ pca(points[keep])[1][:, 0])
-    keep &= aligned >= np.cos(np.deg2rad(params.max_normal_deviation_deg))
-    return points[keep]
+    agree = keep & (aligned >= np.cos(np.deg2rad(params.max_normal_deviation_deg)))
+    # per-point normals too noisy to judge (a noisy sensor, a sparse ring around a mark):
+    # the plane's inliers stand
+    return points[agree] if agree.sum() >= 0.5 * keep.sum() else points[keep]
 
 
 def surface_normal(
@@ -310,8 +334,8 @@ def surface_normal(
         try:
             fit = _plane_fit(image, segment, anchor, replace(params, normal_radius_m=radius))
         except ValueError:
-            if fit is None:
-                raise
+            if fit is None:  # nothing left beside the feature is a surface: with its points
+                return _plane_fit(image, segment, anchor, params, exclude=False)
             break
     return fit
 
@@ -354,12 +378,18 @@ def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> Surface
 
 
 def _plane_fit(
-    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
+    image: RGBD,
+    segment: Segment,
+    anchor: np.ndarray,
+    params: RefineParams,
+    exclude: bool = True,
 ) -> SurfaceFit:
-    """The normal from the support within ``params.normal_radius_m`` (see surface_normal)."""
+    """The normal from the support within ``params.normal_radius_m`` (see surface_normal);
+    ``exclude=False`` keeps the feature's own pixels and the depth edges in the support.
+    """
     to_camera = image.camera.position - anchor
     if params.normal_support == "surface":
-        support = _surface_support(image, segment, anchor, params)
+        support = _surface_support(image, segment, anchor, params, exclude)
     else:
         support = segment.points
     if len(support) < params.min_normal_points:
