@@ -28,6 +28,7 @@ segmentation:
     open_px: 0                # morphological opening radius (px) of each colour mask
     close_px: 1               # closing radius (px), bridges speckle inside a feature
     plane_split_m: 0.008      # RANSAC inlier distance when splitting a handle off its door
+    hint_radius_m: 0.06       # with an influence point: the named colour must come this near it
     shape:                    # tref6_ros.perception.grounding.shapes.ShapeParams
       elongation: 3.0         # length / width above this: rod or strip
       plane_width_m: 0.10     # second extent above this: a plane
@@ -53,3 +54,7 @@ refine:                       # tref6_ros.perception.grounding.refine.RefinePara
   min_width_px: 0.75          # image spread across the points' main line below this: collinear
   rod_top_band_m: 0.006       # rod top = median axial position within this of the top
   max_normal_deviation_deg: 25.0  # surface support: own normal this close to the plane's
+  exclude_px: 2               # surface support leaves out the feature's mask dilated by this (px)
+  edge_jump_m: 0.015          # ... and depth steps above this at 1 m (scaled by the noise)
+  max_normal_std_deg: 0.5     # normal's std above this: the support window grows ...
+  max_radius_growth: 2.0      # ... by 1.5 up to this many times normal_radius_m
