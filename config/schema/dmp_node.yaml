@@ -100,3 +100,19 @@ dmp_node:
       with an error
     validation:
       bounds<>: [0.0, 60.0]
+  max_frame_age:
+    type: double
+    default_value: 30.0
+    description: >-
+      execute a task frame only if its stamp (its grounding) is at most this old (s); an older
+      scene may have changed
+    validation:
+      bounds<>: [0.5, 86400.0]
+  max_planning_time:
+    type: double
+    default_value: 5.0
+    description: >-
+      planning (generalisation, reachability, IK, timing) is cancelled after this long (s) and
+      the frame refused; ~/execute answers within it (plus about a second)
+    validation:
+      bounds<>: [0.5, 600.0]

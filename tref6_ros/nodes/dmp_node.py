@@ -16,10 +16,20 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   from that joint state, validate. Only then is the Cartesian rollout published
   (``/tref6/rollout``, stamped with the plan's times) and, unless ``dry_run``, the one complete
   JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now).
-- A task frame that arrives before any skill exists is an error (before any joint state, a
-  warning); it is kept pending and planned once the skill and a joint state are there. A bad
-  task frame (NaN, another frame_id) is refused and clears the latest one, so ``~/execute``
-  never falls back to an older scene.
+- Which frames are executed (:class:`tref6_ros.pipeline.gate.ExecutionGate`): each at most
+  once (by header stamp), only when younger than ``max_frame_age``, and on its own only when
+  grounded after the skill was learned (or loaded at start-up): a frame that came before any
+  skill, or the latched frame a restarted node receives, needs a new grounding or an explicit
+  ``~/execute``. Never while the arm moves (the action's state through ``arm_busy``, else the
+  ``/joint_states`` speeds, :class:`~tref6_ros.pipeline.gate.MotionWatch`): refused with the
+  reason, unless ``~/replace`` asks to replace the running motion (re-timed from the measured
+  state when it is sent). A bad task frame (NaN, another frame_id) is refused and clears the
+  latest one, so ``~/execute`` never falls back to an older scene. Every refusal is on status.
+- Planning (:class:`tref6_ros.pipeline.planning.PlanningJob`) runs on a thread of its own,
+  one at a time, cancelled after ``max_planning_time`` (or when a newer frame or skill
+  supersedes it); unreachable frames are refused in milliseconds by ``plan_motion``'s
+  reachability check. ``~/execute`` answers within that bound; when it gives up waiting the
+  job is abandoned, and an abandoned job (or one whose caller has gone) never sends.
 - Planning uses only a joint state that arrived (node's monotonic clock) less than
   ``max_joint_state_age`` s ago: an older one (say the last of a replayed demonstration bag)
   is not where the arm is. A pending frame waits up to ``fresh_joint_state_wait`` s for a
@@ -31,8 +41,9 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
 - Refusals never publish: the rollout Path and the JointTrajectory go out only for a plan that
   passed IK (every waypoint reached, no branch jump), time parameterisation and the validator.
 
-All learning and planning runs in one mutually-exclusive "work" callback group, subscriptions
-in another, so the executor stays responsive while IK runs. ``destroy_node`` waits (bounded)
+Learning runs in a mutually-exclusive "work" callback group, subscriptions in another, the
+services in a reentrant one, and planning on its job's thread, so status and parameters are
+served while IK runs. ``destroy_node`` waits (bounded)
 for running callbacks, so none uses a destroyed publisher at shutdown.
 """
 
@@ -47,7 +58,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path as PathMsg
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -78,7 +89,15 @@ from tref6_ros.nodes.node_support import (
     run_node,
 )
 from tref6_ros.nodes.stopping import STOP
-from tref6_ros.pipeline.motion import Motion, plan_motion, switch_task_start
+from tref6_ros.pipeline.gate import ExecutionGate, MotionWatch
+from tref6_ros.pipeline.motion import (
+    Motion,
+    MotionRefused,
+    plan_motion,
+    retime_from,
+    switch_task_start,
+)
+from tref6_ros.pipeline.planning import PlanningJob, start_job
 from tref6_ros.robot import Gen3, PlanningStopped
 from tref6_ros.skill import Demonstration, Skill
 from tref6_ros.skill.reading import read_demonstration
@@ -86,6 +105,8 @@ from tref6_ros.skill.reading import read_demonstration
 NAME = "dmp_node"
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
 RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
+ANSWER_MARGIN = 1.0  # s past max_planning_time: the uncancellable steps (timing, validation)
+START_LATENCY = 0.5  # s after sending: the arm may not be seen moving yet
 
 
 INTERFACES = """\
@@ -103,7 +124,9 @@ topics (remap with -r):
   publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
   publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
-  ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)"""
+  ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run),
+             refused while the arm moves; answers within max_planning_time
+  ~/replace  std_srvs/Trigger: the same, replacing a running motion (from the measured state)"""
 
 
 class DmpNode(Node):
@@ -113,6 +136,7 @@ class DmpNode(Node):
         super().__init__(NAME, **node_options)
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
+        self._services = ReentrantCallbackGroup()
         self._status = StatusReporter(self)
         self.params = declare_parameters(self, NAME)
         self._model = Gen3()
@@ -138,6 +162,12 @@ class DmpNode(Node):
         self._skill: Skill | None = None
         self._skill_source = ""
         self._last: dict[str, Any] | None = None
+        # execution: which frames may go out, whether the arm moves, the running plan
+        self._gate = ExecutionGate()
+        self._watch = MotionWatch(self._model.joint_names)
+        self.arm_busy: Any = None  # callable: True while the controller's action goal runs
+        self._job: PlanningJob | None = None
+        self._last_sent = -np.inf  # monotonic time the last trajectory was sent
 
         self._rollout_pub = self.create_publisher(PathMsg, "/tref6/rollout", LATCHED_QOS)
         self._trajectory_pub = self.create_publisher(
@@ -154,7 +184,10 @@ class DmpNode(Node):
         )
         for cls, topic, callback, qos in subscriptions:
             self.create_subscription(cls, topic, callback, qos, callback_group=self._inputs)
-        self.create_service(Trigger, "~/execute", self._on_execute, callback_group=self._work)
+        self._execute_srv = self.create_service(Trigger, "~/execute", self._on_execute,
+                                                callback_group=self._services)
+        self._replace_srv = self.create_service(Trigger, "~/replace", self._on_replace,
+                                                callback_group=self._services)
         self._load_skill()
         self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
 
@@ -178,6 +211,8 @@ class DmpNode(Node):
 
         On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``).
         """
+        if self._job is not None:
+            self._job.cancel(f"{NAME} is shutting down")
         self._guard.close(grace=RESPONSE_GRACE)
         super().destroy_node()
 
@@ -233,9 +268,12 @@ class DmpNode(Node):
             self._stale_since = 0.0
             has_skill = self._skill is not None
         if not has_skill:
+            with self._lock:
+                self._pending = False
             self._report("error", "no_skill", "new task frame received before any skill exists "
-                         "(needs the demo path and demo frame): no trajectory; the frame is kept "
-                         "and planned once a skill is learned")
+                         "(needs the demo path and demo frame): no trajectory; grounded before "
+                         "the skill, it is not executed on its own: ground the scene again once "
+                         "the skill is learned, or call ~/execute")
         elif not auto:
             self._report("info", "ready", "new task frame received: call ~/execute to plan and "
                          "send (auto_execute is false)")
@@ -257,8 +295,15 @@ class DmpNode(Node):
 
     @guarded
     def _on_joint_state(self, msg: JointState) -> None:
-        if any(name in self._model.joint_names for name in msg.name):  # not a gripper-only one
-            self._joints = (msg, time.monotonic())
+        if not any(name in self._model.joint_names for name in msg.name):  # gripper-only one
+            return
+        self._joints = (msg, time.monotonic())
+        try:
+            sample = joint_state_to_arrays(msg, self._model.joint_names)
+        except ValueError:
+            return  # planning names the problem when it reads this state
+        stamp = to_nanoseconds(msg.header.stamp) * 1e-9
+        self._watch.add(stamp or time.monotonic(), sample.positions, sample.velocities)
 
     def _stale_joint_state(self, joints: tuple[Any, float]) -> str:
         """Why the joint state ``(msg, arrival)`` is too old to plan from; '' if fresh."""
@@ -305,6 +350,13 @@ class DmpNode(Node):
         """
         if self._skill is None:
             return
+        job = self._job
+        if job is not None and not job.done:  # one plan at a time; a newer frame supersedes
+            if job.facts["stamp"] != self._frame_stamp:
+                job.cancel(f"superseded by the task frame stamped {self._frame_stamp} ns")
+            else:
+                self._pending = False
+            return
         joints = self._joints
         if joints is None:
             self._note_waiting("a task frame is pending but no /joint_states arrived yet: waiting")
@@ -312,7 +364,7 @@ class DmpNode(Node):
         stale = self._stale_joint_state(joints)
         if not stale:
             self._stale_since = 0.0
-            self._execute("new task frame")
+            self._start("new task frame", explicit=False)
             return
         now, wait = time.monotonic(), self.params["fresh_joint_state_wait"]
         if not self._stale_since:
@@ -350,6 +402,9 @@ class DmpNode(Node):
         with self._lock:
             self._skill = skill
             self._skill_source = f"demonstration of {len(path.poses)} poses"
+            self._gate.arm(self.get_clock().now().nanoseconds, "learned")
+        if self._job is not None:
+            self._job.cancel("superseded: a new skill was learned")
         saved = self._save_skill(skill)
         info = skill.demo_info
         self._report(
@@ -383,18 +438,49 @@ class DmpNode(Node):
         return (Skill.learn(demo, frame, task_start_index=index, features=features),
                 "no gripper signal: first detect_switches switch")
 
+    # ------------------------------------------------------------------ execution
     def _on_execute(self, request: Trigger.Request, response: Trigger.Response
                     ) -> Trigger.Response:
+        return self._serve("~/execute", self._execute_srv, response, replace=False)
+
+    def _on_replace(self, request: Trigger.Request, response: Trigger.Response
+                    ) -> Trigger.Response:
+        return self._serve("~/replace", self._replace_srv, response, replace=True)
+
+    def _serve(self, trigger: str, service: Any, response: Trigger.Response, *, replace: bool
+               ) -> Trigger.Response:
+        """Start a plan for the latest frame and answer with its outcome, within the bound."""
         with self._guard.running() as running:
-            response.success, response.message = (
-                self._execute("~/execute") if running else (False, "dmp_node is shutting down"))
+            if not running:
+                response.success, response.message = False, f"{NAME} is shutting down"
+                return response
+            ok, text, job = self._start(trigger, explicit=True, replace=replace,
+                                        service=service.srv_name)
+            if job is not None:
+                ok, text = self._answer(job, trigger)
+        response.success, response.message = ok, text
         return response
 
-    def _execute(self, trigger: str) -> tuple[bool, str]:
-        """Plan for the latest task frame and publish; return (success, message)."""
+    def _answer(self, job: PlanningJob, trigger: str) -> tuple[bool, str]:
+        """The job's outcome; abandoned (it never sends) if it is not there within the bound."""
+        result = job.wait(job.budget + ANSWER_MARGIN)
+        if result is None and job.abandon():
+            text = (f"{trigger}: no trajectory, planning did not end within max_planning_time "
+                    f"({job.budget:g} s) + {ANSWER_MARGIN:g} s: abandoned, nothing will be sent")
+            self._report("error", "refused", text)
+            return False, text
+        result = job.wait(ANSWER_MARGIN) if result is None else result  # claimed: sending
+        if isinstance(result, tuple):
+            return result
+        return False, f"{trigger}: planning crashed: {result!r}"
+
+    def _start(self, trigger: str, *, explicit: bool, replace: bool = False, service: str = ""
+               ) -> tuple[bool, str, PlanningJob | None]:
+        """Check the latest frame and start its plan: (False, refusal, None) or (.., job)."""
         with self._lock:
             skill, frame, frame_stamp = self._skill, self._frame, self._frame_stamp
             point, joints, frame_error = self._point, self._joints, self._frame_error
+            self._pending = False  # this attempt serves the pending frame (the latest one)
         refusal = None
         if skill is None:
             refusal = "no skill learned yet (needs the demo path and demo frame)"
@@ -404,42 +490,106 @@ class DmpNode(Node):
         elif joints is None:
             refusal = "no joint state received on /joint_states"
         else:
-            refusal = self._stale_joint_state(joints)
+            refusal = self._stale_joint_state(joints) or self._execution_refusal(
+                frame_stamp, explicit, replace)
+        job = self._job
+        if not refusal and job is not None and not job.done:
+            refusal = (f"planning in progress ({job.label}, {job.elapsed():.1f} s of "
+                       f"max_planning_time {job.budget:g} s)")
+        try:
+            q_now = None if refusal else joint_state_to_arrays(
+                joints[0], self._model.joint_names).positions
+        except ValueError as exc:
+            refusal = f"joint state unusable: {exc}"
         if refusal:
             text = f"{trigger} refused: {refusal}"
             self._report("error", "refused", text)
-            return False, text
-        with self._lock:  # this attempt serves the pending frame (it plans the latest one)
-            self._pending = False
-        try:
-            q_now = joint_state_to_arrays(joints[0], self._model.joint_names).positions
-        except ValueError as exc:
-            text = f"{trigger} refused: joint state unusable: {exc}"
-            self._report("error", "refused", text)
-            return False, text
-        task_start, point_note = self._task_start(point, frame_stamp)
-        params = dict(self.params)
-        started = time.perf_counter()
-        try:
-            motion = plan_motion(
-                skill, self._model, frame, q_now, mode=params["mode"],
-                goal_scaling=params["goal_scaling"], task_start=task_start, dt=params["dt"],
-                velocity_fraction=params["velocity_fraction"],
-                max_duration=params["max_duration"], stop=STOP.is_set,
-            )
-        except PlanningStopped:
-            return False, f"{trigger}: planning stopped, {NAME} is shutting down"
-        except ValueError as exc:
-            self._last = {"validated": False, "published": False, "error": str(exc)}
-            text = f"{trigger}: no trajectory, {exc}"
+            return False, text, None
+        budget = float(self.params["max_planning_time"])
+        job = PlanningJob(trigger, budget, stop=STOP.is_set, stamp=frame_stamp,
+                          explicit=explicit, replace=replace, service=service)
+        self._job = job
+        self._report("info", "planning", f"{trigger}: planning for the task frame stamped "
+                     f"{frame_stamp} ns (cancelled after max_planning_time {budget:g} s)")
+        start_job(job, lambda j: self._plan(j, skill, frame, q_now, point))
+        return True, "", job
+
+    def _execution_refusal(self, stamp: int, explicit: bool, replace: bool) -> str:
+        """Why the frame stamped ``stamp`` may not go out now (gate, moving arm); '' if it may."""
+        sending = not self.params["dry_run"]
+        refusal = self._gate.refusal(stamp, self.get_clock().now().nanoseconds,
+                                     max_age=self.params["max_frame_age"], explicit=explicit,
+                                     sending=sending)
+        if refusal or not sending or replace:
+            return refusal
+        busy = self._busy()
+        return f"{busy}: no second motion (call ~/replace to replace it)" if busy else ""
+
+    def _busy(self) -> str:
+        """Whether the arm executes a motion, in words ('' when it is still)."""
+        if self.arm_busy is not None and self.arm_busy():
+            return "the arm is executing a motion (the controller's action goal is active)"
+        joints = self._joints
+        stale = "no joint state received" if joints is None else self._stale_joint_state(joints)
+        if stale:
+            return f"whether the arm moves is unknown ({stale})"
+        since = time.monotonic() - self._last_sent
+        if since < START_LATENCY:
+            return f"a trajectory was sent {since:.2f} s ago (the arm may not be seen moving yet)"
+        return self._watch.moving()
+
+    def _plan(self, job: PlanningJob, skill: Skill, frame: TaskFrame, q_now: np.ndarray,
+              point: tuple | None) -> tuple[bool, str]:
+        """The job's work (its own thread): plan, then send unless something forbids it."""
+        trigger = job.label
+        with self._guard.running() as running:
+            if not running:
+                return False, f"{trigger}: planning stopped, {NAME} is shutting down"
+            task_start, point_note = self._task_start(point, job.facts["stamp"])
+            params = dict(self.params)
+            started = time.perf_counter()
+            try:
+                motion = plan_motion(
+                    skill, self._model, frame, q_now, mode=params["mode"],
+                    goal_scaling=params["goal_scaling"], task_start=task_start, dt=params["dt"],
+                    velocity_fraction=params["velocity_fraction"],
+                    max_duration=params["max_duration"], stop=job.stop,
+                )
+            except PlanningStopped:
+                return self._refuse(trigger, job.why_stopped(), quiet=STOP.is_set())
+            except ValueError as exc:
+                return self._refuse(trigger, str(exc))
+            except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
+                return self._refuse(trigger, f"planning crashed: {type(exc).__name__}: {exc}")
+            return self._send(job, motion, point_note, time.perf_counter() - started)
+
+    def _refuse(self, trigger: str, reason: str, quiet: bool = False) -> tuple[bool, str]:
+        self._last = {"validated": False, "published": False, "error": reason}
+        text = f"{trigger}: no trajectory, {reason}"
+        if not quiet:
             self._report("error", "error", text)
-            return False, text
-        except Exception as exc:  # noqa: BLE001 - a fault in the core must not kill the node
-            self._last = {"validated": False, "published": False, "error": repr(exc)}
-            text = f"{trigger}: planning crashed: {type(exc).__name__}: {exc}"
-            self._report("error", "error", text)
-            return False, text
-        return self._publish(motion, trigger, point_note, time.perf_counter() - started)
+        return False, text
+
+    def _send(self, job: PlanningJob, motion: Motion, point_note: str, seconds: float
+              ) -> tuple[bool, str]:
+        """Last checks at sending time (the frame, the arm, the caller), then publish."""
+        facts = job.facts
+        refusal = self._execution_refusal(facts["stamp"], facts["explicit"], facts["replace"])
+        if not refusal and facts["replace"] and not self.params["dry_run"]:
+            try:
+                q = joint_state_to_arrays(self._joints[0], self._model.joint_names).positions
+                motion = retime_from(motion, self._model, q,
+                                     velocity_fraction=self.params["velocity_fraction"],
+                                     max_duration=self.params["max_duration"])
+            except (ValueError, MotionRefused) as exc:
+                refusal = f"the replacement does not fit the measured state: {exc}"
+        if not refusal and facts["service"] and not self.count_clients(facts["service"]):
+            job.abandon()  # the caller has gone: nobody would learn what was sent
+        if not refusal and not job.claim():
+            refusal = job.why_stopped()
+        if refusal:
+            return self._refuse(job.label, refusal)
+        return self._publish(motion, job.label, point_note, seconds, facts["stamp"])
 
     def _task_start(self, point: tuple | None, frame_stamp: int) -> tuple[np.ndarray | None, str]:
         """The interaction point if it belongs to the task frame's scene (same stamp)."""
@@ -451,8 +601,8 @@ class DmpNode(Node):
                           "not the same scene, ignored (task start carried over)")
         return xyz, "task start at the interaction point"
 
-    def _publish(self, motion: Motion, trigger: str, point_note: str, seconds: float
-                 ) -> tuple[bool, str]:
+    def _publish(self, motion: Motion, trigger: str, point_note: str, seconds: float,
+                 stamp: int) -> tuple[bool, str]:
         plan, trajectory = motion.plan, motion.trajectory
         now_ns = self.get_clock().now().nanoseconds
         rollout = pose_trajectory_to_path(trajectory, plan.times, start_ns=now_ns,
@@ -461,6 +611,8 @@ class DmpNode(Node):
         publish_unless_shut_down(self, self._rollout_pub, rollout)
         if not dry_run:
             publish_unless_shut_down(self, self._trajectory_pub, plan_to_joint_trajectory(plan))
+            self._gate.executed(stamp, now_ns)
+            self._last_sent = time.monotonic()
         k = trajectory.task_start_index
         self._last = {
             "points": plan.plan.n_points,
@@ -472,6 +624,7 @@ class DmpNode(Node):
             "goal_scale": motion.goal_scale,
             "task_start_time": float(plan.times[k]),
             "ik": motion.ik.summary(),
+            "gripper_events": [event.to_dict() for event in motion.gripper_events],
         }
         sent = ("dry run: rollout published, trajectory NOT sent" if dry_run
                 else f"sent on {self._trajectory_pub.topic_name}")
@@ -495,6 +648,7 @@ class DmpNode(Node):
             self._report("error", "error", f"cannot load the skill from {path}: {exc}")
             return
         self._skill_source = f"file {path}"
+        self._gate.arm(self.get_clock().now().nanoseconds, "loaded at start-up")
         self._report("info", "learned", f"skill loaded from {path}", features=self._skill.features)
 
     def _save_skill(self, skill: Skill) -> str:
@@ -519,7 +673,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "to the Kinova Gen3's joint_trajectory_controller.",
         INTERFACES,
     )
-    return run_node(DmpNode, parser, argv)
+    return run_node(DmpNode, parser, argv, num_threads=5)
 
 
 if __name__ == "__main__":

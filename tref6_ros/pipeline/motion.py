@@ -1,15 +1,19 @@
 """From a learnt skill and a task frame to a validated joint plan (ROS-free).
 
 :func:`plan_motion` is the one chain every caller uses (dmp_node, the task benchmark):
-generalise the skill (or the paper's baseline DMP), IK along the Cartesian path, time
-parameterisation from the arm's joint state, and the validator. A refusal names its stage.
+generalise the skill (or the paper's baseline DMP), a cheap reachability check
+(:func:`~tref6_ros.robot.workspace.reachability_refusal`: milliseconds, where the IK of an
+unreachable path takes a minute), IK along the Cartesian path, time parameterisation from the
+arm's joint state, and the validator. A refusal names its stage. The motion carries the
+skill's gripper events on the plan's time axis. :func:`retime_from` re-times a planned motion
+from another measured start (a replacement of a running motion).
 :func:`switch_task_start` finds the task phase of a demonstration without gripper signal.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -25,7 +29,9 @@ from tref6_ros.robot import (
     check_stop,
     time_parameterize,
 )
+from tref6_ros.robot.workspace import reachability_refusal
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
+from tref6_ros.skill.gripper import GripperEvent, on_trajectory, retime
 from tref6_ros.skill.phases import switch_index
 from tref6_ros.skill.reach import minimum_jerk
 
@@ -48,6 +54,8 @@ class Motion:
 
     ``reach`` says how the reach phase was solved: ``"cartesian"`` (IK along the skill's
     reach) or ``"joint"`` (replanned in joint space by :func:`joint_space_reach`).
+    ``gripper_events`` are the skill's grasp and release at the plan's times (s from its
+    start, the JointTrajectory's ``time_from_start``), knuckle positions 0 open .. 0.8 closed.
     """
 
     trajectory: PoseTrajectory
@@ -55,6 +63,7 @@ class Motion:
     plan: ValidatedPlan
     goal_scale: float
     reach: str = "cartesian"
+    gripper_events: tuple[GripperEvent, ...] = ()
 
 
 def switch_task_start(demo: Demonstration, max_samples: int) -> int:
@@ -112,6 +121,11 @@ def plan_motion(
             scale = skill.goal_scale(frame, task_start) if goal_scaling == "paper" else 1.0
     except ValueError as exc:
         raise MotionRefused("generalisation", str(exc)) from None
+    check_stop(stop)
+    unreachable = reachability_refusal(model, trajectory.positions, trajectory.quaternions,
+                                       trajectory.task_start_index, q_now)
+    if unreachable:
+        raise MotionRefused("reachability", unreachable)
     q, report = cartesian_to_joint(model, trajectory.positions, trajectory.quaternions, q_now,
                                    stop=stop)
     reach = "cartesian"
@@ -127,16 +141,44 @@ def plan_motion(
         raise MotionRefused("inverse kinematics", f"the IK solution jumps to another branch "
                             f"before waypoints {report.jumps[:10].tolist()} (the arm would "
                             "leave the Cartesian path between them)")
+    events = on_trajectory(skill.gripper_events, trajectory.times, trajectory.task_start_index)
+    validated = _timed(model, q, q_now, trajectory, velocity_fraction, max_duration)
+    return Motion(trajectory, report, validated, scale, reach,
+                  retime(events, trajectory.times, validated.times))
+
+
+def _timed(model: Gen3, q: np.ndarray, q_now: np.ndarray, trajectory: PoseTrajectory,
+           velocity_fraction: float, max_duration: float) -> ValidatedPlan:
+    """Time-parameterise joint waypoints ``q`` from ``q_now`` and validate (stages named)."""
     try:
         plan = time_parameterize(q, q_now, times=trajectory.times, limits=model.limits,
                                  velocity_fraction=velocity_fraction, max_duration=max_duration)
     except ValueError as exc:
         raise MotionRefused("time parameterisation", str(exc)) from None
     try:
-        validated = plan.validated(limits=model.limits)
+        return plan.validated(limits=model.limits)
     except TrajectoryRejected as exc:
         raise MotionRefused("validator", str(exc)) from None
-    return Motion(trajectory, report, validated, scale, reach)
+
+
+def retime_from(motion: Motion, model: Gen3, q_start: np.ndarray, *, velocity_fraction: float,
+                max_duration: float) -> Motion:
+    """``motion`` re-timed and re-validated from the measured joint state ``q_start``.
+
+    The joint path is kept; only the timing (the first segment above all, from where the arm
+    is now rather than where it was when planning began) and the gripper events' times change.
+
+    Raises
+    ------
+    MotionRefused
+        When the re-timed plan breaks a limit (say the arm is now far from the path's start).
+    """
+    path_times = motion.trajectory.times
+    plan_events = retime(motion.gripper_events, motion.plan.times, path_times)
+    validated = _timed(model, motion.plan.positions, np.asarray(q_start, dtype=float),
+                       motion.trajectory, velocity_fraction, max_duration)
+    return replace(motion, plan=validated,
+                   gripper_events=retime(plan_events, path_times, validated.times))
 
 
 def joint_space_reach(

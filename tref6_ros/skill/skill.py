@@ -51,16 +51,18 @@ from tref6_ros.dmp.linear import MIN_SAMPLES
 from tref6_ros.dmp.params import GOAL_SCALINGS, DMPParams, SkillParams, load_params
 from tref6_ros.dmp.pose import PoseDMP
 from tref6_ros.frames import TaskFrame, finite_array
+from tref6_ros.skill.gripper import GripperEvent, demonstration_events
 from tref6_ros.skill.phases import anchor_start_index
 from tref6_ros.skill.phases import task_start_index as find_task_start
 from tref6_ros.skill.reach import minimum_jerk_reach, shortest_rotation, warp
 from tref6_ros.skill.trajectory import Demonstration, PoseTrajectory
 
 FORMAT = "tref6_ros/skill"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: Versions :meth:`Skill.from_dict` reads; version 1 has no transfer/anchored parts (it lacks
-#: goal_scaling="anchored" and the new skill parameters, which take the config's values).
-READABLE_VERSIONS = (1, 2)
+#: goal_scaling="anchored" and the new skill parameters, which take the config's values);
+#: versions 1 and 2 have no gripper events (a skill read from them has none).
+READABLE_VERSIONS = (1, 2, 3)
 #: Below this distance (m) from the influence point the paper's goal scaling is undefined.
 MIN_SCALING_DISTANCE = 1e-6
 #: Floors of the demonstrated reach length (m) and turn (rad) when the reach is slowed down in
@@ -119,6 +121,10 @@ class Skill:
         Skill parameters (goal scaling, rollout rate, reach fallback).
     demo_info
         Facts about the demonstration: duration, samples, where the task phase starts.
+    gripper_events
+        The demonstration's grasp and release (:mod:`tref6_ros.skill.gripper`), times relative
+        to the task phase's start; empty without a gripper signal or from a file older than
+        format_version 3.
     """
 
     def __init__(
@@ -132,6 +138,7 @@ class Skill:
         demo_info: dict[str, Any],
         transfer: PoseDMP | None = None,
         anchored: PoseDMP | None = None,
+        gripper_events: tuple[GripperEvent, ...] = (),
     ) -> None:
         self.frame = frame
         self.task = task
@@ -142,6 +149,7 @@ class Skill:
         self.features = features
         self.params = params
         self.demo_info = demo_info
+        self.gripper_events = tuple(gripper_events)
 
     # learning ------------------------------------------------------------------------------
 
@@ -206,8 +214,10 @@ class Skill:
             "has_gripper": demo.gripper is not None,
             "anchor_index": None if a is None else split,
         }
+        events = demonstration_events(times, demo.gripper,
+                                      skill_params.gripper_closed_threshold, k)
         return cls(frame, task, (x0, q0), reach, _plain(features or {}, "features"),
-                   skill_params, info, transfer, anchored)
+                   skill_params, info, transfer, anchored, events)
 
     # deployment ----------------------------------------------------------------------------
 
@@ -321,7 +331,7 @@ class Skill:
         """
         if self.transfer is None and self.anchored is None:
             raise ValueError("goal_scaling='anchored' needs a skill learnt in format_version "
-                             f"{FORMAT_VERSION}; this one was read from format_version 1: "
+                             "2 or later; this one was read from format_version 1: "
                              "learn it again, or use goal_scaling='paper' or 'none'")
         stretch = 1.0 if task_duration is None else task_duration / self.task.duration
         anchored = None
@@ -410,6 +420,7 @@ class Skill:
             "reach": None if self.reach is None else self.reach.to_dict(),
             "transfer": None if self.transfer is None else self.transfer.to_dict(),
             "anchored": None if self.anchored is None else self.anchored.to_dict(),
+            "gripper_events": [event.to_dict() for event in self.gripper_events],
         }
 
     @classmethod
@@ -436,8 +447,12 @@ class Skill:
                 params = {**load_params()[1].to_dict(), **params}
             parts = {name: None if data.get(name) is None else PoseDMP.from_dict(data[name])
                      for name in ("transfer", "anchored")}
-            if version == FORMAT_VERSION and all(p is None for p in parts.values()):
-                raise ValueError("a format_version 2 skill needs a transfer or anchored part")
+            if version >= 2 and all(p is None for p in parts.values()):
+                raise ValueError(f"a format_version {version} skill needs a transfer or "
+                                 "anchored part")
+            events = ()
+            if version >= 3:
+                events = tuple(GripperEvent.from_dict(e) for e in data["gripper_events"])
             return cls(
                 frame=TaskFrame.from_dict(data["frame"]),
                 task=PoseDMP.from_dict(data["task"]),
@@ -446,6 +461,7 @@ class Skill:
                 features=_plain(data["features"], "features"),
                 params=SkillParams.from_dict(params),
                 demo_info=dict(data["demonstration"]),
+                gripper_events=events,
                 **parts,
             )
         except (KeyError, TypeError) as exc:
