@@ -102,17 +102,19 @@ def test_a_task_phase_out_of_reach_is_still_refused(model):
         motion.plan_motion(skill, model, far.frame(), np.asarray(HOME), mode="tref6",
                            goal_scaling="paper", task_start=None, dt=0.01,
                            velocity_fraction=0.8, max_duration=120.0)
-    assert info.value.stage == "inverse kinematics"
+    # Refused before the path IK: the door's arc leaves the arm's reach (1.03 m from joint_1).
+    assert info.value.stage == "reachability" and "beyond the arm's reach" in str(info.value)
 
 
 def test_a_stop_request_ends_a_far_frames_ik_between_waypoints(model):
-    # A frame 3 m away: every waypoint fails after its full iterations (tens of seconds in
-    # all). The stop predicate is asked before each waypoint and each joint-space attempt.
+    # A door hinged 30 cm in front of the base: the cheap reachability check passes (the
+    # handle is near and its IK solvable) but the arc runs into the arm's own column, where
+    # every waypoint fails after its full iterations (12 s in all). The stop predicate is
+    # asked before each waypoint and each joint-space attempt.
     demo = door_demonstration(DEMO_SCENE)
     skill = Skill.learn(demo, DEMO_SCENE.frame(), task_start_index=int(
         np.flatnonzero(demo.gripper >= 0.5)[0]))
-    far = DoorScene(hinge=(3.0, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
-                    hinge_point_height=-0.10)
+    far = DoorScene(hinge=(0.30, 0.0, 0.30), radius=0.30, hinge_point_height=-0.10)
     asked = []
 
     def stop() -> bool:

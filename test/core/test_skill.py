@@ -250,7 +250,7 @@ def test_save_load_round_trip_rolls_out_identically(door_skill, tmp_path):
     door_skill.save(path)
     text = path.read_text()
     data = yaml.safe_load(text)
-    assert data["format"] == "tref6_ros/skill" and data["format_version"] == 2
+    assert data["format"] == "tref6_ros/skill" and data["format_version"] == 3
     assert set(data["versions"]) == {"tref6_ros", "numpy", "scipy"}
     assert data["features"]["interaction"] == "door handle"
     assert len(data["task"]["dmp"]["weights"]) == 50
