@@ -2,9 +2,10 @@
 
 The test process plays ground_node, record_node and the arm: it publishes (latched) a
 synthetic door-opening demonstration with its gripper signal, the demo's task frame and new
-scenes' task frames, and a stand-in /joint_states at Kinova's home pose. The node's
-JointTrajectory is read back, re-validated and run through forward kinematics against the new
-door's true arc.
+scenes' task frames (stamped now: their grounding), and a stand-in /joint_states at Kinova's
+home pose. The node's JointTrajectory is read back, re-validated and run through forward
+kinematics against the new door's true arc. The faults of issue 13 reproduced here: a frame
+that came before the skill, the same frame twice, far frames, planning that blocks the node.
 """
 
 import dataclasses
@@ -48,9 +49,11 @@ NEW_SCENE = DoorScene(
 DRY_SCENE = DoorScene(
     hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
 )
-FAR_SCENE = DoorScene(
-    hinge=(1.20, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30, hinge_point_height=-0.10
-)
+FAR_SCENES = [DoorScene(hinge=(x, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
+                        hinge_point_height=-0.10) for x in (3.0, 5.0)]
+# Hinged 30 cm in front of the base: reachable by the cheap check, but the arc runs into the
+# arm's own column and the path IK fails waypoint after waypoint (12 s unloaded).
+SLOW_SCENE = DoorScene(hinge=(0.30, 0.0, 0.30), radius=0.30, hinge_point_height=-0.10)
 OPENING = np.radians(-70.0)  # door_demonstration's default opening
 # Tolerance the trajectory meets: the handle (tool point) stays within 1 mm of the new arc,
 # at the waypoints and in between along the controller's cubic interpolation.
@@ -128,7 +131,9 @@ def wait_status(inbox, predicate, start=0, timeout=60.0):
     return None if msg is None else status_of(msg)
 
 
-def publish_frame(pubs, scene, stamp_ns, with_point=True):
+def publish_frame(pubs, scene, stamp_ns=None, with_point=True):
+    """Publish ``scene``'s task frame (and interaction point), stamped now unless given."""
+    stamp_ns = time.time_ns() if stamp_ns is None else stamp_ns
     pubs["frame"].publish(task_frame_to_pose_stamped(scene.frame(), stamp_ns=stamp_ns))
     if with_point:
         pubs["point"].publish(point_stamped_msg(scene.handle(), stamp_ns=stamp_ns))
@@ -161,10 +166,11 @@ def test_help_needs_no_ros_graph():
 def test_new_frame_before_any_skill_is_an_error_and_sends_nothing(graph, node, io):
     pubs, inbox = io
     start = len(inbox["status"].snapshot())
-    publish_frame(pubs, NEW_SCENE, T0_NS)
+    publish_frame(pubs, NEW_SCENE)
     err = wait_status(inbox, lambda s: s["state"] == "no_skill", start)
     assert err is not None, node.output()
     assert err["level"] == "error" and "before any skill" in err["message"]
+    assert "not executed on its own" in err["message"]
     assert not err["skill_learned"]
     response = graph.trigger("/dmp_node/execute")
     assert response is not None and not response.success
@@ -194,7 +200,14 @@ def test_learned_skill_sends_a_validated_trajectory_on_the_new_arc(
     assert learned is not None, node.output()
     assert learned["task_start_index"] == int(np.flatnonzero(demo.gripper >= 0.5)[0])
     assert learned["features"] == features
-    # The frame that came before the skill is planned now.
+    # The frame that came before the skill is not executed on its own (issue 13, fault 1) ...
+    refused = wait_status(inbox, lambda s: s["state"] == "refused", start)
+    assert refused is not None, node.output()
+    assert "grounded" in refused["message"] and "before the skill was learned" in refused["message"]
+    assert nothing_new(inbox, "trajectory", 0, 3.0)
+    # ... a new grounding of the scene is.
+    start = len(inbox["status"].snapshot())
+    publish_frame(pubs, NEW_SCENE)
     msg = inbox["trajectory"].wait_for(timeout=60.0)
     assert msg is not None, node.output()
     planned = wait_status(inbox, lambda s: s["state"] == "planned", start)
@@ -208,6 +221,9 @@ def test_learned_skill_sends_a_validated_trajectory_on_the_new_arc(
     validate_trajectory(timed_from_home)  # the first segment from the arm's state too
     last = planned["last_trajectory"]
     assert last["validated"] and last["published"] and last["points"] == len(msg.points)
+    # The door is grasped where the task phase starts (the demonstration never lets go).
+    assert last["gripper_events"] == [{"time": pytest.approx(plan.times[
+        int(np.argmin(np.abs(plan.times - last["task_start_time"])))]), "position": 0.8}]
     np.testing.assert_allclose(last["duration"], plan.duration)
 
     # The handle part (after the reach) follows the new door's arc ...
@@ -261,7 +277,7 @@ def test_dry_run_publishes_the_rollout_but_no_trajectory(graph, node, io):
     assert result.successful, result.reason
     n_traj, n_roll = len(inbox["trajectory"].snapshot()), len(inbox["rollout"].snapshot())
     start = len(inbox["status"].snapshot())
-    publish_frame(pubs, DRY_SCENE, T0_NS + 10**9, with_point=False)
+    publish_frame(pubs, DRY_SCENE, with_point=False)
     planned = wait_status(inbox, lambda s: s["state"] == "planned", start)
     assert planned is not None, node.output()
     assert "dry run" in planned["message"] and not planned["last_trajectory"]["published"]
@@ -288,11 +304,25 @@ def test_execute_service_plans_for_the_latest_frame_and_sends(graph, node, io, m
     assert DRY_SCENE.arc_deviation(positions[-len(positions) // 3 :]).max() < ARC_TOLERANCE
 
 
+def test_the_same_frame_is_not_executed_twice(graph, node, io):
+    # Issue 13, fault 1: a task frame is executed at most once (~/execute again, or the same
+    # stamp published again).
+    pubs, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    start = len(inbox["status"].snapshot())
+    response = graph.trigger("/dmp_node/execute", timeout=60.0)
+    assert response is not None and not response.success, node.output()
+    assert "already executed" in response.message and "at most once" in response.message
+    refused = wait_status(inbox, lambda s: s["state"] == "refused", start)
+    assert refused is not None and "already executed" in refused["message"]
+    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
+
+
 def test_nan_task_frame_is_refused_and_the_node_keeps_running(graph, node, io):
     pubs, inbox = io
     n_traj = len(inbox["trajectory"].snapshot())
     start = len(inbox["status"].snapshot())
-    msg = task_frame_to_pose_stamped(NEW_SCENE.frame(), stamp_ns=T0_NS + 2 * 10**9)
+    msg = task_frame_to_pose_stamped(NEW_SCENE.frame(), stamp_ns=time.time_ns())
     msg.pose.position.y = float("nan")
     pubs["frame"].publish(msg)
     err = wait_status(inbox, lambda s: s["level"] == "error", start)
@@ -305,17 +335,55 @@ def test_nan_task_frame_is_refused_and_the_node_keeps_running(graph, node, io):
     assert node.alive()
 
 
-def test_unreachable_scene_is_refused_with_the_waypoints(graph, node, io):
+@pytest.mark.parametrize("scene", FAR_SCENES, ids=["3m", "5m"])
+def test_unreachable_scene_is_refused_before_the_path_ik(graph, node, io, scene):
+    # Issue 13, fault 2: planning to a frame 3-5 m away took 68-90 s, and ~/execute did not
+    # answer meanwhile. The reachability check refuses it first (its time: tref6-bench planning).
     pubs, inbox = io
     n_traj = len(inbox["trajectory"].snapshot())
     start = len(inbox["status"].snapshot())
-    publish_frame(pubs, FAR_SCENE, T0_NS + 3 * 10**9)
+    publish_frame(pubs, scene)
     err = wait_status(inbox, lambda s: s["level"] == "error", start)
     assert err is not None, node.output()
-    assert "inverse kinematics" in err["message"] and "unreachable waypoints:" in err["message"]
+    assert "reachability" in err["message"] and "beyond the arm's reach" in err["message"]
     assert not err["last_trajectory"]["validated"]
+    response = graph.trigger("/dmp_node/execute")
+    assert response is not None, "~/execute did not answer"
+    assert not response.success
+    assert "reachability" in response.message and "beyond the arm's reach" in response.message
     assert nothing_new(inbox, "trajectory", n_traj, 2.0)
     assert node.alive()
+
+
+def test_status_parameters_and_execute_answer_while_planning(graph, node, io):
+    # Issue 13, fault 2: while a plan ran, no status line came and ~/execute did not answer.
+    # A plan the cheap check lets through but the path IK cannot finish is cancelled at
+    # max_planning_time; meanwhile the node answers.
+    pubs, inbox = io
+    assert graph.set_parameters("/dmp_node", {"max_planning_time": 3.0})[0].successful
+    n_traj = len(inbox["trajectory"].snapshot())
+    start = len(inbox["status"].snapshot())
+    try:
+        publish_frame(pubs, SLOW_SCENE)
+        planning = wait_status(inbox, lambda s: s["state"] == "planning", start)
+        assert planning is not None, node.output()
+        assert "max_planning_time 3 s" in planning["message"]
+        assert graph.get_parameters("/dmp_node", ["max_planning_time"]) == {
+            "max_planning_time": 3.0}
+        response = graph.trigger("/dmp_node/execute", timeout=30.0)
+        assert response is not None, "~/execute did not answer while planning"
+        answered = len(inbox["status"].snapshot())
+        assert not response.success and "planning in progress" in response.message
+        err = wait_status(inbox, lambda s: s["state"] == "error", start)
+        assert err is not None, node.output()
+        assert "longer than max_planning_time (3 s) and was cancelled" in err["message"]
+        # Both answers came while it planned: its end was reported after them.
+        ended = next(i for i, m in enumerate(inbox["status"].snapshot()[start:], start)
+                     if status_of(m)["state"] == "error")
+        assert ended >= answered
+    finally:
+        graph.set_parameters("/dmp_node", {"max_planning_time": 5.0})
+    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
 
 
 def test_nan_in_the_demonstration_keeps_the_previous_skill(graph, node, io):
@@ -352,7 +420,7 @@ def test_stale_joint_state_is_never_planned_from(graph, node, io, model):
         # A new frame while the state is stale: a warning, then after fresh_joint_state_wait
         # (2 s) an error naming the stale state, and no trajectory.
         start = len(inbox["status"].snapshot())
-        publish_frame(pubs, NEW_SCENE, T0_NS + 4 * 10**9)
+        publish_frame(pubs, NEW_SCENE)
         waiting = wait_status(inbox, lambda s: s["state"] == "waiting", start, timeout=10.0)
         assert waiting is not None and "no fresh /joint_states" in waiting["message"]
         err = wait_status(inbox, lambda s: s["level"] == "error", start, timeout=20.0)
@@ -363,7 +431,7 @@ def test_stale_joint_state_is_never_planned_from(graph, node, io, model):
 
         # The next frame waits; the arm publishes again, elsewhere: planned from there.
         start = len(inbox["status"].snapshot())
-        publish_frame(pubs, NEW_SCENE, T0_NS + 5 * 10**9)
+        publish_frame(pubs, NEW_SCENE)
         assert wait_status(inbox, lambda s: s["state"] == "waiting", start, timeout=10.0)
         assert len(inbox["trajectory"].snapshot()) == n_traj
         graph.arm.update(positions=moved, publish=True)
@@ -393,6 +461,9 @@ def test_bad_parameter_values_are_refused_with_a_reason(graph, io):
     assert not result.successful and "read-only" in result.reason
     (result,) = graph.set_parameters("/dmp_node", {"max_joint_state_age": 0.0})
     assert not result.successful and "out of range" in result.reason
+    for name in ("max_frame_age", "max_planning_time"):
+        (result,) = graph.set_parameters("/dmp_node", {name: 0.1})
+        assert not result.successful and "out of range" in result.reason
     values = graph.get_parameters("/dmp_node", ["mode", "dt", "velocity_fraction", "dry_run"])
     assert values == {"mode": "tref6", "dt": 0.01, "velocity_fraction": 0.8, "dry_run": False}
 

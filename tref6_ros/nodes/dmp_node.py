@@ -136,7 +136,7 @@ class DmpNode(Node):
         super().__init__(NAME, **node_options)
         self._inputs = MutuallyExclusiveCallbackGroup()
         self._work = MutuallyExclusiveCallbackGroup()
-        self._services = ReentrantCallbackGroup()
+        self._service_group = ReentrantCallbackGroup()
         self._status = StatusReporter(self)
         self.params = declare_parameters(self, NAME)
         self._model = Gen3()
@@ -185,9 +185,9 @@ class DmpNode(Node):
         for cls, topic, callback, qos in subscriptions:
             self.create_subscription(cls, topic, callback, qos, callback_group=self._inputs)
         self._execute_srv = self.create_service(Trigger, "~/execute", self._on_execute,
-                                                callback_group=self._services)
+                                                callback_group=self._service_group)
         self._replace_srv = self.create_service(Trigger, "~/replace", self._on_replace,
-                                                callback_group=self._services)
+                                                callback_group=self._service_group)
         self._load_skill()
         self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
 
@@ -268,8 +268,6 @@ class DmpNode(Node):
             self._stale_since = 0.0
             has_skill = self._skill is not None
         if not has_skill:
-            with self._lock:
-                self._pending = False
             self._report("error", "no_skill", "new task frame received before any skill exists "
                          "(needs the demo path and demo frame): no trajectory; grounded before "
                          "the skill, it is not executed on its own: ground the scene again once "
@@ -480,7 +478,6 @@ class DmpNode(Node):
         with self._lock:
             skill, frame, frame_stamp = self._skill, self._frame, self._frame_stamp
             point, joints, frame_error = self._point, self._joints, self._frame_error
-            self._pending = False  # this attempt serves the pending frame (the latest one)
         refusal = None
         if skill is None:
             refusal = "no skill learned yet (needs the demo path and demo frame)"
@@ -490,8 +487,11 @@ class DmpNode(Node):
         elif joints is None:
             refusal = "no joint state received on /joint_states"
         else:
-            refusal = self._stale_joint_state(joints) or self._execution_refusal(
-                frame_stamp, explicit, replace)
+            refusal = self._stale_joint_state(joints)
+            if not refusal:
+                with self._lock:  # this attempt serves the pending frame (the latest one)
+                    self._pending = False
+                refusal = self._execution_refusal(frame_stamp, explicit, replace)
         job = self._job
         if not refusal and job is not None and not job.done:
             refusal = (f"planning in progress ({job.label}, {job.elapsed():.1f} s of "
