@@ -534,7 +534,7 @@ class DmpNode(Node):
         if stale:
             return f"whether the arm moves is unknown ({stale})"
         since = time.monotonic() - self._last_sent
-        if since < START_LATENCY:
+        if since < START_LATENCY and not self._watch.moving():
             return f"a trajectory was sent {since:.2f} s ago (the arm may not be seen moving yet)"
         return self._watch.moving()
 
