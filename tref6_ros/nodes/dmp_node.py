@@ -16,20 +16,17 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   from that joint state, validate. Only then is the Cartesian rollout published
   (``/tref6/rollout``, stamped with the plan's times) and, unless ``dry_run``, the one complete
   JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now).
-- Which frames are executed (:class:`tref6_ros.pipeline.gate.ExecutionGate`): each at most
-  once (by header stamp), only when younger than ``max_frame_age``, and on its own only when
-  grounded after the skill was learned (or loaded at start-up): a frame that came before any
-  skill, or the latched frame a restarted node receives, needs a new grounding or an explicit
-  ``~/execute``. Never while the arm moves (the action's state through ``arm_busy``, else the
-  ``/joint_states`` speeds, :class:`~tref6_ros.pipeline.gate.MotionWatch`): refused with the
-  reason, unless ``~/replace`` asks to replace the running motion (re-timed from the measured
-  state when it is sent). A bad task frame (NaN, another frame_id) is refused and clears the
-  latest one, so ``~/execute`` never falls back to an older scene. Every refusal is on status.
-- Planning (:class:`tref6_ros.pipeline.planning.PlanningJob`) runs on a thread of its own,
-  one at a time, cancelled after ``max_planning_time`` (or when a newer frame or skill
-  supersedes it); unreachable frames are refused in milliseconds by ``plan_motion``'s
-  reachability check. ``~/execute`` answers within that bound; when it gives up waiting the
-  job is abandoned, and an abandoned job (or one whose caller has gone) never sends.
+- Which frames go out (:mod:`tref6_ros.pipeline.gate`): each at most once (by stamp), only
+  younger than ``max_frame_age``, on its own only when grounded after the skill was learned
+  or loaded (a frame that came before the skill, or the latched frame a restarted node gets,
+  needs a new grounding or ``~/execute``); never while the arm moves (``arm_busy``: the
+  action's state, else the ``/joint_states`` speeds) unless ``~/replace`` asks (re-timed from
+  the measured state). A bad task frame (NaN, another frame_id) is refused and clears the
+  latest one, so ``~/execute`` never falls back to an older scene. Refusals go on status.
+- Planning (:mod:`tref6_ros.pipeline.planning`) runs on its own thread, one job at a time,
+  cancelled after ``max_planning_time`` or when a newer frame or skill supersedes it; far
+  frames fail ``plan_motion``'s reachability check in milliseconds. ``~/execute`` answers
+  within the bound; a job whose caller gave up or has gone never sends.
 - Planning uses only a joint state that arrived (node's monotonic clock) less than
   ``max_joint_state_age`` s ago: an older one (say the last of a replayed demonstration bag)
   is not where the arm is. A pending frame waits up to ``fresh_joint_state_wait`` s for a
@@ -42,9 +39,8 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   passed IK (every waypoint reached, no branch jump), time parameterisation and the validator.
 
 Learning runs in a mutually-exclusive "work" callback group, subscriptions in another, the
-services in a reentrant one, and planning on its job's thread, so status and parameters are
-served while IK runs. ``destroy_node`` waits (bounded)
-for running callbacks, so none uses a destroyed publisher at shutdown.
+services in a reentrant one, planning on its job's thread: status and parameters are served
+while IK runs. ``destroy_node`` waits (bounded) for running callbacks and jobs.
 """
 
 from __future__ import annotations
@@ -95,6 +91,7 @@ from tref6_ros.pipeline.motion import (
     MotionRefused,
     plan_motion,
     retime_from,
+    scene_task_start,
     switch_task_start,
 )
 from tref6_ros.pipeline.planning import PlanningJob, start_job
@@ -106,7 +103,6 @@ NAME = "dmp_node"
 WORK_PERIOD = 0.05  # s, how often the work group looks for something to learn or plan
 RESPONSE_GRACE = 0.1  # s, after the last callback: the executor sends a ~/execute response
 ANSWER_MARGIN = 1.0  # s past max_planning_time: the uncancellable steps (timing, validation)
-START_LATENCY = 0.5  # s after sending: the arm may not be seen moving yet
 
 
 INTERFACES = """\
@@ -167,7 +163,7 @@ class DmpNode(Node):
         self._watch = MotionWatch(self._model.joint_names)
         self.arm_busy: Any = None  # callable: True while the controller's action goal runs
         self._job: PlanningJob | None = None
-        self._last_sent = -np.inf  # monotonic time the last trajectory was sent
+        self._start_lock = threading.Lock()
 
         self._rollout_pub = self.create_publisher(PathMsg, "/tref6/rollout", LATCHED_QOS)
         self._trajectory_pub = self.create_publisher(
@@ -461,20 +457,23 @@ class DmpNode(Node):
 
     def _answer(self, job: PlanningJob, trigger: str) -> tuple[bool, str]:
         """The job's outcome; abandoned (it never sends) if it is not there within the bound."""
-        result = job.wait(job.budget + ANSWER_MARGIN)
-        if result is None and job.abandon():
+        result = job.outcome(ANSWER_MARGIN)
+        if result is None:
             text = (f"{trigger}: no trajectory, planning did not end within max_planning_time "
                     f"({job.budget:g} s) + {ANSWER_MARGIN:g} s: abandoned, nothing will be sent")
             self._report("error", "refused", text)
             return False, text
-        result = job.wait(ANSWER_MARGIN) if result is None else result  # claimed: sending
         if isinstance(result, tuple):
             return result
         return False, f"{trigger}: planning crashed: {result!r}"
 
-    def _start(self, trigger: str, *, explicit: bool, replace: bool = False, service: str = ""
-               ) -> tuple[bool, str, PlanningJob | None]:
+    def _start(self, trigger: str, **how: Any) -> tuple[bool, str, PlanningJob | None]:
         """Check the latest frame and start its plan: (False, refusal, None) or (.., job)."""
+        with self._start_lock:  # the executor's threads and the work group: one job at a time
+            return self._start_job(trigger, **how)
+
+    def _start_job(self, trigger: str, *, explicit: bool, replace: bool = False,
+                   service: str = "") -> tuple[bool, str, PlanningJob | None]:
         with self._lock:
             skill, frame, frame_stamp = self._skill, self._frame, self._frame_stamp
             point, joints, frame_error = self._point, self._joints, self._frame_error
@@ -533,10 +532,7 @@ class DmpNode(Node):
         stale = "no joint state received" if joints is None else self._stale_joint_state(joints)
         if stale:
             return f"whether the arm moves is unknown ({stale})"
-        since = time.monotonic() - self._last_sent
-        if since < START_LATENCY and not self._watch.moving():
-            return f"a trajectory was sent {since:.2f} s ago (the arm may not be seen moving yet)"
-        return self._watch.moving()
+        return self._watch.busy(time.monotonic())
 
     def _plan(self, job: PlanningJob, skill: Skill, frame: TaskFrame, q_now: np.ndarray,
               point: tuple | None) -> tuple[bool, str]:
@@ -545,7 +541,7 @@ class DmpNode(Node):
         with self._guard.running() as running:
             if not running:
                 return False, f"{trigger}: planning stopped, {NAME} is shutting down"
-            task_start, point_note = self._task_start(point, job.facts["stamp"])
+            task_start, point_note = scene_task_start(point, job.facts["stamp"])
             params = dict(self.params)
             started = time.perf_counter()
             try:
@@ -576,6 +572,8 @@ class DmpNode(Node):
         facts = job.facts
         refusal = self._execution_refusal(facts["stamp"], facts["explicit"], facts["replace"])
         if not refusal and facts["replace"] and not self.params["dry_run"]:
+            refusal = self._stale_joint_state(self._joints)
+        if not refusal and facts["replace"] and not self.params["dry_run"]:
             try:
                 q = joint_state_to_arrays(self._joints[0], self._model.joint_names).positions
                 motion = retime_from(motion, self._model, q,
@@ -591,16 +589,6 @@ class DmpNode(Node):
             return self._refuse(job.label, refusal)
         return self._publish(motion, job.label, point_note, seconds, facts["stamp"])
 
-    def _task_start(self, point: tuple | None, frame_stamp: int) -> tuple[np.ndarray | None, str]:
-        """The interaction point if it belongs to the task frame's scene (same stamp)."""
-        if point is None:
-            return None, "no interaction point: task start carried over through the frames"
-        stamp, _, xyz = point
-        if stamp != frame_stamp:
-            return None, (f"interaction point stamped {stamp} ns, task frame {frame_stamp} ns: "
-                          "not the same scene, ignored (task start carried over)")
-        return xyz, "task start at the interaction point"
-
     def _publish(self, motion: Motion, trigger: str, point_note: str, seconds: float,
                  stamp: int) -> tuple[bool, str]:
         plan, trajectory = motion.plan, motion.trajectory
@@ -612,20 +600,9 @@ class DmpNode(Node):
         if not dry_run:
             publish_unless_shut_down(self, self._trajectory_pub, plan_to_joint_trajectory(plan))
             self._gate.executed(stamp, now_ns)
-            self._last_sent = time.monotonic()
-        k = trajectory.task_start_index
-        self._last = {
-            "points": plan.plan.n_points,
-            "duration": plan.duration,
-            "validated": True,
-            "published": not dry_run,
-            "mode": self.params["mode"],
-            "goal_scaling": self.params["goal_scaling"],
-            "goal_scale": motion.goal_scale,
-            "task_start_time": float(plan.times[k]),
-            "ik": motion.ik.summary(),
-            "gripper_events": [event.to_dict() for event in motion.gripper_events],
-        }
+            self._watch.sent(time.monotonic())
+        self._last = {**motion.summary(), "published": not dry_run, "mode": self.params["mode"],
+                      "goal_scaling": self.params["goal_scaling"]}
         sent = ("dry run: rollout published, trajectory NOT sent" if dry_run
                 else f"sent on {self._trajectory_pub.topic_name}")
         text = (f"{trigger}: validated trajectory of {plan.plan.n_points} points, "

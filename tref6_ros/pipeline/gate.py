@@ -13,7 +13,9 @@ stamp, the time of its grounding, ROS clock nanoseconds):
   receives again) needs a new grounding or an explicit ``~/execute``.
 
 :class:`MotionWatch` tells whether the arm moves from its measured joint states (the
-``/joint_states`` path; the action path asks the action client): the speed of each joint, from
+``/joint_states`` path; the action path asks the action client), and for
+:data:`START_LATENCY` s after a trajectory was sent (before the arm is seen to move): the
+speed of each joint, from
 the message's velocities or from differences of its positions, against a threshold that is
 the larger of :data:`SPEED_FLOOR` and :data:`NOISE_SIGMAS` times that joint's speed noise,
 measured on the recent samples (robust scale of sample-to-sample speed changes, which a
@@ -37,6 +39,8 @@ NOISE_WINDOW = 20
 SPEED_SAMPLES = 3
 #: 1 / Phi^-1(3/4): median absolute value to standard deviation of a normal distribution.
 MAD_TO_SIGMA = 1.4826
+#: s after a trajectory was sent during which the arm counts as moving even if not seen to.
+START_LATENCY = 0.5
 
 
 @dataclass
@@ -95,6 +99,7 @@ class MotionWatch:
 
     def __init__(self, names: tuple[str, ...] = (), window: int = NOISE_WINDOW) -> None:
         self.names = tuple(names)
+        self._sent = -np.inf  # time.monotonic() of the last trajectory sent
         self._samples: deque[tuple[float, np.ndarray, np.ndarray | None]] = deque(
             maxlen=max(window, SPEED_SAMPLES + 2))
 
@@ -108,6 +113,18 @@ class MotionWatch:
         if self._samples and t <= self._samples[-1][0]:
             return  # a repeated or reordered message adds nothing
         self._samples.append((float(t), positions, velocities))
+
+    def sent(self, now: float) -> None:
+        """A trajectory was sent at ``now`` (``time.monotonic()``)."""
+        self._sent = now
+
+    def busy(self, now: float) -> str:
+        """:meth:`moving`, or that a trajectory was sent less than START_LATENCY s before."""
+        moving = self.moving()
+        if moving or now - self._sent >= START_LATENCY:
+            return moving
+        return (f"a trajectory was sent {now - self._sent:.2f} s ago (the arm may not be seen "
+                "moving yet)")
 
     def speeds(self) -> np.ndarray:
         """Joint speeds (n, joints) of the kept samples: measured, or position differences."""

@@ -65,6 +65,35 @@ class Motion:
     reach: str = "cartesian"
     gripper_events: tuple[GripperEvent, ...] = ()
 
+    def summary(self) -> dict:
+        """Plain facts for a status line: points, duration, IK, task start, gripper events."""
+        plan = self.plan
+        return {
+            "points": plan.plan.n_points,
+            "duration": plan.duration,
+            "validated": True,
+            "goal_scale": self.goal_scale,
+            "task_start_time": float(plan.times[self.trajectory.task_start_index]),
+            "ik": self.ik.summary(),
+            "reach": self.reach,
+            "gripper_events": [event.to_dict() for event in self.gripper_events],
+        }
+
+
+def scene_task_start(point: tuple | None, frame_stamp: int) -> tuple[np.ndarray | None, str]:
+    """The interaction point ``(stamp_ns, frame_id, xyz)`` as the task start, and a note.
+
+    Only when it belongs to the task frame's scene (the same stamp: one grounding of one
+    scene); otherwise None (the demonstration's task start is carried over).
+    """
+    if point is None:
+        return None, "no interaction point: task start carried over through the frames"
+    stamp, _, xyz = point
+    if stamp != frame_stamp:
+        return None, (f"interaction point stamped {stamp} ns, task frame {frame_stamp} ns: "
+                      "not the same scene, ignored (task start carried over)")
+    return xyz, "task start at the interaction point"
+
 
 def switch_task_start(demo: Demonstration, max_samples: int) -> int:
     """First task-phase sample of a demonstration without gripper signal.

@@ -91,6 +91,17 @@ class PlanningJob:
         """The outcome, or None if the job did not finish within ``timeout`` s."""
         return self._result if self._done.wait(timeout) else None
 
+    def outcome(self, margin: float) -> Any:
+        """The outcome for a caller that waits ``budget + margin`` s; None if it gives up.
+
+        Giving up abandons the job (it never sends). A job the worker claimed just before is
+        sending: waited for ``margin`` s more.
+        """
+        result = self.wait(self.budget + margin)
+        if result is None and self.abandon():
+            return None
+        return self.wait(margin) if result is None else result
+
     def elapsed(self) -> float:
         """Seconds since the job started."""
         return time.monotonic() - self.started
