@@ -235,7 +235,7 @@ def run_variation(
                                  task_start=task_start, **PLAN)
     except MotionRefused as exc:
         out.seconds["plan"] = time.perf_counter() - t0
-        reachability = exc.stage == "inverse kinematics"
+        reachability = exc.stage in ("reachability", "inverse kinematics")
         out.reason = _classify_frame(out.frame) if out.frame else ""
         out.reason = out.reason or ("reachability" if reachability else "trajectory rejected")
         out.detail = str(exc)
