@@ -282,6 +282,39 @@ def status_of(msg: Any) -> dict:
     return json.loads(msg.data)
 
 
+def door_scenes() -> dict[str, Any]:
+    """The cabinets of dmp_node's tests: the demonstration's, a new one (hinge 11 cm away,
+    5 cm up, turned 25 deg) and another (turned -20 deg)."""
+    import numpy as np
+
+    from tref6_ros.skill.synthetic import DoorScene
+
+    shape = {"radius": 0.30, "hinge_point_height": -0.10}
+    return {"demo": DoorScene(hinge=(0.55, 0.25, 0.30), **shape),
+            "new": DoorScene(hinge=(0.60, 0.15, 0.35), yaw=np.radians(25.0), **shape),
+            "other": DoorScene(hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), **shape)}
+
+
+def dmp_input_publishers(graph: GraphClient, node: NodeProcess) -> dict[str, Any]:
+    """Latched publishers of dmp_node's inputs by name, once ``node`` subscribes to each (the
+    test plays ground_node and record_node)."""
+    from geometry_msgs.msg import PointStamped, PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+    from std_msgs.msg import Float64MultiArray, String
+
+    from tref6_ros.nodes.node_support import LATCHED_QOS
+
+    pose, names = PoseStamped, ("path", "gripper", "demo_frame", "features", "frame", "point")
+    topics = (("/tref6/demo/path", PathMsg), ("/tref6/demo/gripper", Float64MultiArray),
+              ("/tref6/demo_frame", pose), ("/tref6/features", String),
+              ("/tref6/task_frame", pose), ("/tref6/interaction_point", PointStamped))
+    pubs = {key: graph.publisher(topic, cls, LATCHED_QOS)
+            for key, (topic, cls) in zip(names, topics, strict=True)}
+    for pub in pubs.values():
+        assert graph.wait_for_subscriber(pub), node.output()
+    return pubs
+
+
 # ----------------------------------------------------------------------------- test bags
 BAG_T0_NS = 1_700_000_000_000_000_000
 HOME = (0.0, 0.2618, 3.14159, -2.2689, 0.0, 0.9599, 1.5708)

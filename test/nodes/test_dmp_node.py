@@ -15,18 +15,18 @@ import time
 import numpy as np
 import pytest
 import ros_helpers
-from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from ros_helpers import (
     HOME,
     GraphClient,
     NodeProcess,
+    dmp_input_publishers,
     node_help,
     status_of,
     wait_until,
 )
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.frames import task_frame_to_pose_stamped
@@ -41,14 +41,7 @@ from tref6_ros.skill.synthetic import DoorScene, door_demonstration
 
 T0_NS = 1_700_000_000_000_000_000
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
-DEMO_SCENE = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10)
-# New cabinet: hinge 11 cm away and 5 cm up, turned 25 degrees about the vertical.
-NEW_SCENE = DoorScene(
-    hinge=(0.60, 0.15, 0.35), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
-)
-DRY_SCENE = DoorScene(
-    hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
-)
+DEMO_SCENE, NEW_SCENE, DRY_SCENE = ros_helpers.door_scenes().values()
 FAR_SCENES = [DoorScene(hinge=(x, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
                         hinge_point_height=-0.10) for x in (3.0, 5.0)]
 # Hinged 30 cm in front of the base: reachable by the cheap check, but the arc runs into the
@@ -106,21 +99,12 @@ def node(skill_file):
 @pytest.fixture(scope="module")
 def io(graph, node):
     """Latched input publishers and output inboxes, shared by the tests in order."""
-    pubs = {
-        "path": graph.publisher("/tref6/demo/path", Path, LATCHED_QOS),
-        "gripper": graph.publisher("/tref6/demo/gripper", Float64MultiArray, LATCHED_QOS),
-        "demo_frame": graph.publisher("/tref6/demo_frame", PoseStamped, LATCHED_QOS),
-        "features": graph.publisher("/tref6/features", String, LATCHED_QOS),
-        "frame": graph.publisher("/tref6/task_frame", PoseStamped, LATCHED_QOS),
-        "point": graph.publisher("/tref6/interaction_point", PointStamped, LATCHED_QOS),
-    }
+    pubs = dmp_input_publishers(graph, node)
     inbox = {
         "trajectory": graph.subscribe(TRAJECTORY_TOPIC, JointTrajectory, DEFAULT_QOS),
         "rollout": graph.subscribe("/tref6/rollout", Path, LATCHED_QOS),
         "status": graph.subscribe("/dmp_node/status", String, STATUS_QOS),
     }
-    for pub in pubs.values():
-        assert graph.wait_for_subscriber(pub), node.output()
     assert wait_until(lambda: graph.node.count_subscribers("/joint_states") > 0), node.output()
     assert wait_until(lambda: graph.node.count_publishers(TRAJECTORY_TOPIC) > 0), node.output()
     return pubs, inbox

@@ -12,28 +12,20 @@ import time
 import numpy as np
 import pytest
 import ros_helpers
-from geometry_msgs.msg import PointStamped, PoseStamped
-from nav_msgs.msg import Path
-from ros_helpers import NodeProcess, status_of, wait_until
+from ros_helpers import NodeProcess, dmp_input_publishers, status_of, wait_until
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_to_arrays
 from msg_adapters.path import arrays_to_path, point_stamped_msg
 from msg_adapters.skill_io import gripper_signal_msg
-from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, STATUS_QOS
-from tref6_ros.skill.synthetic import DoorScene, door_demonstration
+from tref6_ros.nodes.node_support import DEFAULT_QOS, STATUS_QOS
+from tref6_ros.skill.synthetic import door_demonstration
 
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
-DEMO_SCENE = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10)
-NEW_SCENE = DoorScene(
-    hinge=(0.60, 0.15, 0.35), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
-)
-OTHER_SCENE = DoorScene(
-    hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
-)
+DEMO_SCENE, NEW_SCENE, OTHER_SCENE = ros_helpers.door_scenes().values()
 MOVING = 0.05  # rad/s: the arm is seen moving (its trajectories peak near 1 rad/s)
 
 
@@ -43,43 +35,26 @@ def dmp_process(skill_file):
 
 
 @pytest.fixture(scope="module")
-def arm():
-    proc = NodeProcess("arm_sim_node", {"rate": 100.0})
-    yield proc
-    proc.stop()
-
-
-@pytest.fixture(scope="module")
-def skill_file(tmp_path_factory):
-    return tmp_path_factory.mktemp("dmp_execution") / "skill.yaml"
-
-
-@pytest.fixture(scope="module")
-def nodes(arm, skill_file):
-    """The dmp_node process in a list: a test may replace it (kill and restart)."""
-    procs = [dmp_process(skill_file)]
+def nodes(tmp_path_factory):
+    """The processes: ``arm``, and ``dmp``, a list whose last one runs (a test restarts it)."""
+    skill_file = tmp_path_factory.mktemp("dmp_execution") / "skill.yaml"
+    procs = {"skill_file": skill_file, "arm": NodeProcess("arm_sim_node", {"rate": 100.0}),
+             "dmp": [dmp_process(skill_file)]}
     yield procs
-    procs[-1].stop()
+    for proc in (procs["arm"], *procs["dmp"]):
+        proc.stop()
 
 
 @pytest.fixture(scope="module")
-def io(graph, arm, nodes):
-    pubs = {
-        "path": graph.publisher("/tref6/demo/path", Path, LATCHED_QOS),
-        "gripper": graph.publisher("/tref6/demo/gripper", Float64MultiArray, LATCHED_QOS),
-        "demo_frame": graph.publisher("/tref6/demo_frame", PoseStamped, LATCHED_QOS),
-        "frame": graph.publisher("/tref6/task_frame", PoseStamped, LATCHED_QOS),
-        "point": graph.publisher("/tref6/interaction_point", PointStamped, LATCHED_QOS),
-    }
+def io(graph, nodes):
+    pubs = dmp_input_publishers(graph, nodes["dmp"][-1])
     inbox = {
         "trajectory": graph.subscribe(TRAJECTORY_TOPIC, JointTrajectory, DEFAULT_QOS),
         "status": graph.subscribe("/dmp_node/status", String, STATUS_QOS),
         "arm": graph.subscribe("/arm_sim_node/status", String, STATUS_QOS),
         "states": graph.subscribe("/joint_states", JointState, DEFAULT_QOS),
     }
-    for pub in pubs.values():
-        assert graph.wait_for_subscriber(pub), nodes[-1].output()
-    assert inbox["states"].wait_count(5), arm.output()
+    assert inbox["states"].wait_count(5), nodes["arm"].output()
     assert wait_until(lambda: graph.node.count_publishers(TRAJECTORY_TOPIC) > 0)
     return pubs, inbox
 
@@ -108,7 +83,7 @@ def arm_idle(inbox, start):
 
 def test_no_second_motion_while_the_arm_moves_unless_replaced(graph, nodes, io):
     pubs, inbox = io
-    node = nodes[-1]
+    node = nodes["dmp"][-1]
     demo = door_demonstration(DEMO_SCENE)
     stamps = time.time_ns() + np.round(demo.times * 1e9).astype(np.int64)
     start = len(inbox["status"].snapshot())
@@ -147,17 +122,17 @@ def test_no_second_motion_while_the_arm_moves_unless_replaced(graph, nodes, io):
         accepted)
 
 
-def test_a_killed_and_restarted_node_sends_no_stale_motion(graph, nodes, io, skill_file):
+def test_a_killed_and_restarted_node_sends_no_stale_motion(graph, nodes, io):
     pubs, inbox = io
     # Killed (SIGKILL: no clean-up) while the arm executes the replacement.
     assert arm_speed(inbox) > MOVING or wait_until(lambda: arm_speed(inbox) > MOVING, 5.0)
-    nodes[-1].proc.send_signal(signal.SIGKILL)
-    nodes[-1].proc.wait(10)
+    nodes["dmp"][-1].proc.send_signal(signal.SIGKILL)
+    nodes["dmp"][-1].proc.wait(10)
     n_traj = len(inbox["trajectory"].snapshot())
     start = len(inbox["status"].snapshot())
     arm_start = len(inbox["arm"].snapshot())
-    nodes.append(dmp_process(skill_file))
-    node = nodes[-1]
+    nodes["dmp"].append(dmp_process(nodes["skill_file"]))
+    node = nodes["dmp"][-1]
     # It loads the skill, relearns it from the latched demonstration and receives the latched
     # task frame: refused, with the reason, and nothing is sent.
     refused = wait_status(inbox, lambda s: s["state"] == "refused", start)
