@@ -4,8 +4,9 @@ The door skill (:func:`tref6_ros.skill.synthetic.door_demonstration`) is planned
 :func:`tref6_ros.pipeline.motion.plan_motion` from the home pose, as dmp_node does:
 
 - far frames: doors hinged 1.1 .. 6 m from the base (tuning set: seed 0, 1.1 .. 5 m; held-out
-  set: seed 1, 1.2 .. 6 m, other yaws and heights). Each must be refused by the reachability
-  stage, in under 1 s (issue 13; before it: 12.7 s at 1.2 m, 68 s at 3 m, 90 s at 5 m);
+  set: seed 1, 1.2 .. 6 m, other yaws and heights; and the issue's doors hinged at x = 1.2, 3
+  and 5 m). Each must be refused by the reachability stage, in under 1 s (issue 13; before
+  it: 12.7 s at 1.2 m, 68 s at 3 m, 90 s at 5 m). Nothing is tuned on these sets;
 - near frames that the path IK must settle (doors hinged 0.25 .. 0.4 m in front of the base,
   whose arc runs into the arm's own column): planning is cancelled through the ``stop``
   predicate of a :class:`~tref6_ros.pipeline.planning.PlanningJob` with a budget of
@@ -47,10 +48,15 @@ REACHABLE = (
               hinge_point_height=-0.10),
 )
 SETS = {"tuning": (0, (1.1, 5.0)), "held-out": (1, (1.2, 6.0))}
+#: The issue's frames (12.7 s, 68 s and 90 s before the check): doors hinged this far along x.
+ISSUE_HINGES = (1.2, 3.0, 5.0)
 
 
 def far_scenes(seed: int, distances: tuple[float, float], n: int) -> list[DoorScene]:
     """``n`` doors hinged ``distances`` m away in random directions in front of the arm."""
+    if seed < 0:  # the issue's frames
+        return [DoorScene(hinge=(x, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30,
+                          hinge_point_height=-0.10) for x in ISSUE_HINGES]
     rng = np.random.default_rng(seed)
     scenes = []
     for _ in range(n):
@@ -82,7 +88,7 @@ def run(frames: int, budget: float, near: int) -> dict:
     demo = door_demonstration(DEMO_SCENE)
     skill = Skill.learn(demo, DEMO_SCENE.frame())
     out: dict = {"far": {}, "near": [], "check": []}
-    for name, (seed, distances) in SETS.items():
+    for name, (seed, distances) in {**SETS, "issue 13's frames": (-1, (0, 0))}.items():
         rows = []
         for i, scene in enumerate(far_scenes(seed, distances, frames)):
             outcome, seconds = plan(skill, model, scene)
@@ -141,7 +147,7 @@ def report(out: dict, budget: float, command: str) -> str:
 def figure(out: dict, budget: float, path: Path) -> None:
     """Refusal time against distance, and the cancelled plans against the budget."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
-    for (name, rows), marker in zip(out["far"].items(), "os", strict=True):
+    for (name, rows), marker in zip(out["far"].items(), "os^", strict=True):
         left.scatter([r[0] for r in rows], [r[2] * 1e3 for r in rows], marker=marker,
                      label=f"{name} set")
     left.axhline(TARGET_REFUSAL * 1e3, color="tab:red", ls="--", label="target 1 s")
