@@ -125,7 +125,7 @@ def test_no_second_motion_while_the_arm_moves_unless_replaced(graph, nodes, io):
 def test_a_killed_and_restarted_node_sends_no_stale_motion(graph, nodes, io):
     pubs, inbox = io
     # Killed (SIGKILL: no clean-up) while the arm executes the replacement.
-    assert arm_speed(inbox) > MOVING or wait_until(lambda: arm_speed(inbox) > MOVING, 5.0)
+    wait_until(lambda: arm_speed(inbox) > MOVING, 5.0)
     nodes["dmp"][-1].proc.send_signal(signal.SIGKILL)
     nodes["dmp"][-1].proc.wait(10)
     n_traj = len(inbox["trajectory"].snapshot())
