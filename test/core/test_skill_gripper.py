@@ -21,6 +21,8 @@ from tref6_ros.skill.gripper import (
 )
 from tref6_ros.skill.synthetic import DoorScene, door_demonstration
 
+# Written by Skill.save of the code before format 3 (main at 446274a) from the demonstration
+# of the `demo` fixture below (the door, grasped at 0.7 and released for the last 60 samples).
 V2_FIXTURE = Path(__file__).parent / "data" / "skill_v2.yaml"
 DEMO_SCENE = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10)
 NEW_SCENE = DoorScene(
