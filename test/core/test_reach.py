@@ -100,8 +100,9 @@ def test_posture_term_keeps_the_door_paths_off_the_joint_limits(gen3):
     assert clear[0.0] < 12
 
 
+@pytest.mark.parametrize("camera", ["fixed", "wrist"])
 @pytest.mark.parametrize(("task", "variation"), ALL)
-def test_no_variation_is_refused_by_the_cheap_reachability_check(gen3, task, variation):
+def test_no_variation_is_refused_by_the_cheap_reachability_check(gen3, task, variation, camera):
     # plan_motion's check before the path IK (workspace bound, the task start's IK) must let
     # every reachable variation through.
     from tref6_ros.robot.workspace import reachability_refusal
@@ -110,7 +111,7 @@ def test_no_variation_is_refused_by_the_cheap_reachability_check(gen3, task, var
     frame = TaskFrame.from_normal_and_interaction(
         truth.influence_point, truth.surface_normal, truth.interaction_point
     )
-    q0 = start_joint_state(task, variation, "fixed", model=gen3)
+    q0 = start_joint_state(task, variation, camera, model=gen3)
     skill = _skill(task)
     path = skill.generalize(frame, gen3.fk(q0, TOOL_FRAME), task_start=truth.interaction_point,
                             goal_scaling=skill.params.goal_scaling, dt=0.01)
