@@ -22,13 +22,19 @@ point; the influence point itself only picks the segment (the one nearest to it)
 
 ``anchor="nearest"`` uses that plain rule for every class.
 
-Normal. Rods: their axis, pointing to the camera's side (up for a camera looking down).
-Everything else: the normal of the visible surface at the refined point, estimated from the
-points within ``normal_radius_m`` (at most ``normal_max_nn``) by open3d's KD-tree and a PCA,
-oriented towards the camera. The points are, with ``normal_support="surface"`` (default),
-the inliers of an open3d RANSAC plane through the valid depth points around the feature
-(a 16 mm seam alone is too narrow for a 3-degree normal), else only the feature's own
-points (``"mask"``).
+Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up for a
+camera looking down); a rod seen along its axis (no clear one in its points) stands on the
+surface around it, whose normal is taken. Everything else: the normal of the surface that
+carries the feature, estimated from the points within ``normal_radius_m`` (at most
+``normal_max_nn``) of the refined point by open3d's KD-tree and a PCA, oriented towards the
+camera. The points are, with ``normal_support="surface"`` (default), the inliers of an open3d
+RANSAC plane through the valid depth points around the feature *without the feature's own
+pixels* (its mask dilated by ``exclude_px``: a seam standing 4 mm proud of a door would tilt
+the fit) and without the pixels at depth discontinuities (``edge_jump_m``, scaled like the
+segmenter's); a feature so large that nothing else is near (a board, a plane) keeps its own
+points. ``"mask"``: only the feature's own points. Every fit reports its uncertainty
+(:class:`SurfaceFit`): the standard deviation of the normal's (or the axis's) direction from
+the inliers' covariance, sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
 
 Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
 moved along their principal axis to the middle of their extent there (2nd-98th percentile),
@@ -38,13 +44,14 @@ points centre ~1 cm above its middle).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
 
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.shapes import Segment, dominant_plane, pca
+from tref6_ros.perception.grounding.segmentation import depth_edges
+from tref6_ros.perception.grounding.shapes import Segment, dilate, dominant_plane, pca
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -66,6 +73,10 @@ class RefineParams:
     rod_top_band_m: float = 0.006
     max_normal_deviation_deg: float = 25.0
     anchor: str = "shape"
+    exclude_px: int = 2
+    edge_jump_m: float = 0.015
+    max_normal_std_deg: float = 0.5
+    max_radius_growth: float = 2.0
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -76,6 +87,38 @@ class RefineParams:
             raise ValueError(f"anchor must be 'shape' or 'nearest', got {self.anchor!r}")
         if self.normal_radius_m <= 0 or self.normal_max_nn < 3:
             raise ValueError("normal_radius_m must be > 0 and normal_max_nn >= 3")
+        if self.exclude_px < 0 or self.edge_jump_m <= 0:
+            raise ValueError("exclude_px must be >= 0 and edge_jump_m > 0")
+        if self.max_normal_std_deg <= 0 or self.max_radius_growth < 1:
+            raise ValueError("max_normal_std_deg must be > 0 and max_radius_growth >= 1")
+
+
+@dataclass(frozen=True)
+class SurfaceFit:
+    """A fitted direction: the surface normal (or a rod's axis) and how well it is known.
+
+    Attributes
+    ----------
+    normal : (3,) unit vector, towards the camera's side.
+    std_deg : standard deviation of its direction, degrees (from the inliers' covariance).
+    inliers : number of points the fit rests on.
+    """
+
+    normal: np.ndarray
+    std_deg: float
+    inliers: int
+
+
+def direction_std_deg(values: np.ndarray, n: int, axis: bool = False) -> float:
+    """Standard deviation (deg) of a PCA direction fitted to ``n`` points.
+
+    ``values`` are the covariance's eigenvalues (ascending). A plane's normal (the smallest
+    eigenvector) tilts by sqrt(l0 / ((n - 3) l1)); a line's axis (``axis=True``, the largest)
+    by sqrt(l1 / ((n - 3) l2)).
+    """
+    lo, hi = (values[1], values[2]) if axis else (values[0], values[1])
+    dof = max(n - 3, 1)
+    return float(np.degrees(np.sqrt(max(lo, 0.0) / (dof * max(hi, 1e-12)))))
 
 
 def require_points(segment: Segment, what: str, params: RefineParams) -> None:
@@ -161,16 +204,12 @@ def image_width_px(image: RGBD, points: np.ndarray) -> float:
     return float(np.sqrt(max(np.linalg.eigvalsh(np.cov(uv.T))[0], 0.0)))
 
 
-def _surface_support(
+def _support_window(
     image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams
-) -> np.ndarray:
-    """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
-
-    A first plane from the feature's own nearby points selects the valid depth points around
-    it that lie within a slab about that plane; an open3d RANSAC plane through them keeps its
-    inliers, and of those only the points whose own open3d normal (estimated over a third of
-    the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
-    wall meeting the feature's surface at an edge stays out.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Valid points within ``normal_radius_m`` of the anchor (strided), whether each is the
+    feature's own (its mask), whether each may carry the surface (not the feature's dilated
+    mask, not a depth edge), and the inlier distance at the anchor's range.
     """
     radius = params.normal_radius_m
     u, v = image.pixel_of(anchor, "refined point")
@@ -180,31 +219,92 @@ def _surface_support(
     box = image.box_mask(round(u) - half, round(v) - half, round(u) + half + 1, round(v) + half + 1)
     points, index = image.points_of(box)
     close = np.linalg.norm(points - anchor, axis=1) <= radius
-    points, index = points[close], index[close]
-    step = -(-len(points) // SUPPORT_POINTS)  # a close camera sees thousands
-    points, own = points[::step], segment.mask.ravel()[index[::step]]
+    step = -(-int(close.sum()) // SUPPORT_POINTS)  # a close camera sees thousands
+    points, index = points[close][::step], index[close][::step]
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    own = segment.mask.ravel()[index]
+    near_feature = dilate(segment.mask, params.exclude_px).ravel()[index]
+    carrier = ~(near_feature | dilate(edges, 1).ravel()[index])
+    return points, own, carrier, inlier
+
+
+def _stands_proud(carrier: np.ndarray, own: np.ndarray, inlier: float) -> bool:
+    """Whether the feature's points lie off the plane of the surface around it.
+
+    Off = their median distance from the surrounding points' RANSAC plane exceeds the
+    surrounding inliers' robust spread (1.4826 MAD, one standard deviation): a seam standing
+    3-5 mm proud on a good sensor is; flush tape is not, nor is a proud seam lost in a noisy
+    sensor's scatter (its points then steady the fit more than they tilt it).
+    """
+    if len(own) < 3 or len(carrier) < 3:
+        return len(own) >= 3
+    keep = dominant_plane(carrier, inlier)
+    centre = carrier[keep].mean(axis=0)
+    normal = pca(carrier[keep])[1][:, 0]
+    spread = 1.4826 * float(np.median(np.abs((carrier[keep] - centre) @ normal)))
+    offset = abs(float(np.median((own - centre) @ normal)))
+    return offset > max(spread, 1e-4)
+
+
+def _surface_support(
+    image: RGBD, segment: Segment, anchor: np.ndarray, params: RefineParams, exclude: bool = True
+) -> np.ndarray:
+    """Points of the surface the feature lies on, within ``normal_radius_m`` of the anchor.
+
+    A first plane from the feature's own nearby points selects the valid depth points around
+    it that lie within a slab about that plane; of those, the ones off the feature (dilated
+    mask) and off depth edges are the candidates (all of them when too few are left: a
+    feature filling the window is its own surface), with the feature's own points back in
+    when it lies flush (:func:`_stands_proud`); an open3d RANSAC plane through them keeps
+    its inliers, and of those only the points whose own open3d normal (estimated over a third
+    of the radius) is within ``max_normal_deviation_deg`` of the plane's: so a table or a side
+    wall meeting the feature's surface at an edge stays out (unless that drops more than half
+    the inliers: then the per-point normals are noise, not another surface).
+    """
+    radius = params.normal_radius_m
+    points, own, carrier, inlier = _support_window(image, segment, anchor, params)
     if own.sum() >= params.min_normal_points and image_width_px(image, points[own]) >= (
         params.min_width_px
     ):
         first = pca(points[own])[1][:, 0]
-        points = points[np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier]
+        slab = np.abs((points - points[own].mean(axis=0)) @ first) <= 2.0 * inlier
+        points, carrier, own = points[slab], carrier[slab], own[slab]
+    enough = carrier.sum() >= max(params.min_normal_points, 0.2 * len(points))
+    if exclude and enough and image_width_px(image, points[carrier]) >= params.min_width_px:
+        if _stands_proud(points[carrier], points[own], inlier):
+            points = points[carrier]
+        else:  # flush with its surface: its points are more of that surface
+            points = points[carrier | own]
     if len(points) < params.min_normal_points:
         return points
     keep = dominant_plane(points, inlier)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius / 3.0, 30))
     aligned = np.abs(np.asarray(cloud.normals) @ pca(points[keep])[1][:, 0])
-    keep &= aligned >= np.cos(np.deg2rad(params.max_normal_deviation_deg))
-    return points[keep]
+    agree = keep & (aligned >= np.cos(np.deg2rad(params.max_normal_deviation_deg)))
+    # per-point normals too noisy to judge (a noisy sensor, a sparse ring around a mark):
+    # the plane's inliers stand
+    return points[agree] if agree.sum() >= 0.5 * keep.sum() else points[keep]
 
 
 def surface_normal(
-    image: RGBD, segment: Segment, shape: str, anchor: np.ndarray, params: RefineParams
-) -> np.ndarray:
+    image: RGBD,
+    segment: Segment,
+    shape: str,
+    anchor: np.ndarray,
+    params: RefineParams,
+    stands_out: bool = True,
+) -> SurfaceFit:
     """Unit normal at the refined point (module docstring), pointing towards the camera.
 
     The normal is the smallest principal direction of the ``normal_max_nn`` support points
-    nearest the anchor within ``normal_radius_m`` (open3d KD-tree).
+    nearest the anchor within ``normal_radius_m`` (open3d KD-tree); for a rod, its axis (or,
+    when its points show none and it ``stands_out`` of its surroundings, the normal of the
+    surface it stands on). When
+    the normal's standard deviation exceeds ``max_normal_std_deg`` (a narrow strip of
+    surface beside a seam, a noisy sensor), the window grows by 1.5 up to
+    ``max_radius_growth`` times the radius, keeping the last fit that succeeded.
 
     Raises
     ------
@@ -212,16 +312,84 @@ def surface_normal(
         "normal undefined" when too few points lie near the anchor, or they are collinear,
         or they do not lie on a surface.
     """
-    to_camera = image.camera.position - anchor
     if shape == ROD:
         if segment.extents[0] < 3.0 * max(segment.extents[1], 1e-6):
-            raise ValueError(
-                "normal undefined: the rod's points show no clear axis "
-                f"(extents {np.round(segment.extents, 3).tolist()} m)"
-            )
-        return rod_axis(segment, image)[1]
+            if not stands_out:  # a flush mark called a pin: nothing stands on the surface
+                raise ValueError(
+                    "normal undefined: the rod's points show no clear axis (extents "
+                    f"{np.round(segment.extents, 3).tolist()} m) and it does not stand out"
+                )
+            return _standing_on(image, segment, params)
+        values = pca(segment.points)[0]
+        std = direction_std_deg(values, segment.n_points, axis=True)
+        return SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+    radius, fit = params.normal_radius_m, None
+    while fit is None or (
+        params.normal_support == "surface"
+        and fit.std_deg > params.max_normal_std_deg
+        and radius * 1.5 <= params.max_radius_growth * params.normal_radius_m + 1e-9
+    ):
+        if fit is not None:  # too few points for a sure normal: a wider window
+            radius *= 1.5
+        try:
+            fit = _plane_fit(image, segment, anchor, replace(params, normal_radius_m=radius))
+        except ValueError:
+            if fit is None:  # nothing left beside the feature is a surface: with its points
+                return _plane_fit(image, segment, anchor, params, exclude=False)
+            break
+    return fit
+
+
+def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> SurfaceFit:
+    """A rod seen along its axis (its points show none): the normal of what it stands on.
+
+    The surface is the valid depth around the rod's silhouette (a ring ``normal_radius_m``
+    wide at the rod's range, its dilated mask and depth edges left out): its RANSAC plane's
+    normal, towards the camera's side, is the axis of a rod standing on it.
+
+    Raises
+    ------
+    ValueError
+        "normal undefined" when too few points surround the rod or they lie on no plane.
+    """
+    extents = np.round(segment.extents, 3).tolist()
+    z = max(float(np.median(image.camera.to_camera(segment.points)[:, 2])), 1e-3)
+    outer = max(params.exclude_px + 2, round(params.normal_radius_m * image.camera.fx / z))
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    ring = dilate(segment.mask, outer) & ~dilate(segment.mask, params.exclude_px + 1)
+    points, _ = image.points_of(ring & ~dilate(edges, 1))
+    points = points[:: -(-len(points) // SUPPORT_POINTS)] if len(points) else points
+    if len(points) < params.min_normal_points:
+        raise ValueError(
+            f"normal undefined: the rod's points show no clear axis (extents {extents} m) "
+            f"and only {len(points)} surface points surround it"
+        )
+    inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
+    support = points[dominant_plane(points, inlier)]
+    values, vectors = pca(support)
+    if len(support) < params.min_normal_points or values[0] > params.max_flatness * values[1]:
+        raise ValueError(
+            f"normal undefined: the rod's points show no clear axis (extents {extents} m) "
+            "and the surface around it is no plane"
+        )
+    normal = _towards(vectors[:, 0], image.camera.position - segment.centroid)
+    return SurfaceFit(normal, direction_std_deg(values, len(support)), len(support))
+
+
+def _plane_fit(
+    image: RGBD,
+    segment: Segment,
+    anchor: np.ndarray,
+    params: RefineParams,
+    exclude: bool = True,
+) -> SurfaceFit:
+    """The normal from the support within ``params.normal_radius_m`` (see surface_normal);
+    ``exclude=False`` keeps the feature's own pixels and the depth edges in the support.
+    """
+    to_camera = image.camera.position - anchor
     if params.normal_support == "surface":
-        support = _surface_support(image, segment, anchor, params)
+        support = _surface_support(image, segment, anchor, params, exclude)
     else:
         support = segment.points
     if len(support) < params.min_normal_points:
@@ -252,7 +420,8 @@ def surface_normal(
             "normal undefined: the points near the refined point do not lie on "
             f"a surface (eigenvalue ratio {values[0] / values[1]:.2f})"
         )
-    return _towards(vectors[:, 0], to_camera)
+    normal = _towards(vectors[:, 0], to_camera)
+    return SurfaceFit(normal, direction_std_deg(values, len(idx)), len(idx))
 
 
 def interaction_centre(segment: Segment) -> np.ndarray:
