@@ -11,7 +11,8 @@ model on. What is drawn (ranges in :class:`Ranges`):
   taped flush or standing proud, and a handle (vertical or horizontal bar, knob, recessed
   grip, D-shaped) for ``door``; a rod on the surface, with or without a base, for ``peg``;
 - distractors of other colours near the feature and of the same colour farther away;
-- lighting: intensity, direction, colour temperature (and the ambient share);
+- lighting: intensity, direction, colour temperature (and the ambient share), seen through
+  the camera's imperfect auto white balance (its estimate within +-15 % of the temperature);
 - the camera: image size (424-1280 px wide), fx, fy != fx by up to 1 %, off-centre principal
   point, distance, oblique view angle to the surface normal (rod axis), roll;
 - partial occlusion of the feature's surroundings by a gripper between camera and surface.
@@ -28,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import open3d as o3d
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.perception.camera import PinholeCamera
@@ -280,6 +282,15 @@ def _blob(rng, surf: _Surface, where, colour: str, name: str, radius: float, sha
     return solids, np.asarray(where) + g[inside].mean(axis=0)
 
 
+def _truth(influence, normal, grasp, constraint: Constraint, label: str,
+           phrases: tuple[str, str], parts: tuple[str, str]) -> SceneTruth:
+    """A scene's truth: the feature's and the interaction's phrases and part names."""
+    return SceneTruth(influence_point=influence, surface_normal=normal,
+                      interaction_point=grasp, constraint=constraint, task_label=label,
+                      feature=phrases[0], interaction=phrases[1], feature_part=parts[0],
+                      interaction_part=parts[1])
+
+
 def _wiping(rng, surf: _Surface, r: Ranges):
     colour = str(rng.choice(FEATURE_COLOURS["wiping"]))
     shape = str(rng.choice(STAINS))
@@ -307,18 +318,11 @@ def _wiping(rng, surf: _Surface, r: Ranges):
     )
     tool_noun = str(rng.choice(["sponge", "brush", "eraser"]))
     interaction = _phrase(rng, ("{c} {n}", "the {c} {n}"), c=tw, n=tool_noun)
-    truth = SceneTruth(
-        influence_point=influence,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*spot, size[2]),
-        constraint=Constraint("plane", influence, surf.n),
-        task_label="wipe the stain off the surface",
-        feature=feature,
-        interaction=interaction,
-        feature_part="stain",
-        interaction_part="tool",
-    )
-    params = {"stain_shape": shape, "stain_radius_m": radius, "colour": colour}
+    truth = _truth(influence, surf.n, surf.at(*spot, size[2]),
+                   Constraint("plane", influence, surf.n), "wipe the stain off the surface",
+                   (feature, interaction), ("stain", "tool"))
+    params = {"stain_shape": shape, "stain_radius_m": radius, "colour": colour,
+              "interaction_colour": tool_colour}
     return [*solids, tool], truth, params, (where, margin)
 
 
@@ -360,19 +364,10 @@ def _peg(rng, surf: _Surface, r: Ranges):
     obj_noun = {"cube": ("cube", "block"), "cap": ("cap", "lid")}[obj_kind]
     interaction = _phrase(rng, ("{c} {n}", "the {c} {n}"), c=_words(rng, obj_colour),
                           n=str(rng.choice(obj_noun)))
-    truth = SceneTruth(
-        influence_point=top,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*spot, s),
-        constraint=Constraint("axis", top, surf.n),
-        task_label="drop the object onto the rod",
-        feature=feature,
-        interaction=interaction,
-        feature_part="rod",
-        interaction_part="object",
-    )
+    truth = _truth(top, surf.n, surf.at(*spot, s), Constraint("axis", top, surf.n),
+                   "drop the object onto the rod", (feature, interaction), ("rod", "object"))
     params = {"rod_radius_m": radius, "rod_height_m": height, "base": base_h > 0,
-              "colour": colour}
+              "colour": colour, "interaction_colour": obj_colour}
     return [*solids, obj], truth, params, (where, 2.5 * radius + 0.02)
 
 
@@ -455,28 +450,26 @@ def _door(rng, surf: _Surface, r: Ranges):
         "d_shaped": ("{c} D handle", "curved {c} handle", "{c} door handle"),
     }[kind]
     interaction = _phrase(rng, handle_words, c=hw)
-    truth = SceneTruth(
-        influence_point=influence,
-        surface_normal=surf.n,
-        interaction_point=surf.at(*at, front),
-        constraint=Constraint("axis", influence, axis_dir),
-        task_label="open the door",
-        feature=feature,
-        interaction=interaction,
-        feature_part="seam",
-        interaction_part="handle",
-    )
+    truth = _truth(influence, surf.n, surf.at(*at, front),
+                   Constraint("axis", influence, axis_dir), "open the door",
+                   (feature, interaction), ("seam", "handle"))
     params = {"hinge": hinge, "handle": kind, "seam": "proud" if proud else "flush",
-              "seam_thickness_m": seam_t, "colour": colour}
+              "seam_thickness_m": seam_t, "colour": colour, "interaction_colour": h_colour}
     return [seam, *handle], truth, params, (foot, 0.05)
 
 
-def _distractors(rng, surf: _Surface, r: Ranges, colour: str, feature_at, keep: float):
-    """Other-colour things near the feature, same-colour ones at least 0.18 m from it."""
+def _distractors(rng, surf: _Surface, r: Ranges, params: dict, feature_at, keep: float):
+    """Other-colour things near the feature, same-colour ones at least 0.18 m from it.
+
+    None has the interaction's colour: its phrase is grounded without a point, so it must
+    name one thing in the scene.
+    """
     out = []
+    colour = params["colour"]
     n_other = int(rng.integers(r.other_colour[0], r.other_colour[1] + 1))
     n_same = int(rng.integers(r.same_colour[0], r.same_colour[1] + 1))
-    others = [c for c in COLOURS if c not in (colour, "grey", "black")]
+    avoid = (colour, params["interaction_colour"], "grey", "black")
+    others = [c for c in COLOURS if c not in avoid]
     for k in range(n_other + n_same):
         same = k >= n_other
         c = colour if same else str(rng.choice(others))
@@ -527,7 +520,7 @@ def _camera(rng, r: Ranges, target: np.ndarray, n: np.ndarray) -> tuple[PinholeC
 def _gripper(rng, cam: PinholeCamera, point: np.ndarray, surf_n: np.ndarray, scale: float):
     """A two-finger gripper on the line of sight to a point beside ``point``."""
     side = np.cross(surf_n, rng.normal(size=3))
-    beside = point + side / np.linalg.norm(side) * rng.uniform(0.6, 1.6) * scale
+    beside = point + side / np.linalg.norm(side) * (0.05 + rng.uniform(0.3, 1.5) * scale)
     ray = beside - cam.position
     at = cam.position + ray * rng.uniform(0.55, 0.8)
     T = frame_from_axes(at, np.cross(ray, [0.0, 0.0, 1.0]) + 1e-6 * side, z=-ray)
@@ -545,6 +538,19 @@ def _visible(solids: list[Solid], cam: PinholeCamera, names: tuple[str, ...]) ->
     ids = render(to_parts(solids), small).ids
     return {name: int(np.isin(ids, [i + 1 for i, s in enumerate(solids)
                                     if s.name == name]).sum()) for name in names}
+
+
+def _visible_at(solids: list[Solid], cam: PinholeCamera, point: np.ndarray) -> bool:
+    """Whether the ray to ``point`` reaches it (no solid more than 5 mm in front of it)."""
+    origin = cam.position
+    ray = np.asarray(point) - origin
+    dist = float(np.linalg.norm(ray))
+    scene = o3d.t.geometry.RaycastingScene()
+    for part in to_parts(solids):
+        scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(part.mesh))
+    rays = np.concatenate([origin, ray / dist])[None].astype(np.float32)
+    t = float(scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()[0])
+    return t > dist - 0.005
 
 
 def generate(seed: int, split: str = "tuning", task: str | None = None) -> RandomisedScene:
@@ -565,7 +571,7 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
         surf, support = _surface(rng, task, r)
         build = {"door": _door, "wiping": _wiping, "peg": _peg}[task]
         feature_solids, truth, params, (feature_at, keep) = build(rng, surf, r)
-        distract, n_other, n_same = _distractors(rng, surf, r, params["colour"], feature_at, keep)
+        distract, n_other, n_same = _distractors(rng, surf, r, params, feature_at, keep)
         solids = _environment(rng) + support + feature_solids + distract
         cam, cam_params = _camera(rng, r, truth.influence_point, surf.n)
         names = (truth.feature_part, truth.interaction_part)
@@ -579,14 +585,19 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
             gripper = _gripper(rng, cam, truth.influence_point, surf.n, scale)
             with_gripper = _visible(solids + gripper, cam, names)
             occluded = 1.0 - with_gripper[names[0]] / seen[names[0]]
-            if occluded <= 0.5 and with_gripper[names[1]] >= 3:
+            point_seen = _visible_at(solids + gripper, cam, truth.influence_point)
+            if occluded <= 0.5 and with_gripper[names[1]] >= 3 and point_seen:
                 solids += gripper
             else:
                 occluded = 0.0
         break
     else:
         raise ValueError(f"no visible scene drawn for seed {seed} ({split}, {task})")
-    tint = kelvin_rgb(_u(rng, r.kelvin)) * _u(rng, r.intensity)
+    kelvin = _u(rng, r.kelvin)
+    # The camera's auto white balance estimates the light within +-15 % of its temperature:
+    # what remains in the image is the light's colour over the estimate's.
+    balance = kelvin_rgb(kelvin) / kelvin_rgb(kelvin * rng.uniform(0.85, 1.15))
+    tint = balance / balance.max() * _u(rng, r.intensity)
     elevation, azimuth = rng.uniform(np.deg2rad(20), np.pi / 2), rng.uniform(0, 2 * np.pi)
     towards = (np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
                np.sin(elevation))
@@ -595,7 +606,7 @@ def generate(seed: int, split: str = "tuning", task: str | None = None) -> Rando
                         colour=tuple(float(c) for c in tint))
     truth.params = {**params, **cam_params, "surface": surf.kind,
                     "tilt_deg": float(np.degrees(np.arccos(np.clip(surf.n[2], -1, 1)))),
-                    "intensity": float(tint.max()), "occluded": occluded,
+                    "intensity": float(tint.max()), "kelvin": kelvin, "occluded": occluded,
                     "other_colour": n_other, "same_colour": n_same}
     guess_rng = np.random.default_rng([int(seed), stream, 99])
     guess = truth.influence_point + guess_rng.normal(0.0, POINT_ERROR_M, 3)
