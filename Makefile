@@ -8,7 +8,12 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tref6-installed
-REQS := requirements.txt requirements-ros.txt requirements-dev.txt requirements-grounded-sam.txt
+REQS := requirements.txt requirements-ros.txt requirements-dev.txt requirements-grounded-sam.txt \
+  requirements-build.txt
+# The test-only control_msgs stand-in (test/interfaces/control_msgs), built into the venv once.
+CONTROL_MSGS := $(VENV)/.tref6-control-msgs
+CONTROL_MSGS_SRC := $(wildcard test/interfaces/control_msgs/*.* test/interfaces/control_msgs/*/*) \
+  test/interfaces/build_control_msgs.py
 export OPENCV_LOG_LEVEL ?= ERROR
 
 .PHONY: all setup demo test test-core test-nodes test-system bench lint clean system-deps
@@ -32,10 +37,15 @@ $(STAMP): $(REQS) setup.py | system-deps
 	$(PY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $(STAMP)
 
-test: $(STAMP)
+$(CONTROL_MSGS): $(STAMP) requirements-build.txt $(CONTROL_MSGS_SRC)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements-build.txt
+	$(PY) test/interfaces/build_control_msgs.py
+	@touch $(CONTROL_MSGS)
+
+test: $(STAMP) $(CONTROL_MSGS)
 	$(PY) -m pytest -q test
 
-test-core test-nodes test-system: test-%: $(STAMP)
+test-core test-nodes test-system: test-%: $(STAMP) $(CONTROL_MSGS)
 	$(PY) -m pytest -q -m $* test
 
 demo: $(STAMP)
