@@ -235,6 +235,31 @@ class GraphClient:
             return None
         return future.result()
 
+    def send_goal(self, action_type: type, name: str, goal: Any, timeout: float = TIMEOUT
+                  ) -> tuple[Any, list[Any]]:
+        """Send an action goal: (its goal handle, None on timeout; the list its feedback fills).
+
+        One action client per (type, name) is kept, as for services."""
+        from rclpy.action import ActionClient
+
+        key = (action_type, name)
+        if key not in self._clients:
+            self._clients[key] = ActionClient(self.node, action_type, name)
+        client = self._clients[key]
+        feedback: list[Any] = []
+        if not client.wait_for_server(timeout_sec=timeout):
+            return None, feedback
+        future = client.send_goal_async(goal, feedback_callback=lambda m: feedback.append(
+            m.feedback))
+        if not wait_until(future.done, timeout):
+            return None, feedback
+        return future.result(), feedback
+
+    def goal_result(self, handle: Any, timeout: float = TIMEOUT) -> Any:
+        """Wait for an accepted goal's result (``.status``, ``.result``); None on timeout."""
+        future = handle.get_result_async()
+        return future.result() if wait_until(future.done, timeout) else None
+
     def trigger(self, name: str, timeout: float = TIMEOUT) -> Any:
         """Call a std_srvs/Trigger service."""
         from std_srvs.srv import Trigger

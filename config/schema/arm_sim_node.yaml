@@ -53,3 +53,42 @@ arm_sim_node:
     default_value: /joint_trajectory_controller/joint_trajectory
     description: topic of trajectory_msgs/JointTrajectory commands
     read_only: true
+  action_name:
+    type: string
+    default_value: /joint_trajectory_controller/follow_joint_trajectory
+    description: >-
+      control_msgs/action/FollowJointTrajectory server, with the JTC's semantics (served only
+      when control_msgs is installed)
+    read_only: true
+    validation:
+      absolute_topic: []
+  action_monitor_rate:
+    type: double
+    default_value: 20.0
+    description: rate of the FollowJointTrajectory and gripper feedback and goal checks (Hz)
+    read_only: true
+    validation:
+      bounds<>: [1.0, 1000.0]
+  gripper_action_name:
+    type: string
+    default_value: /robotiq_gripper_controller/gripper_cmd
+    description: gripper action server (served when publish_gripper and control_msgs is installed)
+    read_only: true
+    validation:
+      absolute_topic: []
+  gripper_action_type:
+    type: string
+    default_value: parallel
+    description: >-
+      'parallel': control_msgs/action/ParallelGripperCommand (the current Gen3 driver);
+      'gripper_command': control_msgs/action/GripperCommand (older set-ups, MoveIt configs)
+    read_only: true
+    validation:
+      one_of<>: [[parallel, gripper_command]]
+  gripper_speed:
+    type: double
+    default_value: 1.0
+    description: knuckle speed of the stand-in gripper (rad/s; 0.8 rad is fully closed)
+    read_only: true
+    validation:
+      bounds<>: [0.01, 10.0]

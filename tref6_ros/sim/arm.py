@@ -150,6 +150,15 @@ class SimulatedController:
         self._motion, self._q = self._motion_from(plan, current, now)
         return Verdict(True, [], warnings, preempted)
 
+    def stop(self, now: float) -> bool:
+        """Hold the state at ``now`` (the JTC's cancel or empty-trajectory stop); True if moving.
+
+        Mock hardware tracks perfectly, so the arm holds where the command was at ``now``.
+        """
+        moving = self.step(now).executing
+        self._motion = None
+        return moving
+
     def step(self, now: float) -> ArmSample:
         """Advance to controller time ``now`` (s) and return the state there."""
         motion = self._motion
