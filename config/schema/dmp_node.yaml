@@ -100,3 +100,37 @@ dmp_node:
       with an error
     validation:
       bounds<>: [0.0, 60.0]
+  action_name:
+    type: string
+    default_value: /joint_trajectory_controller/follow_joint_trajectory
+    description: >-
+      control_msgs/action/FollowJointTrajectory server of the arm's controller; motions go there
+      when it exists (else on trajectory_topic, said once)
+    read_only: true
+    validation:
+      absolute_topic: []
+  gripper_action_name:
+    type: string
+    default_value: /robotiq_gripper_controller/gripper_cmd
+    description: gripper action server commanded at the motion's gripper events
+    read_only: true
+    validation:
+      absolute_topic: []
+  gripper_action_type:
+    type: string
+    default_value: auto
+    description: >-
+      auto: the server's type, read from the graph; parallel: control_msgs/action/
+      ParallelGripperCommand (the current Gen3 driver); gripper_command: control_msgs/action/
+      GripperCommand (older set-ups, MoveIt configs)
+    read_only: true
+    validation:
+      one_of<>: [[auto, parallel, gripper_command]]
+  server_wait:
+    type: double
+    default_value: 1.0
+    description: >-
+      how long each motion waits for the action servers to appear (s) before it falls back to
+      the topic (or reports the gripper missing)
+    validation:
+      bounds<>: [0.0, 30.0]

@@ -6,17 +6,19 @@
   exists (checked with a wait of ``server_wait`` s before each motion), else on the
   JointTrajectory topic, saying so in ONE log line (again only after the server was seen);
 - with gripper events ``(time s from the motion's start, knuckle position 0..0.8)``: on the
-  action path the plan is split at the events (:func:`tref6_ros.robot.execution_steps`), and
-  each gripper goal's result is awaited before the next arm segment; on the topic path the
-  whole plan goes out at once and the gripper goals are timed by the clock.
+  action path the plan is split at the events
+  (:func:`tref6_ros.robot.execution.execution_steps`), and each gripper goal's result is
+  awaited before the next arm segment; on the topic path the whole plan goes out at once and
+  the gripper goals are timed by the clock.
 
 The gripper is ``control_msgs/action/ParallelGripperCommand`` (the current Gen3 driver) or
 ``control_msgs/action/GripperCommand`` on ``gripper_action_name``: ``gripper_action_type``
-``auto`` reads the server's type from the graph. Acceptance, rejection, feedback (at most one
-line a second), the result's ``error_code`` / ``error_string`` and every gripper result go to
-the ``report`` callback. :meth:`ArmClient.busy` says whether a motion runs; :meth:`stop`
-cancels the arm goal and the gripper goal (topic path: the JTC's stop, an empty
-JointTrajectory). Where control_msgs is not installed, only the topic is used (said once).
+``auto`` reads the server's type from the graph (its feedback topic's type). Acceptance,
+rejection, feedback (at most one line a second), the result's ``error_code`` /
+``error_string`` and every gripper result go to the ``report`` callback.
+:meth:`ArmClient.busy` says whether a motion runs; :meth:`ArmClient.stop` cancels the arm goal
+and the gripper goal (topic path: the JTC's stop, an empty JointTrajectory). Where
+control_msgs is not installed, only the topic is used (said once).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-from rclpy.action import ActionClient, get_action_names_and_types
+from rclpy.action import ActionClient
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.control import gripper_goal, gripper_reached, trajectory_goal
@@ -41,8 +43,9 @@ from tref6_ros.robot.execution import ERROR_NAMES, ArmSegment, GripperStep, exec
 FEEDBACK_PERIOD = 1.0  # s between two feedback status lines
 STOP_SETTLE = 0.2  # s for a cancel request to leave the process before it exits
 _STATUS = {4: "succeeded", 5: "canceled", 6: "aborted"}  # action_msgs/GoalStatus
-GRIPPER_TYPES = {"control_msgs/action/ParallelGripperCommand": "parallel",
-                 "control_msgs/action/GripperCommand": "gripper_command"}
+GRIPPER_FEEDBACK = {"control_msgs/action/ParallelGripperCommand_FeedbackMessage": "parallel",
+                    "control_msgs/action/GripperCommand_FeedbackMessage": "gripper_command"}
+"""A server's type, by the type of its feedback topic (only servers publish it)."""
 
 Report = Callable[..., None]  # report(level, state, message, **fields)
 
@@ -95,7 +98,7 @@ class ArmClient:
                  callback_group: Any = None) -> None:
         self._node = node
         self._report = report
-        self._params = dict(params)
+        self._params = params  # live: the node updates it on parameter changes
         self._group = callback_group
         self._lock = threading.RLock()
         self._actions = control_actions()
@@ -105,6 +108,8 @@ class ArmClient:
                         ActionClient(node, self._actions.follow, params["action_name"],
                                      callback_group=callback_group))
         self._grippers: dict[str, Any] = {}
+        if not self._actions.missing and params["gripper_action_type"] != "auto":
+            self._gripper_of(params["gripper_action_type"])
         self._run = 0  # id of the current execution; callbacks of older ones are ignored
         self._steps: deque[ArmSegment | GripperStep] = deque()
         self._handle: Any = None  # goal handle of the running arm or gripper goal
@@ -225,7 +230,10 @@ class ArmClient:
             if run != self._run:
                 return
             if not self._steps:
-                self._active, self._handle = False, None
+                was, self._active, self._handle = self._active, False, None
+                if was:
+                    self._report("info", "done", "motion finished: every trajectory goal "
+                                 "SUCCESSFUL", action={"result": "finished"})
                 return
             step = self._steps.popleft()
         if isinstance(step, GripperStep):
@@ -284,15 +292,11 @@ class ArmClient:
             ok = status == "succeeded" and code == 0
             if not ok:
                 self._active, self._steps = False, deque()
-            last = ok and not self._steps
-        if not ok:
-            self._report("error", "error", f"trajectory goal {status}: error_code {code} "
-                         f"({name}) {text}".rstrip(), **fields)
-            return
-        if last:
-            self._report("info", "done", f"motion finished: error_code {code} ({name})",
-                         **fields)
-        self._next(run)
+        self._report("info" if ok else "error", "executing" if ok else "error",
+                     f"trajectory goal {status}: error_code {code} ({name}) {text}".rstrip(),
+                     **fields)
+        if ok:
+            self._next(run)
 
     # ------------------------------------------------------------------ gripper
     def _gripper_client(self) -> tuple[Any, str]:
@@ -302,18 +306,35 @@ class ArmClient:
         if self._actions.missing:
             return None, self._actions.missing
         if wanted == "auto":
-            types = dict(get_action_names_and_types(self._node)).get(name, [])
-            kinds = [GRIPPER_TYPES[t] for t in types if t in GRIPPER_TYPES]
-            if not kinds:
+            wanted = self._gripper_server_kind(name)
+            if not wanted:
                 return None, f"no gripper action server on {name}"
-            wanted = kinds[0]
-        if wanted not in self._grippers:
-            self._grippers[wanted] = ActionClient(self._node, self._actions.gripper(wanted), name,
-                                                  callback_group=self._group)
-        client = self._grippers[wanted]
+        if self._grippers and wanted not in self._grippers:  # DDS: one type per name
+            return None, f"the gripper server on {name} is now a {wanted} one"
+        client = self._gripper_of(wanted)
         if not client.wait_for_server(timeout_sec=float(self._params["server_wait"])):
             return None, f"no {wanted} gripper action server on {name}"
         return client, wanted
+
+    def _gripper_of(self, kind: str) -> Any:
+        """The gripper action client of ``kind``, made on first use."""
+        with self._lock:
+            if kind not in self._grippers:
+                self._grippers[kind] = ActionClient(
+                    self._node, self._actions.gripper(kind),
+                    self._params["gripper_action_name"], callback_group=self._group)
+            return self._grippers[kind]
+
+    def _gripper_server_kind(self, name: str) -> str:
+        """'parallel' or 'gripper_command' for the server on ``name``; '' if none appears."""
+        deadline = time.monotonic() + float(self._params["server_wait"])
+        while True:
+            infos = self._node.get_publishers_info_by_topic(f"{name}/_action/feedback")
+            kinds = [GRIPPER_FEEDBACK[i.topic_type] for i in infos
+                     if i.topic_type in GRIPPER_FEEDBACK]
+            if kinds or time.monotonic() >= deadline:
+                return kinds[0] if kinds else ""
+            time.sleep(0.05)
 
     def _send_gripper(self, run: int, step: GripperStep, then_next: bool) -> None:
         client, kind = self._gripper_client()

@@ -15,7 +15,13 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   of ``config/robot.yaml``), IK along the path (``cartesian_to_joint``), time-parameterise
   from that joint state, validate. Only then is the Cartesian rollout published
   (``/tref6/rollout``, stamped with the plan's times) and, unless ``dry_run``, the one complete
-  JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now).
+  JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now), through
+  :class:`tref6_ros.nodes.arm_client.ArmClient`: as a FollowJointTrajectory goal when the
+  controller's action server exists (else on the topic, said once), split at the motion's
+  gripper events, each gripper result awaited. The goal's acceptance, rejection, feedback and
+  result (``error_code`` / ``error_string``) appear on status. ``~/stop`` cancels the motion
+  and the gripper (topic path: an empty trajectory, the JTC's stop); so does SIGINT/SIGTERM
+  during a motion, before the node exits.
 - A task frame that arrives before any skill exists is an error (before any joint state, a
   warning); it is kept pending and planned once the skill and a joint state are there. A bad
   task frame (NaN, another frame_id) is refused and clears the latest one, so ``~/execute``
@@ -52,7 +58,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.frames import pose_stamped_to_task_frame
 from msg_adapters.joint_state import joint_state_to_arrays
@@ -64,8 +69,8 @@ from msg_adapters.skill_io import (
     pose_trajectory_to_path,
 )
 from msg_adapters.time import to_nanoseconds
-from msg_adapters.trajectory import plan_to_joint_trajectory
 from tref6_ros.frames import TaskFrame
+from tref6_ros.nodes.arm_client import ArmClient
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
@@ -100,10 +105,16 @@ topics (remap with -r):
   subscribes  /tref6/features  std_msgs/String, JSON feature descriptions (latched)
   subscribes  /joint_states  sensor_msgs/JointState (reliable, volatile)
   publishes   /tref6/rollout  nav_msgs/Path, the validated motion's tool path (latched)
-  publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
+  publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run,
+              when there is no <action_name> server (and the JTC's stop, an empty one)
   publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
-  ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)"""
+  ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run)
+  ~/stop  std_srvs/Trigger: cancel the motion and the gripper (topic path: empty trajectory)
+actions (clients, with control_msgs installed):
+  <action_name>  control_msgs/action/FollowJointTrajectory, the validated motion
+  <gripper_action_name>  control_msgs/action/ParallelGripperCommand or GripperCommand
+              (gripper_action_type), at the motion's gripper events"""
 
 
 class DmpNode(Node):
@@ -140,9 +151,8 @@ class DmpNode(Node):
         self._last: dict[str, Any] | None = None
 
         self._rollout_pub = self.create_publisher(PathMsg, "/tref6/rollout", LATCHED_QOS)
-        self._trajectory_pub = self.create_publisher(
-            JointTrajectory, self.params["trajectory_topic"], DEFAULT_QOS
-        )
+        self._arm = ArmClient(self, self._report, self.params,
+                              callback_group=MutuallyExclusiveCallbackGroup())
         subscriptions = (
             (PathMsg, "/tref6/demo/path", self._on_path, LATCHED_QOS),
             (Float64MultiArray, "/tref6/demo/gripper", self._on_gripper, LATCHED_QOS),
@@ -155,6 +165,8 @@ class DmpNode(Node):
         for cls, topic, callback, qos in subscriptions:
             self.create_subscription(cls, topic, callback, qos, callback_group=self._inputs)
         self.create_service(Trigger, "~/execute", self._on_execute, callback_group=self._work)
+        self.create_service(Trigger, "~/stop", self._on_stop,
+                            callback_group=MutuallyExclusiveCallbackGroup())
         self._load_skill()
         self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
 
@@ -176,8 +188,12 @@ class DmpNode(Node):
     def destroy_node(self) -> None:
         """Refuse new callbacks, wait (at most CALLBACK_WAIT s) for running ones, destroy.
 
-        On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``).
+        On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``), and
+        a motion in progress is stopped first.
         """
+        if self._arm.busy():
+            text = self._arm.stop_and_settle()
+            self._report("warn", "stopped", f"shutting down during a motion: {text}")
         self._guard.close(grace=RESPONSE_GRACE)
         super().destroy_node()
 
@@ -459,27 +475,37 @@ class DmpNode(Node):
                                           frame_id=self.params["base_frame"])
         dry_run = bool(self.params["dry_run"])
         publish_unless_shut_down(self, self._rollout_pub, rollout)
+        sent, refused = "dry run: rollout published, trajectory NOT sent", False
         if not dry_run:
-            publish_unless_shut_down(self, self._trajectory_pub, plan_to_joint_trajectory(plan))
+            try:
+                sent = "sent " + self._arm.execute(plan, getattr(motion, "gripper_events", ()))
+            except ValueError as exc:
+                sent, refused = f"trajectory NOT sent: {exc}", True
         k = trajectory.task_start_index
         self._last = {
             "points": plan.plan.n_points,
             "duration": plan.duration,
             "validated": True,
-            "published": not dry_run,
+            "published": not (dry_run or refused),
+            "sent_via": "" if dry_run or refused else self._arm.path,
             "mode": self.params["mode"],
             "goal_scaling": self.params["goal_scaling"],
             "goal_scale": motion.goal_scale,
             "task_start_time": float(plan.times[k]),
             "ik": motion.ik.summary(),
         }
-        sent = ("dry run: rollout published, trajectory NOT sent" if dry_run
-                else f"sent on {self._trajectory_pub.topic_name}")
         text = (f"{trigger}: validated trajectory of {plan.plan.n_points} points, "
                 f"{plan.duration:.2f} s ({self.params['mode']}, {point_note}); {sent} "
                 f"[planned in {seconds:.2f} s]")
-        self._report("info", "planned", text)
-        return True, text
+        self._report("error" if refused else "info", "error" if refused else "planned", text)
+        return not refused, text
+
+    def _on_stop(self, request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        text = self._arm.stop()
+        self._report("warn", "stopped", f"~/stop: {text}")
+        response.success, response.message = True, text
+        return response
 
     # ------------------------------------------------------------------ persistence
     def _load_skill(self) -> None:

@@ -84,7 +84,7 @@ class GripperStep:
     time: float  # s from the motion's start, as the event asked
 
 
-def execution_steps(plan: ValidatedPlan, events: Sequence[tuple[float, float]],
+def execution_steps(plan: ValidatedPlan, events: Sequence[object],
                     limits: JointLimits | None = None) -> list[ArmSegment | GripperStep]:
     """Split ``plan`` at gripper ``events`` into arm segments and gripper steps, in order.
 
@@ -93,8 +93,9 @@ def execution_steps(plan: ValidatedPlan, events: Sequence[tuple[float, float]],
     plan
         The validated motion (times from its start, s).
     events
-        ``(time, position)`` pairs: seconds from the motion's start and the knuckle position
-        (0.0 open .. 0.8 closed). Sorted here; an event at or before the first point comes
+        ``(time, position)`` pairs, or objects with ``time`` and ``position`` (the skill's
+        gripper events): seconds from the motion's start and the knuckle position (0.0
+        open .. 0.8 closed). Sorted here; an event at or before the first point comes
         before any motion, one at or after the end after it. Each event splits the plan at the
         nearest point.
     limits
@@ -108,7 +109,7 @@ def execution_steps(plan: ValidatedPlan, events: Sequence[tuple[float, float]],
         A segment fails validation (cannot happen for a plan that passed it, except through
         the zero velocity set at a split point, which only lowers speeds).
     """
-    ordered = sorted((float(t), float(p)) for t, p in events)
+    ordered = sorted(_pair(event) for event in events)
     for t, p in ordered:
         reason = knuckle_refusal(p) or ("" if np.isfinite(t) else f"event time {t} not finite")
         if reason:
@@ -129,6 +130,14 @@ def execution_steps(plan: ValidatedPlan, events: Sequence[tuple[float, float]],
     if first < plan.plan.n_points:
         steps.append(_segment(plan, first, plan.plan.n_points - 1, start_positions, limits))
     return steps
+
+
+def _pair(event: object) -> tuple[float, float]:
+    """``(time, position)`` of a pair or of an object with those attributes."""
+    if hasattr(event, "time") and hasattr(event, "position"):
+        return float(event.time), float(event.position)
+    t, p = event  # type: ignore[misc]
+    return float(t), float(p)
 
 
 def _split_index(times: np.ndarray, t: float) -> int:
