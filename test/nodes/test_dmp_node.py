@@ -431,6 +431,26 @@ def test_ctrl_c_at_any_moment_of_start_up_exits_cleanly(graph, io, skill_file, d
     assert "Traceback" not in proc.output()
 
 
+def test_without_the_controllers_action_server_it_falls_back_to_the_topic_once(node, io):
+    _, inbox = io
+    assert len(inbox["trajectory"].snapshot()) >= 2  # every motion went out on the topic
+    fallback = ("no FollowJointTrajectory server on "
+                "/joint_trajectory_controller/follow_joint_trajectory: sending on "
+                "/joint_trajectory_controller/joint_trajectory")
+    assert node.output().count(fallback) == 1, node.output()
+
+
+def test_stop_on_the_topic_path_publishes_the_jtc_stop(graph, node, io):
+    _, inbox = io
+    count = len(inbox["trajectory"].snapshot())
+    response = graph.trigger("/dmp_node/stop")
+    assert response is not None and response.success
+    assert "empty trajectory (the JTC's stop)" in response.message
+    msg = inbox["trajectory"].wait_for(start=count)
+    assert msg is not None and len(msg.points) == 0
+    assert sorted(msg.joint_names) == sorted(ARM_JOINTS)
+
+
 def test_ctrl_c_shuts_down_cleanly(node, io):
     assert node.alive()
     assert node.stop() == 0

@@ -112,6 +112,7 @@ class ArmSimNode(Node):
         self._done = 0  # id of the last motion that ran to its end
         self._ended: dict[int, str] = {}  # motion id -> why it ended early (stop, replaced)
         self._grip = 0  # id of the latest gripper command
+        self._sample = self._arm.step(0.0)  # the state at the last tick
         self._names = list(limits.names) + ([GRIPPER_JOINT] if self.params["publish_gripper"]
                                             else [])
         self._counts = {"received": 0, "executed": 0, "rejected": 0, "preempted": 0}
@@ -168,7 +169,7 @@ class ArmSimNode(Node):
     def _tick(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
         with self._lock:
-            sample = self._arm.step(now_ns / NS)
+            sample = self._sample = self._arm.step(now_ns / NS)
             knuckle = self._gripper.step(now_ns / NS)
             if sample.finished is not None:
                 self._done = self._motion
@@ -275,7 +276,7 @@ class ArmSimNode(Node):
                 return _finish(handle.succeed, action, 0, "")
             if STOP.is_set() or not self.context.ok():
                 return _finish(handle.abort, action, 0, "the controller is shutting down")
-            sample = self._arm.step(self._now())
+            sample = self._sample  # the timer's: a step here could take its `finished`
             state = (sample.positions, sample.velocities)
             stamp = self.get_clock().now().to_msg()
             handle.publish_feedback(trajectory_feedback(action, names, state, state, stamp,
