@@ -39,6 +39,10 @@ def _absolute_topic(value: str) -> str | None:
     return None if value.startswith("/") and len(value) > 1 else "must be an absolute topic name"
 
 
+def _absolute_topic_or_empty(value: str) -> str | None:
+    return None if value == "" else _absolute_topic(value)
+
+
 def _tf_frame_name(value: str) -> str | None:
     return None if value and not value.startswith("/") else "must be a tf frame name"
 
@@ -75,6 +79,7 @@ def _joint_positions(value: Sequence[float]) -> str | None:
 
 VALIDATORS: dict[str, Callable[[Any], str | None]] = {
     "absolute_topic": _absolute_topic,
+    "absolute_topic_or_empty": _absolute_topic_or_empty,
     "tf_frame_name": _tf_frame_name,
     "file_name": _file_name,
     "topic_list": _names("topic", topics=True),

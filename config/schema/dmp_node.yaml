@@ -105,10 +105,10 @@ dmp_node:
     default_value: /joint_trajectory_controller/follow_joint_trajectory
     description: >-
       control_msgs/action/FollowJointTrajectory server of the arm's controller; motions go there
-      when it exists (else on trajectory_topic, said once)
+      when it exists (else on trajectory_topic, said once); '' = the topic only
     read_only: true
     validation:
-      absolute_topic: []
+      absolute_topic_or_empty: []
   gripper_action_name:
     type: string
     default_value: /robotiq_gripper_controller/gripper_cmd

@@ -43,6 +43,7 @@ IMPORT_KEYS = {
     "trajectory_msgs": "trajectory_msgs",
     "visualization_msgs": "visualization_msgs",
     "diagnostic_msgs": "diagnostic_msgs",
+    "control_msgs": "control_msgs",  # ros-controls/control_msgs, released into Jazzy
     "tf2_ros": "tf2_ros_py",  # the Python module tf2_ros is the package tf2_ros_py
     "launch": "launch",
     "launch_ros": "launch_ros",

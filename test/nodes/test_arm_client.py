@@ -21,10 +21,10 @@ pytest.importorskip("control_msgs.action", reason="control_msgs stand-in not bui
                     "(make .venv/.tref6-control-msgs)")
 from tref6_ros.nodes.arm_client import ArmClient  # noqa: E402 - needs control_msgs
 
-PARAMS = {
-    "action_name": "/joint_trajectory_controller/follow_joint_trajectory",
+PARAMS = {  # this module's own action names (another module's arm may still be shutting down)
+    "action_name": "/arm_client_test/follow_joint_trajectory",
     "trajectory_topic": "/joint_trajectory_controller/joint_trajectory",
-    "gripper_action_name": "/robotiq_gripper_controller/gripper_cmd",
+    "gripper_action_name": "/arm_client_test/gripper_cmd",
     "gripper_action_type": "auto",
     "server_wait": 10.0,
 }
@@ -51,7 +51,9 @@ class Reports:
 
 @pytest.fixture(scope="module")
 def arm():
-    proc = NodeProcess("arm_sim_node", {"rate": 100.0, "gripper_speed": 2.0})
+    proc = NodeProcess("arm_sim_node", {"rate": 100.0, "gripper_speed": 2.0,
+                                        "action_name": PARAMS["action_name"],
+                                        "gripper_action_name": PARAMS["gripper_action_name"]})
     yield proc
     proc.stop()
 

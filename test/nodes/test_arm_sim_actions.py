@@ -21,15 +21,18 @@ actions = pytest.importorskip("control_msgs.action", reason="control_msgs stand-
                               "(make .venv/.tref6-control-msgs)")
 FJT = actions.FollowJointTrajectory
 PGC = actions.ParallelGripperCommand
-ACTION = "/joint_trajectory_controller/follow_joint_trajectory"
-GRIPPER = "/robotiq_gripper_controller/gripper_cmd"
+# This module's own action names: a server of another module's arm_sim_node, still shutting
+# down, must not answer this module's goals.
+ACTION = "/arm_sim_actions_test/follow_joint_trajectory"
+GRIPPER = "/arm_sim_actions_test/gripper_cmd"
 HOME = np.array(NAMED_POSES["home"])
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6  # action_msgs/GoalStatus
 
 
 @pytest.fixture(scope="module")
 def node():
-    proc = NodeProcess("arm_sim_node", {"rate": 100.0, "action_monitor_rate": 20.0})
+    proc = NodeProcess("arm_sim_node", {"rate": 100.0, "action_monitor_rate": 20.0,
+                                        "action_name": ACTION, "gripper_action_name": GRIPPER})
     yield proc
     proc.stop()
 

@@ -32,6 +32,10 @@ DEMO = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10
 SCENES = [DoorScene(hinge=(0.60, 0.15 - 0.04 * i, 0.35), yaw=np.radians(25.0 - 10 * i),
                     radius=0.30, hinge_point_height=-0.10) for i in range(4)]
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
+ACTIONS = {  # this module's own (another module's arm may still be shutting down)
+    "action_name": "/dmp_node_arm_test/follow_joint_trajectory",
+    "gripper_action_name": "/dmp_node_arm_test/gripper_cmd",
+}
 
 
 @pytest.fixture(scope="module")
@@ -46,14 +50,14 @@ def skill_file(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def arm():
-    proc = NodeProcess("arm_sim_node", {"rate": 100.0})
+    proc = NodeProcess("arm_sim_node", {"rate": 100.0, **ACTIONS})
     yield proc
     proc.stop()
 
 
 @pytest.fixture(scope="module")
 def dmp(skill_file, arm):
-    proc = NodeProcess("dmp_node", {"skill_file": str(skill_file)})
+    proc = NodeProcess("dmp_node", {"skill_file": str(skill_file), **ACTIONS})
     yield proc
     proc.stop()
 

@@ -104,7 +104,7 @@ class ArmClient:
         self._actions = control_actions()
         self._topic = node.create_publisher(JointTrajectory, params["trajectory_topic"],
                                             DEFAULT_QOS)
-        self._follow = (None if self._actions.follow is None else
+        self._follow = (None if self._actions.follow is None or not params["action_name"] else
                         ActionClient(node, self._actions.follow, params["action_name"],
                                      callback_group=callback_group))
         self._grippers: dict[str, Any] = {}
@@ -188,8 +188,9 @@ class ArmClient:
 
     # ------------------------------------------------------------------ topic path
     def _execute_on_topic(self, plan: Any, steps: list) -> str:
-        why = self._actions.missing or (f"no FollowJointTrajectory server on "
-                                        f"{self._params['action_name']}")
+        name = self._params["action_name"]
+        why = self._actions.missing or (f"no FollowJointTrajectory server on {name}" if name
+                                        else "action_name is empty")
         if not self._noted_topic:
             self._node.get_logger().warning(f"{why}: sending on {self._topic.topic_name}")
             self._noted_topic = True

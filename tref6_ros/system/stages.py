@@ -269,7 +269,8 @@ class DemoRun:
             "task_label": task_label(task), "auto_ground_scene": True,
             "continuous": False, "save_dir": str(out / "grounding")})
         self.start_child("frame_node", {})
-        self.start_child("dmp_node", {"dry_run": False, "auto_execute": True})
+        # The topic, not the action: the runner checks and records the JointTrajectory sent.
+        self.start_child("dmp_node", {"dry_run": False, "auto_execute": True, "action_name": ""})
         demo_topics = _bag_topics(self.demo_bag, with_joint_states=True)
         self.start_child("replay_demo", _replay_params(self.demo_bag, demo_topics, self.rate,
                                                        float(self.cfg["replay_start_delay"])))
