@@ -21,6 +21,7 @@ from tref6_ros.nodes.node_support import (
     RepeatFilter,
     StatusReporter,
     guarded,
+    ros_param_args,
 )
 
 
@@ -182,3 +183,9 @@ def test_status_state_and_diagnostics(graph, reporter):
     everything = [m.data for m in lines.snapshot()] + [state.data] + [
         str(m) for m in diagnostics.snapshot()]
     assert not any(key in text for text in everything)
+
+
+def test_ros_param_args_types_values_as_ros_parses_them():
+    args = ros_param_args({"a": True, "b": 30.0, "c": "", "d": "/x", "e": [1.0, 2.0]})
+    assert args == ["-p", "a:=true", "-p", "b:=30.0", "-p", "c:=''", "-p", "d:=/x",
+                    "-p", "e:=[1.0,2.0]"]

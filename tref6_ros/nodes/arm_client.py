@@ -136,8 +136,11 @@ class ArmClient:
         """``'action'`` or ``'topic'``: how the last motion was sent ('' before any)."""
         return self._path
 
-    def execute(self, plan: Any, events: Sequence[tuple[float, float]] = ()) -> str:
+    def execute(self, plan: Any, events: Sequence[Any] = ()) -> str:
         """Send ``plan`` (a ValidatedPlan) with gripper ``events``; returns how it was sent.
+
+        ``events``: ``(time, position)`` pairs or objects with those attributes (the motion's
+        gripper events): s from the motion's start, knuckle position 0.0 open .. 0.8 closed.
 
         Replaces a motion in progress (the controller starts the new one from the measured
         state). Raises ValueError for an event out of range (nothing is sent then).
@@ -169,7 +172,7 @@ class ArmClient:
             active, self._active = self._active, False
             self._topic_until = 0.0
             self._cancel_timers()
-        gripper, self._gripper_handle = self._gripper_handle, None
+            gripper, self._gripper_handle = self._gripper_handle, None
         done = []
         for goal in {id(g): g for g in (handle, gripper) if g is not None}.values():
             goal.cancel_goal_async()
@@ -370,11 +373,14 @@ class ArmClient:
             if then_next and run == self._run:
                 self._handle = handle
         handle.get_result_async().add_done_callback(
-            lambda f: self._on_gripper_result(run, f, step, then_next))
+            lambda f: self._on_gripper_result(run, f, step, then_next, handle))
 
     def _on_gripper_result(self, run: int, future: Any, step: GripperStep,
-                           then_next: bool) -> None:
+                           then_next: bool, handle: Any) -> None:
         response = future.result()
+        with self._lock:
+            if self._gripper_handle is handle:  # done: nothing left for stop() to cancel
+                self._gripper_handle = None
         status = _STATUS.get(response.status, f"status {response.status}")
         reached, position = gripper_reached(response.result)
         where = "?" if position is None else f"{position:.3f}"

@@ -558,6 +558,8 @@ def ros_param_args(params: dict[str, Any]) -> list[str]:
             text = repr(value)
         elif isinstance(value, list | tuple):
             text = "[" + ",".join(json.dumps(v) for v in value) + "]"
+        elif value == "":
+            text = "''"  # YAML's empty string: `name:=` alone does not parse
         else:
             text = str(value)
         out += ["-p", f"{name}:={text}"]
