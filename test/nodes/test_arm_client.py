@@ -147,3 +147,27 @@ def test_a_gripper_event_out_of_range_sends_nothing(graph, states):
         client.execute(motion_from(start), [(0.5, 1.0)])
     assert not client.busy()
     np.testing.assert_allclose(at_rest(states), start, atol=1e-9)
+
+
+def test_auto_finds_a_gripper_command_server_and_uses_it(graph):
+    names = {"action_name": "/gc_test/follow_joint_trajectory",
+             "trajectory_topic": "/gc_test/joint_trajectory",
+             "gripper_action_name": "/gc_test/gripper_cmd"}
+    proc = NodeProcess("arm_sim_node", {**names, "joint_states_topic": "/gc_test/joint_states",
+                                        "gripper_action_type": "gripper_command",
+                                        "gripper_speed": 4.0},
+                       ros_args=["-r", "__node:=arm_gripper_command"])
+    try:
+        states = graph.subscribe("/gc_test/joint_states", JointState, DEFAULT_QOS)
+        assert states.wait_count(5), proc.output()
+        reports = Reports()
+        client = ArmClient(graph.node, reports, {**PARAMS, **names})
+        start = split(states.snapshot()[-1])[0]
+        plan = motion_from(start, fraction=0.8)
+        client.execute(plan, [(float(plan.times[10]), 0.6)])
+        assert wait_until(lambda: reports.has("motion finished"), timeout=plan.duration + 60), \
+            reports.messages()
+        assert split(states.snapshot()[-1])[1] == pytest.approx(0.6, abs=1e-6)
+        assert reports.has("gripper to 0.600 rad succeeded at 0.600 rad (reached_goal True)")
+    finally:
+        assert proc.stop() == 0
