@@ -243,11 +243,12 @@ class GraphClient:
         from rclpy.action import ActionClient
 
         key = (action_type, name)
-        if key not in self._clients:
+        just_made = key not in self._clients
+        if just_made:
             self._clients[key] = ActionClient(self.node, action_type, name)
         client = self._clients[key]
         feedback: list[Any] = []
-        if not client.wait_for_server(timeout_sec=timeout):
+        if not wait_for_server(client, timeout, just_made):
             return None, feedback
         future = client.send_goal_async(goal, feedback_callback=lambda m: feedback.append(
             m.feedback))

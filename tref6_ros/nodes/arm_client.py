@@ -37,7 +37,7 @@ from trajectory_msgs.msg import JointTrajectory
 from msg_adapters.control import gripper_goal, gripper_reached, trajectory_goal
 from msg_adapters.joint_state import GRIPPER_JOINT
 from msg_adapters.trajectory import plan_to_joint_trajectory
-from tref6_ros.nodes.node_support import DEFAULT_QOS, publish_unless_shut_down
+from tref6_ros.nodes.node_support import DEFAULT_QOS, publish_unless_shut_down, wait_for_server
 from tref6_ros.robot.execution import ERROR_NAMES, ArmSegment, GripperStep, execution_steps
 
 FEEDBACK_PERIOD = 1.0  # s between two feedback status lines
@@ -108,6 +108,7 @@ class ArmClient:
                         ActionClient(node, self._actions.follow, params["action_name"],
                                      callback_group=callback_group))
         self._grippers: dict[str, Any] = {}
+        self._matched: set[Any] = set()  # clients whose server was seen (and match settled)
         if not self._actions.missing and params["gripper_action_type"] != "auto":
             self._gripper_of(params["gripper_action_type"])
         self._run = 0  # id of the current execution; callbacks of older ones are ignored
@@ -146,8 +147,7 @@ class ArmClient:
         state). Raises ValueError for an event out of range (nothing is sent then).
         """
         steps = execution_steps(plan, events)
-        if self._follow is not None and self._follow.wait_for_server(
-                timeout_sec=float(self._params["server_wait"])):
+        if self._follow is not None and self._server_ready(self._follow):
             self._noted_topic = False
             with self._lock:
                 self._cancel_timers()
@@ -182,6 +182,14 @@ class ArmClient:
             publish_unless_shut_down(self._node, self._topic, stop)
             done.append(f"empty trajectory (the JTC's stop) on {self._topic.topic_name}")
         return ", ".join(done)
+
+    def _server_ready(self, client: Any) -> bool:
+        """Whether ``client``'s server is there (waiting ``server_wait`` s for it)."""
+        ready = wait_for_server(client, float(self._params["server_wait"]),
+                                just_made=client not in self._matched)
+        if ready:
+            self._matched.add(client)
+        return ready
 
     def stop_and_settle(self) -> str:
         """:meth:`stop`, then give the requests STOP_SETTLE s to leave (at shutdown)."""
@@ -316,7 +324,7 @@ class ArmClient:
         if self._grippers and wanted not in self._grippers:  # DDS: one type per name
             return None, f"the gripper server on {name} is now a {wanted} one"
         client = self._gripper_of(wanted)
-        if not client.wait_for_server(timeout_sec=float(self._params["server_wait"])):
+        if not self._server_ready(client):
             return None, f"no {wanted} gripper action server on {name}"
         return client, wanted
 

@@ -382,14 +382,15 @@ def guarded(callback: Callable[..., None]) -> Callable[..., None]:
 
 
 def wait_for_server(client: Any, timeout: float, just_made: bool) -> bool:
-    """Wait up to ``timeout`` s for ``client``'s service; False if it never appears.
+    """Wait up to ``timeout`` s for ``client``'s service (or action server); False if absent.
 
     A client made just before its call races discovery: the server can take the request
     before it has matched the client's response reader and drop the response ("failed to
     send response (timeout)"). Callers keep one client per service, and a ``just_made`` one
     waits MATCH_SETTLE s more so the server's side of the match catches up.
     """
-    if not client.wait_for_service(timeout_sec=timeout):
+    wait = getattr(client, "wait_for_service", None) or client.wait_for_server
+    if not wait(timeout_sec=timeout):
         return False
     if just_made:
         time.sleep(MATCH_SETTLE)
