@@ -27,10 +27,9 @@ from tref6_ros.skill.synthetic import DoorScene, door_demonstration
 pytest.importorskip("control_msgs.action", reason="control_msgs stand-in not built "
                     "(make .venv/.tref6-control-msgs)")
 
-T0_NS = 1_800_000_000_000_000_000
 DEMO = DoorScene(hinge=(0.55, 0.25, 0.30), radius=0.30, hinge_point_height=-0.10)
 SCENES = [DoorScene(hinge=(0.60, 0.15 - 0.04 * i, 0.35), yaw=np.radians(25.0 - 10 * i),
-                    radius=0.30, hinge_point_height=-0.10) for i in range(4)]
+                    radius=0.30, hinge_point_height=-0.10) for i in range(5)]
 TRAJECTORY_TOPIC = "/joint_trajectory_controller/joint_trajectory"
 ACTIONS = {  # this module's own (another module's arm may still be shutting down)
     "action_name": "/dmp_node_arm_test/follow_joint_trajectory",
@@ -77,8 +76,8 @@ def io(graph, arm, dmp):
     return pubs, inbox
 
 
-def send_scene(pubs, i):
-    stamp = T0_NS + i * 10**9
+def send_scene(pubs, i, graph):
+    stamp = graph.node.get_clock().now().nanoseconds  # fresh: grounded now
     pubs["frame"].publish(task_frame_to_pose_stamped(SCENES[i].frame(), stamp_ns=stamp))
     pubs["point"].publish(point_stamped_msg(SCENES[i].handle(), stamp_ns=stamp))
 
@@ -110,10 +109,11 @@ def wait_still(inbox):
     return arm_joints(inbox)
 
 
-def test_the_motion_goes_through_the_action_and_its_result_is_on_status(io, dmp, arm):
+def test_the_motion_goes_through_the_action_and_its_result_is_on_status(graph, io, dmp,
+                                                                          arm):
     pubs, inbox = io
     start = len(inbox["status"].snapshot())
-    send_scene(pubs, 0)
+    send_scene(pubs, 0, graph)
     done = wait_message(inbox, "motion finished", start, timeout=120)
     assert done is not None, dmp.output()
     lines = [s["message"] for s in statuses(inbox, start=start)]
@@ -134,9 +134,12 @@ def test_stop_cancels_the_goal_and_the_arm_holds(graph, io, dmp, arm):
     q0 = wait_still(inbox)
     start = len(inbox["status"].snapshot())
     arm_start = len(inbox["arm"].snapshot())
-    send_scene(pubs, 1)
+    send_scene(pubs, 1, graph)
     assert wait_message(inbox, "trajectory goal accepted", start) is not None, dmp.output()
     wait_moving(inbox, q0)
+    refused = len(inbox["status"].snapshot())  # no second motion while the goal runs
+    send_scene(pubs, 2, graph)
+    assert wait_message(inbox, "the controller's action goal is active", refused) is not None
     response = graph.trigger("/dmp_node/stop")
     assert response is not None and response.success, dmp.output()
     assert "goal cancelled" in response.message
@@ -150,12 +153,13 @@ def test_stop_cancels_the_goal_and_the_arm_holds(graph, io, dmp, arm):
 
 @pytest.mark.skipif("gripper_events" not in {f.name for f in dataclasses.fields(Motion)},
                     reason="the skill's gripper events (Motion.gripper_events) are not merged")
-def test_the_generalised_motion_closes_the_gripper(io, dmp, arm):
+def test_the_generalised_motion_closes_the_gripper(graph, io, dmp, arm):
     """The fault "No gripper": the demonstration's grasp is carried to the new scene."""
     pubs, inbox = io
     q0 = wait_still(inbox)
+    graph.set_parameters("/arm_sim_node", {"gripper_position": 0.0})  # open (scene 0 closed it)
     count, start = len(inbox["states"].snapshot()), len(inbox["status"].snapshot())
-    send_scene(pubs, 2)
+    send_scene(pubs, 3, graph)
     assert wait_message(inbox, "motion finished", start, timeout=120) is not None, dmp.output()
     samples = inbox["states"].snapshot()[count:]
     knuckle = np.array([m.position[list(m.name).index(GRIPPER_JOINT)] for m in samples])
@@ -166,11 +170,11 @@ def test_the_generalised_motion_closes_the_gripper(io, dmp, arm):
     assert moving.size and np.allclose(joints[moving], joints[moving[0]], atol=1e-9)
 
 
-def test_ctrl_c_during_a_motion_stops_the_arm_before_exiting(io, dmp, arm):
+def test_ctrl_c_during_a_motion_stops_the_arm_before_exiting(graph, io, dmp, arm):
     pubs, inbox = io
     q0 = wait_still(inbox)
     start, arm_start = len(inbox["status"].snapshot()), len(inbox["arm"].snapshot())
-    send_scene(pubs, 3)
+    send_scene(pubs, 4, graph)
     assert wait_message(inbox, "trajectory goal accepted", start) is not None, dmp.output()
     wait_moving(inbox, q0)
     assert dmp.stop() == 0, dmp.output()

@@ -132,6 +132,11 @@ class ArmClient:
         with self._lock:
             return self._active or time.monotonic() < self._topic_until
 
+    def goal_active(self) -> bool:
+        """Whether an action-path motion runs (a trajectory goal, or a gripper step of it)."""
+        with self._lock:
+            return self._active
+
     @property
     def path(self) -> str:
         """``'action'`` or ``'topic'``: how the last motion was sent ('' before any)."""
