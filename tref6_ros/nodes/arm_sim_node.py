@@ -122,6 +122,7 @@ class ArmSimNode(Node):
         self.create_subscription(JointTrajectory, self.params["trajectory_topic"],
                                  self._on_trajectory, DEFAULT_QOS)
         self.create_timer(1.0 / self.params["rate"], self._tick)
+        self._servers: list[Any] = []
         served = self._serve_actions()
         self._report("info", "idle", f"holding {pose} {np.round(self._arm.step(0.0).positions, 4)}"
                      f" rad; listening on {self.params['trajectory_topic']}{served}")
@@ -135,20 +136,26 @@ class ArmSimNode(Node):
             return ""
         group = ReentrantCallbackGroup()
         name = self.params["action_name"]
-        ActionServer(self, actions.follow, name, self._execute_trajectory,
+        self._servers.append(ActionServer(self, actions.follow, name, self._execute_trajectory,
                      goal_callback=lambda goal: GoalResponse.ACCEPT,
                      cancel_callback=lambda handle: CancelResponse.ACCEPT,
-                     callback_group=group)
+                     callback_group=group))
         served = f" and serving {name}"
         if self.params["publish_gripper"]:
             kind = self.params["gripper_action_type"]
             gripper = self.params["gripper_action_name"]
-            ActionServer(self, actions.gripper(kind), gripper, self._execute_gripper,
-                         goal_callback=self._gripper_goal,
-                         cancel_callback=lambda handle: CancelResponse.ACCEPT,
-                         callback_group=group)
+            self._servers.append(ActionServer(
+                self, actions.gripper(kind), gripper, self._execute_gripper,
+                goal_callback=self._gripper_goal,
+                cancel_callback=lambda handle: CancelResponse.ACCEPT, callback_group=group))
             served += f", {gripper} ({kind})"
         return served
+
+    def destroy_node(self) -> None:
+        """Destroy the action servers too (rclpy's destroy_node leaves them in the graph)."""
+        for server in self._servers:
+            server.destroy()
+        super().destroy_node()
 
     # ------------------------------------------------------------------ helpers
     def _now(self) -> float:
