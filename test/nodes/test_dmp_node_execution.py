@@ -30,7 +30,10 @@ MOVING = 0.05  # rad/s: the arm is seen moving (its trajectories peak near 1 rad
 
 
 def dmp_process(skill_file):
-    return NodeProcess("dmp_node", {"skill_file": str(skill_file), "max_frame_age": 600.0},
+    # action_name '': the topic path, known from /joint_states (the action path is
+    # test_dmp_node_arm.py's)
+    return NodeProcess("dmp_node", {"skill_file": str(skill_file), "max_frame_age": 600.0,
+                                    "action_name": ""},
                        ros_args=["--params-file", ros_helpers.params_file("dmp_node")])
 
 

@@ -15,7 +15,13 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   of ``config/robot.yaml``), IK along the path (``cartesian_to_joint``), time-parameterise
   from that joint state, validate. Only then is the Cartesian rollout published
   (``/tref6/rollout``, stamped with the plan's times) and, unless ``dry_run``, the one complete
-  JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now).
+  JointTrajectory built from the ``ValidatedPlan`` (header stamp zero: start now), through
+  :class:`tref6_ros.nodes.arm_client.ArmClient`: as a FollowJointTrajectory goal when the
+  controller's action server exists (else on the topic, said once), split at the motion's
+  gripper events, each gripper result awaited. The goal's acceptance, rejection, feedback and
+  result (``error_code`` / ``error_string``) appear on status. ``~/stop`` cancels the motion
+  and the gripper (topic path: an empty trajectory, the JTC's stop); so does SIGINT/SIGTERM
+  during a motion, before the node exits.
 - Which frames go out (:mod:`tref6_ros.pipeline.gate`): each at most once (by stamp), only
   younger than ``max_frame_age``, on its own only when grounded after the skill was learned
   or loaded (a frame that came before the skill, or the latched frame a restarted node gets,
@@ -59,7 +65,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.frames import pose_stamped_to_task_frame
 from msg_adapters.joint_state import joint_state_to_arrays
@@ -71,8 +76,8 @@ from msg_adapters.skill_io import (
     pose_trajectory_to_path,
 )
 from msg_adapters.time import to_nanoseconds
-from msg_adapters.trajectory import plan_to_joint_trajectory
 from tref6_ros.frames import TaskFrame
+from tref6_ros.nodes.arm_client import ArmClient
 from tref6_ros.nodes.node_support import (
     DEFAULT_QOS,
     LATCHED_QOS,
@@ -117,12 +122,18 @@ topics (remap with -r):
   subscribes  /tref6/features  std_msgs/String, JSON feature descriptions (latched)
   subscribes  /joint_states  sensor_msgs/JointState (reliable, volatile)
   publishes   /tref6/rollout  nav_msgs/Path, the validated motion's tool path (latched)
-  publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
+  publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run,
+              when there is no <action_name> server (and the JTC's stop, an empty one)
   publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
 services:
   ~/execute  std_srvs/Trigger: plan for the latest task frame and send it (unless dry_run),
              refused while the arm moves; answers within max_planning_time
-  ~/replace  std_srvs/Trigger: the same, replacing a running motion (from the measured state)"""
+  ~/replace  std_srvs/Trigger: the same, replacing a running motion (from the measured state)
+  ~/stop  std_srvs/Trigger: cancel the motion and the gripper (topic path: empty trajectory)
+actions (clients, with control_msgs installed):
+  <action_name>  control_msgs/action/FollowJointTrajectory, the validated motion
+  <gripper_action_name>  control_msgs/action/ParallelGripperCommand or GripperCommand
+              (gripper_action_type), at the motion's gripper events"""
 
 
 class DmpNode(Node):
@@ -166,9 +177,9 @@ class DmpNode(Node):
         self._start_lock = threading.Lock()
 
         self._rollout_pub = self.create_publisher(PathMsg, "/tref6/rollout", LATCHED_QOS)
-        self._trajectory_pub = self.create_publisher(
-            JointTrajectory, self.params["trajectory_topic"], DEFAULT_QOS
-        )
+        self._arm = ArmClient(self, self._report, self.params,
+                              callback_group=MutuallyExclusiveCallbackGroup())
+        self.arm_busy = self._arm.goal_active
         subscriptions = (
             (PathMsg, "/tref6/demo/path", self._on_path, LATCHED_QOS),
             (Float64MultiArray, "/tref6/demo/gripper", self._on_gripper, LATCHED_QOS),
@@ -184,6 +195,8 @@ class DmpNode(Node):
                                                 callback_group=self._service_group)
         self._replace_srv = self.create_service(Trigger, "~/replace", self._on_replace,
                                                 callback_group=self._service_group)
+        self.create_service(Trigger, "~/stop", self._on_stop,
+                            callback_group=self._service_group)
         self._load_skill()
         self.create_timer(WORK_PERIOD, self._tick, callback_group=self._work)
 
@@ -205,10 +218,14 @@ class DmpNode(Node):
     def destroy_node(self) -> None:
         """Refuse new callbacks, wait (at most CALLBACK_WAIT s) for running ones, destroy.
 
-        On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``).
+        On SIGINT or SIGTERM a running IK gives up between waypoints (``stopping.STOP``), and
+        a motion in progress is stopped first.
         """
         if self._job is not None:
             self._job.cancel(f"{NAME} is shutting down")
+        if self._arm.busy():
+            text = self._arm.stop_and_settle()
+            self._report("warn", "stopped", f"shutting down during a motion: {text}")
         self._guard.close(grace=RESPONSE_GRACE)
         super().destroy_node()
 
@@ -597,19 +614,31 @@ class DmpNode(Node):
                                           frame_id=self.params["base_frame"])
         dry_run = bool(self.params["dry_run"])
         publish_unless_shut_down(self, self._rollout_pub, rollout)
+        sent, refused = "dry run: rollout published, trajectory NOT sent", False
         if not dry_run:
-            publish_unless_shut_down(self, self._trajectory_pub, plan_to_joint_trajectory(plan))
-            self._gate.executed(stamp, now_ns)
-            self._watch.sent(time.monotonic())
-        self._last = {**motion.summary(), "published": not dry_run, "mode": self.params["mode"],
-                      "goal_scaling": self.params["goal_scaling"]}
-        sent = ("dry run: rollout published, trajectory NOT sent" if dry_run
-                else f"sent on {self._trajectory_pub.topic_name}")
+            try:
+                sent = "sent " + self._arm.execute(plan, motion.gripper_events)
+            except ValueError as exc:
+                sent, refused = f"trajectory NOT sent: {exc}", True
+            else:
+                self._gate.executed(stamp, now_ns)
+                self._watch.sent(time.monotonic())
+        published = not (dry_run or refused)
+        self._last = {**motion.summary(), "published": published,
+                      "sent_via": self._arm.path if published else "",
+                      "mode": self.params["mode"], "goal_scaling": self.params["goal_scaling"]}
         text = (f"{trigger}: validated trajectory of {plan.plan.n_points} points, "
                 f"{plan.duration:.2f} s ({self.params['mode']}, {point_note}); {sent} "
                 f"[planned in {seconds:.2f} s]")
-        self._report("info", "planned", text)
-        return True, text
+        self._report("error" if refused else "info", "error" if refused else "planned", text)
+        return not refused, text
+
+    def _on_stop(self, request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        text = self._arm.stop()
+        self._report("warn", "stopped", f"~/stop: {text}")
+        response.success, response.message = True, text
+        return response
 
     # ------------------------------------------------------------------ persistence
     def _load_skill(self) -> None:
