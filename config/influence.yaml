@@ -10,7 +10,8 @@ influence:
   savgol_window: 9               # samples, odd (differentiation: savgol)
   savgol_order: 3
   window_time: 0.3               # seconds (differentiation: auto, parameterization: time)
-  window_length: 0.005           # metres of path (differentiation: auto, parameterization: arc_length)
+  window_length: 0.005           # metres of path (differentiation: auto, parameterization: arc_length); the least window: noisy recordings get a longer one, chosen from their measured noise
+  max_uncertainty: 0.02          # m; an estimate whose point uncertainty (sqrt trace covariance) exceeds this is flagged (null: never)
   tref6:
     magnitude: auto              # power_law | none (purely directional) | auto (power_law in time, none in arc length)
     core_radius: null            # absolute; null -> core_radius_ratio * spread of the samples

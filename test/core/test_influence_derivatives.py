@@ -110,19 +110,28 @@ def test_arc_length_resampling_drops_near_duplicate_steps():
 
 
 def test_auto_window_is_metres_of_path_under_arc_length():
-    # 2 m of unit circle, 1 mm apart, 20 um white position noise: window_length (m) sets
-    # the Savitzky-Golay span, window_time (s) does not apply to an arc-length axis
+    # 2 m of unit circle, 1 mm apart: window_length (m) sets the Savitzky-Golay span of a
+    # noise-free path, window_time (s) does not apply to an arc-length axis
+    theta = np.linspace(0.0, 2.0, 2001)
+    clean = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    base = infer_influence_point(clean, parameterization="arc_length")
+    same = infer_influence_point(clean, parameterization="arc_length", window_time=5.0)
+    np.testing.assert_array_equal(base.point, same.point)
+    assert base.scale == 0.005
+    wide = infer_influence_point(clean, parameterization="arc_length", window_length=0.05)
+    assert wide.n_samples < base.n_samples  # a 5 cm window loses 2.5 cm at each end
+    assert np.linalg.norm(wide.point) < 1e-3 and np.linalg.norm(base.point) < 1e-3
+
+
+def test_arc_length_window_grows_with_the_measured_noise():
+    # 20 um white position noise: the bare second difference (3 mm) used to let it
+    # through (centre > 1 cm off); the window is now chosen from the measured noise, so
+    # even window_length=0.003 (the least window) holds the centre to a few mm
     theta = np.linspace(0.0, 2.0, 2001)
     x = np.stack([np.cos(theta), np.sin(theta)], axis=1) + 2e-5 * np.random.default_rng(0).normal(
         size=(2001, 2)
     )
-    base = infer_influence_point(x, parameterization="arc_length")
-    same = infer_influence_point(x, parameterization="arc_length", window_time=5.0)
-    np.testing.assert_array_equal(base.point, same.point)
-    wide = infer_influence_point(x, parameterization="arc_length", window_length=0.05)
-    assert wide.n_samples < base.n_samples  # a 5 cm window loses 2.5 cm at each end
     narrow = infer_influence_point(x, parameterization="arc_length", window_length=0.003)
-    # the 5 mm default holds the centre to a few mm; 3 mm (the bare second difference)
-    # lets the noise through
-    assert np.linalg.norm(base.point) < 3e-3 < 1e-2 < np.linalg.norm(narrow.point)
-    assert np.linalg.norm(wide.point) < 1e-3
+    assert narrow.scale > 0.05
+    assert abs(narrow.noise_level - 2e-5) < 3e-6
+    assert np.linalg.norm(narrow.point) < 3e-3

@@ -33,7 +33,9 @@ def test_arc_length_segments_are_resampled_phase_by_phase():
     estimates = infer_segments(
         run.positions, run.times, run.switches, parameterization="arc_length"
     )
-    assert [est.n_samples for est in estimates] == [48, 48]  # 50 resampled points each
+    # each phase measured and resampled on its own: 50 samples kept each, equal fits
+    assert [est.samples_kept for est in estimates] == [50, 50]
+    assert estimates[0].n_samples == estimates[1].n_samples
 
 
 def test_detect_no_switch_on_a_single_point():

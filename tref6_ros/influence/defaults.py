@@ -38,5 +38,7 @@ DERIVATIVE_OPTIONS: dict = {
 }
 #: ``tref6``'s method options.
 TREF6: dict = dict(_CONFIG["tref6"])
+#: Point uncertainty (m) above which an estimate is returned flagged (None or 0: never).
+MAX_UNCERTAINTY: float | None = _CONFIG.get("max_uncertainty", 0.02)
 #: ``detect_switches`` settings: max_switches, min_segment, penalty, stride, magnitude.
 DETECT_SWITCHES: dict = dict(_CONFIG["detect_switches"])

@@ -47,6 +47,18 @@ class InfluenceEstimate:
         Solver iterations run (0 for closed-form methods).
     path : ndarray, shape (iterations + 1, D) or None
         The optimiser's iterates for the Adam-based methods, None otherwise.
+    noise_level : float or None
+        White position noise measured on the recording (m, std per axis; 4th differences,
+        :func:`tref6_ros.influence.measurement.noise_level`).
+    scale : float or None
+        The differentiation scale used: the window in seconds (``"time"``) or in metres of
+        path (``"arc_length"``, chosen from the measured noise).
+    samples_kept : int or None
+        Input samples fitted once rests, pauses and duplicate stamps are dropped.
+    uncertainty : float or None
+        ``tref6`` only: sqrt(trace) of ``covariance`` (m), the point's approximate RMS error.
+    flagged : bool
+        The uncertainty exceeds ``max_uncertainty``: the point is not to be trusted.
     """
 
     point: np.ndarray
@@ -62,6 +74,11 @@ class InfluenceEstimate:
     covariance: np.ndarray | None = None
     iterations: int = 0
     path: np.ndarray | None = field(default=None, repr=False)
+    noise_level: float | None = None
+    scale: float | None = None
+    samples_kept: int | None = None
+    uncertainty: float | None = None
+    flagged: bool = False
 
 
 def direction_residuals(point: np.ndarray, positions: np.ndarray, accel: np.ndarray) -> np.ndarray:

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
-from tref6_ros.influence.defaults import DERIVATIVE_OPTIONS, METHOD, PARAMETERIZATION
+from tref6_ros.influence.defaults import (
+    DERIVATIVE_OPTIONS,
+    MAX_UNCERTAINTY,
+    METHOD,
+    PARAMETERIZATION,
+)
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
 from tref6_ros.influence.estimate import InfluenceEstimate
+from tref6_ros.influence.measurement import RecordingMeasure, measure_recording, noise_level
 from tref6_ros.influence.methods import METHODS
 from tref6_ros.influence.validation import (
     check_accelerations,
@@ -19,6 +28,8 @@ from tref6_ros.influence.validation import (
 )
 
 PARAMETERIZATIONS = ("time", "arc_length")
+# resampled points per differentiation window along the path (arc length)
+POINTS_PER_WINDOW = 10
 
 
 def make_rng(seed):
@@ -98,29 +109,84 @@ def resolve_auto(params: dict, parameterization: str) -> dict:
     return params
 
 
-def prepare_path(positions, times, parameterization: str) -> tuple[np.ndarray, np.ndarray]:
-    """Validated positions and times, resampled to equal arc length if asked."""
+class PreparedPath(NamedTuple):
+    """A path ready to differentiate.
+
+    ``x`` / ``t`` the positions and their axis (seconds, or metres of arc length);
+    ``source`` (len(x),) the input sample each prepared one sits at (nearest in arc
+    length when resampled), ``source_after`` the first input sample past it (across a
+    dropped pause: where the motion resumes); ``window`` the differentiation scale (s or m); ``measure``
+    what :func:`~tref6_ros.influence.measurement.measure_recording` found (arc length), or
+    None; ``noise`` the white position noise measured on the input (m).
+    """
+
+    x: np.ndarray
+    t: np.ndarray
+    source: np.ndarray
+    source_after: np.ndarray
+    window: float
+    measure: RecordingMeasure | None
+    noise: float
+
+
+def prepare_path(
+    positions, times, parameterization: str, deriv: dict | None = None,
+    max_window: float | None = None,
+) -> PreparedPath:
+    """Validated positions and times; measured and resampled to equal arc length if asked.
+
+    With ``"arc_length"`` the recording is measured first (noise, rests, duplicates, the
+    differentiation scale: :func:`~tref6_ros.influence.measurement.measure_recording`),
+    its moving samples are resampled to POINTS_PER_WINDOW points per window (never more
+    than it has), and the window (at most ``max_window`` m) replaces ``window_length``. Stamps may repeat there
+    (only rests need them); with ``"time"`` they must strictly increase.
+    """
     if parameterization not in PARAMETERIZATIONS:
         raise ValueError(
             f"unknown parameterization {parameterization!r}; choose 'time' or 'arc_length'"
         )
+    deriv = DERIVATIVE_OPTIONS if deriv is None else deriv
     x = check_positions(positions)
-    t = check_times(times, x.shape[0])
-    if parameterization == "arc_length":
-        x, t = resample_arc_length(x)
-    return x, t
+    if parameterization == "time":
+        t = check_times(times, x.shape[0])
+        index = np.arange(x.shape[0])
+        return PreparedPath(x, t, index, np.minimum(index + 1, x.shape[0] - 1),
+                            float(deriv["window_time"]), None, noise_level(x))
+    t = check_times(times, x.shape[0], strict=False)
+    measure = measure_recording(x, t, float(deriv["window_length"]), max_window)
+    count = measure.samples_kept
+    if measure.window > float(deriv["window_length"]):
+        count = min(count, max(64, math.ceil(POINTS_PER_WINDOW * measure.path_length
+                                             / measure.window)))
+    resampled, arc = resample_arc_length(measure.positions, count)
+    source, after = _input_samples(measure, t, resampled.shape[0])
+    return PreparedPath(resampled, arc, source, after, measure.window, measure, measure.noise)
+
+
+def _input_samples(
+    measure: RecordingMeasure, times_in: np.ndarray, count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per resampled point, the input sample at its arc length, and the first one past it."""
+    step = np.linalg.norm(np.diff(measure.positions, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    arc = np.linspace(0.0, s[-1], count)
+    out = []
+    for side in ("left", "right"):
+        kept = np.clip(np.searchsorted(s, arc, side=side), 0, s.size - 1)
+        out.append(np.clip(np.searchsorted(times_in, measure.times[kept]), 0, times_in.size - 1))
+    return out[0], out[1]
 
 
 def path_accelerations(
-    x: np.ndarray, t: np.ndarray, deriv: dict, parameterization: str
+    path: PreparedPath, deriv: dict, parameterization: str
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sample indices and accelerations: the caller's, or differentiated from the path."""
+    x, t = path.x, path.t
     if deriv["accelerations"] is not None:
         if parameterization != "time":
             raise ValueError("accelerations cannot be given with parameterization='arc_length'")
         return np.arange(x.shape[0]), check_accelerations(deriv["accelerations"], x)
     # "auto"'s window: seconds of time, or metres of path once resampled to arc length
-    window = deriv["window_length"] if parameterization == "arc_length" else deriv["window_time"]
     return accelerations(
         x,
         t,
@@ -128,7 +194,7 @@ def path_accelerations(
         smoothing=float(deriv["smoothing"]),
         savgol_window=deriv["savgol_window"],
         savgol_order=deriv["savgol_order"],
-        window_time=float(window),
+        window_time=float(path.window),
     )
 
 
@@ -153,6 +219,7 @@ def infer_influence_point(
     method: str = METHOD,
     parameterization: str = PARAMETERIZATION,
     seed=0,
+    max_uncertainty: float | None = MAX_UNCERTAINTY,
     **options,
 ) -> InfluenceEstimate:
     """Infer the influence point of one trajectory.
@@ -213,7 +280,39 @@ def infer_influence_point(
         all accelerations parallel), bad times, or an unknown method/option.
     """
     deriv, params = split_options(method, options, parameterization)
-    x, t = prepare_path(positions, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(positions, times, parameterization, deriv)
+    indices, accel = path_accelerations(path, deriv, parameterization)
     rng = make_rng(seed) if METHODS[method].uses_rng else None
-    return fit_samples(method, x, t, indices, accel, rng, params)
+    est = fit_samples(method, path.x, path.t, indices, accel, rng, params)
+    return describe(est, path, max_uncertainty)
+
+
+def describe(est: InfluenceEstimate, path: PreparedPath, max_uncertainty: float | None
+             ) -> InfluenceEstimate:
+    """``est`` with what the recording measured, the scale used and the point's uncertainty.
+
+    The uncertainty is the root of the trace of the point's covariance (the inverse
+    observed information of the likelihood, ``tref6`` only). In arc length neighbouring
+    curvature samples share one differentiation window, so the covariance of independent
+    samples is scaled by the resampled points per window (the likelihood counts each
+    window that many times). Flagged when above ``max_uncertainty`` (m; None or <= 0: never).
+    """
+    covariance = est.covariance
+    if covariance is not None and path.measure is not None and path.x.shape[0] > 1:
+        spacing = float(path.t[-1] - path.t[0]) / (path.x.shape[0] - 1)
+        covariance = covariance * max(1.0, path.window / spacing)
+    uncertainty = None if covariance is None else float(np.sqrt(max(np.trace(covariance), 0.0)))
+    flagged = bool(
+        uncertainty is not None and max_uncertainty is not None and max_uncertainty > 0
+        and not uncertainty <= max_uncertainty
+    )
+    kept = path.x.shape[0] if path.measure is None else path.measure.samples_kept
+    return dataclasses.replace(
+        est,
+        covariance=covariance,
+        noise_level=path.noise,
+        scale=path.window,
+        samples_kept=int(kept),
+        uncertainty=uncertainty,
+        flagged=flagged,
+    )

@@ -92,8 +92,9 @@ def infer_segments(
             )
         return out
     deriv, params = split_options(method, options, parameterization)
-    x, t = prepare_path(x_in, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(x_in, times, parameterization, deriv)
+    x, t = path.x, path.t
+    indices, accel = path_accelerations(path, deriv, parameterization)
     segment = np.searchsorted(np.asarray(cuts, dtype=int), indices, side="right")
     out = []
     for j in range(len(cuts) + 1):
@@ -145,8 +146,9 @@ def detect_switches(
     deriv, params = split_options(
         "tref6", {"magnitude": DETECT_SWITCHES["magnitude"], **options}, parameterization
     )
-    x, t = prepare_path(positions, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(positions, times, parameterization, deriv)
+    x = path.x
+    indices, accel = path_accelerations(path, deriv, parameterization)
     norms = np.linalg.norm(accel, axis=1)
     keep = norms > params["min_accel_ratio"] * norms.max() if norms.size else norms > 0
     xs, ys, idx = x[indices[keep]], accel[keep] / norms[keep, None], indices[keep]
@@ -165,7 +167,10 @@ def detect_switches(
         score = _total(costs, cuts, n) + k * per_switch
         if score < best_score:
             best_score, best_cuts = score, cuts
-    return [int(idx[c]) for c in best_cuts]
+    # input sample indices: the first input sample past the previous segment's last one
+    # (after a dropped pause, where the new motion starts; in time, the cut itself)
+    return [int(path.source_after[idx[c - 1]]) if path.measure is not None else int(idx[c])
+            for c in best_cuts]
 
 
 class _SegmentCosts:

@@ -33,8 +33,11 @@ def check_positions(positions: object) -> np.ndarray:
     return x
 
 
-def check_times(times: object, n: int) -> np.ndarray:
+def check_times(times: object, n: int, strict: bool = True) -> np.ndarray:
     """Return sample times as a float (n,) strictly increasing array; None gives 0, 1, 2, ...
+
+    ``strict=False`` lets a stamp repeat (a driver's odd duplicate, merged later); a
+    decreasing stamp is refused either way.
 
     Raises
     ------
@@ -53,6 +56,8 @@ def check_times(times: object, n: int) -> np.ndarray:
     if not math.isfinite(float(t.sum())) and not np.isfinite(t).all():
         raise ValueError("times contain NaN or inf")
     steps = t[1:] - t[:-1]
+    if not strict:
+        steps = np.where(steps == 0, 1.0, steps)
     if steps.size and steps.min() <= 0:
         bad = int(np.argmax(steps <= 0))
         raise ValueError(

@@ -18,6 +18,9 @@ opening with the command that made it:
   demonstrations (``tref6_ros.sim.demos``), both parameterisations;
 * ``summary.md`` -- the headline numbers against the targets.
 
+``--robustness`` runs only the real-like recordings instead (``robustness.md`` and
+``robustness.png``: :mod:`tref6_ros.benchmarks.influence.robustness`).
+
 Every ``paper`` / ``random_init`` / ``cosine`` / ``quadratic`` fit draws from the
 simulation's own generator right after its draws, as the reference code does.
 """
@@ -55,7 +58,7 @@ from tref6_ros.benchmarks.influence.report import (
     timing_lines,
     timing_markdown,
 )
-from tref6_ros.benchmarks.influence.running import run_tasks, time_calls
+from tref6_ros.benchmarks.influence.running import run_tasks, time_calls, time_recording
 from tref6_ros.benchmarks.influence.sequential import SEQ_FRACTIONS, SEQ_NOISE, sequential_task
 
 RESULTS = Path("bench/results/influence")
@@ -88,7 +91,33 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="run only the timing section and write only timing.md (the tables are kept)",
     )
+    parser.add_argument(
+        "--robustness",
+        action="store_true",
+        help="run only the real-like recordings benchmark (robustness.md, robustness.png)",
+    )
+    parser.add_argument(
+        "--draws", type=int, default=None, help="draws per robustness cell (default 50; quick 5)"
+    )
     return parser.parse_args(argv)
+
+
+def run_robustness(args: argparse.Namespace, out: Path, command: str) -> int:
+    """The robustness benchmark: every cell on tuning and held-out seeds, table and figure."""
+    from tref6_ros.benchmarks.influence import robustness
+
+    started = time.perf_counter()
+    draws = args.draws or (5 if args.quick else 50)
+    seeds = sorted({s for group in robustness.DEMO_SEEDS.values() for s in group})
+    for seed, motion in run_tasks(robustness.load_demos, seeds, args.jobs, "demonstrations"):
+        robustness._DEMOS[seed] = motion
+    results = run_tasks(robustness.robustness_task, robustness.tasks(draws), args.jobs,
+                        "robustness")
+    (out / "robustness.md").write_text(robustness.markdown(results, command, draws))
+    robustness.write_figure(results, out / "robustness.png")
+    print(f"wrote {out / 'robustness.md'} and robustness.png in "
+          f"{time.perf_counter() - started:.0f} s")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,10 +129,14 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     command = " ".join(["tref6-bench influence", *argv])
     started = time.perf_counter()
+    if args.robustness:
+        return run_robustness(args, out, command)
     if args.timing_only:
         timing = time_calls(plan.timing)
-        (out / "timing.md").write_text(timing_markdown(timing, command))
+        recording = time_recording()
+        (out / "timing.md").write_text(timing_markdown(timing, command, recording))
         print("\n".join(timing_lines(timing)))
+        print(f"10 s recording at 1 kHz: {recording['median'] * 1e3:.1f} ms median")
         print(f"\nwrote {out / 'timing.md'} in {time.perf_counter() - started:.0f} s")
         return 0
 
@@ -153,13 +186,14 @@ def main(argv: list[str] | None = None) -> int:
         "demonstrations",
     )
     timing = time_calls(plan.timing)
+    recording = None if plan.quick else time_recording()
 
     files = {
         "table_3d.md": table_markdown(tables, 3, plan, command),
         "table_2d.md": table_markdown(tables, 2, plan, command),
         "partial.md": partial_markdown(partial, plan, command),
         "sequential.md": sequential_markdown(sequential, plan, command),
-        "timing.md": timing_markdown(timing, command),
+        "timing.md": timing_markdown(timing, command, recording),
         "differentiation.md": differentiation_markdown(tables, recordings, laws, plan, command),
         "demonstrations.md": demonstrations_markdown(demos, plan, command),
     }

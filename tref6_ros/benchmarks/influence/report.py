@@ -355,8 +355,8 @@ def demonstrations_markdown(results: list[dict], plan: Plan, command: str) -> st
     return "\n".join(lines) + "\n"
 
 
-def timing_markdown(timing: dict[int, dict], command: str) -> str:
-    """Median time per call of tref6 and paper, and their ratio."""
+def timing_markdown(timing: dict[int, dict], command: str, recording: dict | None = None) -> str:
+    """Median time per call of tref6 and paper, and their ratio; a real-like recording's."""
     lines = header(command, "Timing: median wall time per call, same paths, same run")
     lines += [
         "3D protocol paths at 30 % noise, 10 s long, T samples (dt = 10/T), timed in one "
@@ -377,6 +377,16 @@ def timing_markdown(timing: dict[int, dict], command: str) -> str:
             f"{row['paper'] / row['tref6']:.1f}x | {row['tref6_cold'] * 1e3:.3f} | "
             f"{row['paper'] / row['tref6_cold']:.1f}x | {row['tref6'] * 1e6 / length:.3f} |"
         )
+    if recording is not None:
+        lines += [
+            "",
+            "Real-like recording, end to end: a 10 s door-arc recording at 1 kHz "
+            f"({recording['samples']} samples, 0.5 mm white noise, rests, jitter, duplicate "
+            "stamps), `infer_influence_point(x, t, parameterization='arc_length')` with the "
+            "defaults (noise measured, rests dropped, scale chosen, resampled, fitted): median "
+            f"**{recording['median'] * 1e3:.1f} ms**, slowest {recording['max'] * 1e3:.1f} ms "
+            f"over {recording['calls']} calls (target <= 50 ms).",
+        ]
     return "\n".join(lines) + "\n"
 
 

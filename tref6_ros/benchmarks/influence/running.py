@@ -58,3 +58,32 @@ def time_calls(lengths: dict[int, int]) -> dict[int, dict]:
         }
     return out
 
+
+
+def time_recording(count: int = 10) -> dict:
+    """Median wall time of the documented call on a 10 s, 1 kHz real-like recording.
+
+    A door arc (:mod:`tref6_ros.sim.recordings`) with 0.5 mm white noise, rests, jitter and
+    duplicate stamps, 10,000 samples; ``infer_influence_point(x, t,
+    parameterization="arc_length")`` end to end (measuring, dropping rests, resampling,
+    fitting).
+    """
+    from tref6_ros.sim.recordings import door_arc, record
+
+    paths = []
+    for seed in range(count):
+        rng = np.random.default_rng(seed)
+        motion = door_arc(rng, "tilted")
+        rest = 10.0 - float(motion.times[-1])
+        rec = record(motion, rng, rate=1000.0, noise=5e-4, rest_before=0.5 * rest,
+                     rest_after=0.5 * rest)
+        paths.append((rec.positions[:10000], rec.times[:10000]))
+    infer_influence_point(*paths[0], parameterization="arc_length")
+    seconds = []
+    for x, t in paths:
+        for _ in range(3):
+            start = time.perf_counter()
+            infer_influence_point(x, t, parameterization="arc_length")
+            seconds.append(time.perf_counter() - start)
+    return {"median": float(np.median(seconds)), "max": float(np.max(seconds)),
+            "calls": len(seconds), "samples": int(paths[0][0].shape[0])}

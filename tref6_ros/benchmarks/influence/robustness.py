@@ -1,0 +1,298 @@
+"""``tref6-bench influence --robustness``: the defaults on real-like recordings.
+
+Motions (:mod:`tref6_ros.sim.recordings`): door arcs about a vertical, horizontal or tilted
+hinge (radius 0.2-0.6 m, 45-120 deg, minimum-jerk timing), the door arcs of the project's
+own demonstrations (:mod:`tref6_ros.sim.demos`, task phase, re-recorded) and two-phase
+reach-then-arc recordings (fitted on the gripper-closed phase, as infer_node does; the
+switch also found by ``detect_switches``). Conditions: white noise 0-5 mm, sampling at
+30 / 100 / 1000 Hz, rests of 0-1 s before and after, timestamp jitter with duplicates on
+every draw; hand tremor (1-12 Hz, 0.5-3 mm) on a second grid at 100 Hz. Seeds 0-49 are the
+tuning set (every default of :mod:`tref6_ros.influence.measurement` was chosen on them),
+seeds 1000-1049 the held-out set. Every estimate is the documented call
+``infer_influence_point(positions, times, parameterization="arc_length")``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tref6_ros.influence import detect_switches, infer_influence_point
+from tref6_ros.sim import recordings as rec
+
+MOTIONS = ("door, vertical hinge", "door, horizontal hinge", "door, tilted hinge",
+           "demonstration door arcs", "reach then arc")
+NOISE_MM = (0.0, 0.05, 0.2, 0.5, 1.0, 2.0, 5.0)
+RATES = (30.0, 100.0, 1000.0)
+TREMOR_RATE = 100.0
+# the tremor grid's white-noise levels (one per target row, and none)
+TREMOR_NOISE_MM = (0.0, 0.5, 2.0, 5.0)
+SETS = {"tuning": 0, "held-out": 1000}
+# rows of the targets: (largest noise in mm, mean and worst error in mm)
+TARGETS = ((0.5, 3.0, 10.0), (2.0, 10.0, 30.0), (5.0, 25.0, 60.0))
+DEMO_SEEDS = {"tuning": (0, 1, 2, 3, 4), "held-out": (5, 6, 7, 8, 9)}
+SWITCH_NOISE_MM = 0.5
+
+_DEMOS: dict[int, rec.Motion] = {}
+
+
+def demo_motion(seed: int) -> rec.Motion:
+    """The task phase of the door demonstration of ``seed`` as a clean motion (cached)."""
+    if seed not in _DEMOS:
+        from tref6_ros.benchmarks.influence.demonstrations import demo_truth
+        from tref6_ros.sim.demos import make_demo
+        from tref6_ros.skill.reading import read
+
+        recording = make_demo("door", "demo", seed, camera="fixed")
+        phase = read(recording.demonstration).task_phase
+        demo = recording.demonstration
+        _DEMOS[seed] = rec.demonstration_arc(
+            demo.positions[phase], demo.times[phase], demo_truth(recording)
+        )
+    return _DEMOS[seed]
+
+
+def load_demos(task: int) -> tuple[int, rec.Motion]:
+    """Worker: one demonstration's motion (they take seconds each: built in parallel)."""
+    return task, demo_motion(task)
+
+
+def motion_of(kind: str, draw: int, rng: np.random.Generator, subset: str) -> rec.Motion:
+    """The clean motion of one draw."""
+    if kind.startswith("door,"):
+        return rec.door_arc(rng, kind.split()[1])
+    if kind == "demonstration door arcs":
+        seeds = DEMO_SEEDS[subset]
+        return demo_motion(seeds[draw % len(seeds)])
+    return rec.reach_then_arc(rng, rec.AXES[draw % 3])
+
+
+def circle_bound(positions: np.ndarray, point: np.ndarray, noise: float) -> float:
+    """RMSE bound (m) on the hinge point from noisy samples of its circle, radius unknown.
+
+    As :mod:`tref6_ros.influence.crb` does for directions: the Fisher information of the
+    point from each sample's radial and axial position (std ``noise``), the radius
+    profiled out; sqrt(trace F^-1). Any estimator using only these samples does no better.
+    """
+    if noise <= 0 or positions.shape[0] < 4:
+        return 0.0
+    centred = positions - positions.mean(axis=0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    d = positions - point
+    d -= np.outer(d @ axis, axis)
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    # residual_k = |x_k - p|_plane - r (radial) and (x_k - p).axis (axial): gradients
+    # in (p, r) are (-u_k, -1) and (-axis, 0)
+    jac = np.hstack([-u, -np.ones((u.shape[0], 1))])
+    info = jac.T @ jac
+    info[:3, :3] += u.shape[0] * np.outer(axis, axis)
+    info /= noise**2
+    try:
+        cov = np.linalg.inv(info)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    return float(np.sqrt(max(np.trace(cov[:3, :3]), 0.0)))
+
+
+def robustness_task(task: tuple) -> dict:
+    """One draw: record, infer with the defaults, compare with the truth (errors in mm)."""
+    kind, noise_mm, rate, tremor, subset, draw = task
+    seed = SETS[subset] + draw
+    rng = np.random.default_rng([seed, int(noise_mm * 1000), int(rate), int(tremor)])
+    motion = motion_of(kind, draw, rng, subset)
+    amplitude = rng.uniform(0.5e-3, 3e-3) if tremor else 0.0
+    recording = rec.record(
+        motion, rng, rate=rate, noise=noise_mm * 1e-3, tremor=amplitude,
+        rest_before=rng.uniform(0.0, 1.0), rest_after=rng.uniform(0.0, 1.0),
+    )
+    out = {"kind": kind, "noise": noise_mm, "rate": rate, "tremor": tremor, "subset": subset,
+           "draw": draw, "samples": int(recording.times.size)}
+    x, t = recording.positions, recording.times
+    if recording.switch_index is not None:
+        closed = recording.gripper >= 0.5
+        phase = np.flatnonzero(closed)
+        x, t = x[phase[0] : phase[-1] + 1], t[phase[0] : phase[-1] + 1]
+    out["bound"] = 1e3 * circle_bound(_moving_truth(motion, recording), motion.point,
+                                      noise_mm * 1e-3)
+    try:
+        est = infer_influence_point(x, t, parameterization="arc_length")
+    except ValueError as exc:
+        out.update(error=float("nan"), refused=str(exc), flagged=False, uncertainty=float("nan"))
+    else:
+        out.update(error=1e3 * float(np.linalg.norm(est.point - recording.point)), refused="",
+                   flagged=bool(est.flagged), uncertainty=1e3 * float(est.uncertainty),
+                   noise_measured=1e3 * float(est.noise_level), scale=float(est.scale))
+    if recording.switch_index is not None and noise_mm == SWITCH_NOISE_MM and not tremor:
+        out["switch"] = _switch_error(recording)
+    return out
+
+
+def _moving_truth(motion: rec.Motion, recording: rec.Recording) -> np.ndarray:
+    """The clean arc's positions at the recording's instants while the hand moves on it."""
+    arc = motion.gripper >= 0.5
+    speed = np.linalg.norm(np.gradient(motion.positions, motion.times, axis=0), axis=1)
+    keep = arc & (speed > 1e-3 * speed.max())
+    t0, t1 = motion.times[keep][[0, -1]]
+    local = recording.true_times - recording.rest_before
+    local = local[(local >= t0) & (local <= t1)]
+    return np.stack([np.interp(local, motion.times, motion.positions[:, k]) for k in range(3)],
+                    axis=1)
+
+
+def _switch_error(recording: rec.Recording) -> float:
+    """|detected - true switch| as a fraction of the duration (nan if none is found)."""
+    try:
+        found = detect_switches(recording.positions, recording.times,
+                                parameterization="arc_length", max_switches=1)
+    except ValueError:
+        return float("nan")
+    if not found:
+        return float("nan")
+    duration = float(recording.times[-1] - recording.times[0])
+    return abs(float(recording.times[found[0]] - recording.times[recording.switch_index])) / duration
+
+
+def tasks(draws: int) -> list[tuple]:
+    """Every (motion, noise, rate, tremor, subset, draw) of the benchmark."""
+    out = []
+    for subset in SETS:
+        for kind in MOTIONS:
+            for noise in NOISE_MM:
+                for rate in RATES:
+                    out += [(kind, noise, rate, False, subset, d) for d in range(draws)]
+                if noise in TREMOR_NOISE_MM:
+                    out += [(kind, noise, TREMOR_RATE, True, subset, d) for d in range(draws)]
+    return out
+
+
+def write_figure(results: list[dict], path: Path) -> None:
+    """Mean and worst error against white noise, one panel per motion type (held-out)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(MOTIONS), figsize=(4 * len(MOTIONS), 4), sharey=True)
+    x = [max(n, 0.02) for n in NOISE_MM]
+    for ax, kind in zip(axes, MOTIONS, strict=True):
+        for rate in RATES:
+            rows = [_cell(results, kind, n, rate, False, "held-out") for n in NOISE_MM]
+            line = ax.plot(x, [r["mean"] for r in rows], marker="o", label=f"{rate:g} Hz mean")
+            ax.plot(x, [r["worst"] for r in rows], ls=":", color=line[0].get_color(),
+                    label=f"{rate:g} Hz worst")
+        rows = [_cell(results, kind, n, TREMOR_RATE, True, "held-out") for n in TREMOR_NOISE_MM]
+        ax.plot([max(n, 0.02) for n in TREMOR_NOISE_MM], [r["mean"] for r in rows], marker="s",
+                color="k", label="100 Hz + tremor mean")
+        bound = [_cell(results, kind, n, 1000.0, False, "held-out")["bound"] for n in NOISE_MM]
+        ax.plot(x, bound, "k--", label="bound, 1 kHz")
+        for noise, mean, worst in TARGETS:
+            ax.hlines([mean], 0.02, noise, colors="g", lw=1)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("white position noise [mm] (0 plotted at 0.02)")
+        ax.set_title(kind, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("error |p_hat - p| [mm], held-out seeds")
+    axes[-1].legend(fontsize=7)
+    fig.suptitle("Influence point on real-like recordings (defaults, arc length); green: "
+                 "target mean", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _cell(results, kind, noise, rate, tremor, subset) -> dict:
+    rows = [r for r in results if r["kind"] == kind and r["noise"] == noise
+            and r["rate"] == rate and r["tremor"] == tremor and r["subset"] == subset]
+    err = np.array([r["error"] for r in rows], dtype=float)
+    ok = err[np.isfinite(err)]
+    return {
+        "n": len(rows),
+        "mean": float(ok.mean()) if ok.size else float("nan"),
+        "worst": float(ok.max()) if ok.size else float("nan"),
+        "refused": int(np.sum(~np.isfinite(err))),
+        "flagged": int(sum(r["flagged"] for r in rows)),
+        "bound": float(np.mean([r["bound"] for r in rows])) if rows else float("nan"),
+        "uncertainty": float(np.nanmean([r["uncertainty"] for r in rows])) if ok.size else
+        float("nan"),
+    }
+
+
+def _target(noise: float) -> tuple[float, float] | None:
+    for limit, mean, worst in TARGETS:
+        if noise <= limit:
+            return mean, worst
+    return None
+
+
+def _verdict(cell: dict, noise: float) -> str:
+    target = _target(noise)
+    if target is None:
+        return ""
+    met = cell["mean"] <= target[0] and cell["worst"] <= target[1] and cell["refused"] == 0
+    if met:
+        return "met"
+    if cell["bound"] > target[0] / 3:
+        return f"missed (bound {cell['bound']:.1f} mm)"
+    return "**missed**"
+
+
+def markdown(results: list[dict], command: str, draws: int) -> str:
+    """robustness.md: per subset, motion and condition the mean / worst error and the verdict."""
+    lines = [
+        "# Influence inference on real-like recordings",
+        "",
+        f"Command: `{command}`",
+        "",
+        __doc__.split("\n\n", 1)[1].strip().replace("\n", " "),
+        "",
+        f"{draws} draws per cell. Errors |p_hat - p| in mm: mean / worst over the cell's "
+        "draws that returned a point; `refused` counts the recordings refused with a "
+        "ValueError (mostly rest, too short), `flagged` the estimates returned with "
+        "`flagged=True` (uncertainty above max_uncertainty = 2 cm; they count in the errors). "
+        "`unc.` is the mean reported uncertainty (mm). `bound` is the mean over the draws of "
+        "a Cramer-Rao bound on the hinge point from the moving samples of the clean arc at the "
+        "recording's instants, noise known, radius unknown (`circle_bound`): no estimator "
+        "using these samples does better on average. Targets (held-out): <= 0.5 mm noise "
+        "mean <= 3 / worst <= 10; 2 mm 10 / 30; 5 mm 25 / 60 (1 mm: the 2 mm row).",
+        "",
+    ]
+    for subset in ("held-out", "tuning"):
+        lines += [f"## {subset.capitalize()} seeds", ""]
+        lines += ["| motion | noise (mm) | rate (Hz) | tremor | mean | worst | refused | "
+                  "flagged | unc. | bound | target |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for kind in MOTIONS:
+            for noise in NOISE_MM:
+                conditions = [(r, False) for r in RATES]
+                if noise in TREMOR_NOISE_MM:
+                    conditions.append((TREMOR_RATE, True))
+                for rate, tremor in conditions:
+                    c = _cell(results, kind, noise, rate, tremor, subset)
+                    verdict = _verdict(c, noise) if not tremor else "(tremor: no target)"
+                    lines.append(
+                        f"| {kind} | {noise:g} | {rate:g} | {'on' if tremor else 'off'} | "
+                        f"{c['mean']:.2f} | {c['worst']:.2f} | {c['refused']} | {c['flagged']} | "
+                        f"{c['uncertainty']:.1f} | {c['bound']:.2f} | {verdict} |"
+                    )
+        lines.append("")
+    lines += _switch_lines(results)
+    return "\n".join(lines) + "\n"
+
+
+def _switch_lines(results: list[dict]) -> list[str]:
+    lines = ["## detect_switches on reach-then-arc recordings", "",
+             f"White noise {SWITCH_NOISE_MM} mm, rests, jitter; `detect_switches(positions, "
+             "times, parameterization='arc_length', max_switches=1)` on the whole recording; "
+             "error |t_found - t_switch| / duration (target <= 5 %).", "",
+             "| seeds | rate (Hz) | draws | within 5 % | median | worst |", "|---|---|---|---|---|---|"]
+    for subset in ("held-out", "tuning"):
+        for rate in RATES:
+            vals = np.array([r["switch"] for r in results if "switch" in r
+                             and r["subset"] == subset and r["rate"] == rate], dtype=float)
+            if not vals.size:
+                continue
+            within = int(np.sum(vals <= 0.05))
+            lines.append(f"| {subset} | {rate:g} | {vals.size} | {within} | "
+                         f"{100 * np.nanmedian(vals):.1f} % | {100 * np.nanmax(vals):.1f} % |")
+    return [*lines, ""]
