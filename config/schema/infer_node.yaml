@@ -60,3 +60,12 @@ infer_node:
     description: infer once path and gripper signal were unchanged this long (s)
     validation:
       bounds<>: [0.0, 10.0]
+  max_uncertainty:
+    type: double
+    default_value: 0.0
+    description: >-
+      refuse (ERROR status, no point published) an estimate whose point uncertainty (m,
+      sqrt trace of its covariance) exceeds this; 0 = never refuse, publish it flagged with a
+      WARN status when it exceeds the core's threshold (config/influence.yaml max_uncertainty)
+    validation:
+      bounds<>: [0.0, 10.0]

@@ -59,6 +59,9 @@ class InfluenceEstimate:
         ``tref6`` only: sqrt(trace) of ``covariance`` (m), the point's approximate RMS error.
     flagged : bool
         The uncertainty exceeds ``max_uncertainty``: the point is not to be trusted.
+    orbit : bool
+        The point is the centre of the orbit fitted to a noisy recording's positions
+        (:mod:`tref6_ros.influence.orbit`), not the directional estimate.
     """
 
     point: np.ndarray
@@ -79,6 +82,7 @@ class InfluenceEstimate:
     samples_kept: int | None = None
     uncertainty: float | None = None
     flagged: bool = False
+    orbit: bool = False
 
 
 def direction_residuals(point: np.ndarray, positions: np.ndarray, accel: np.ndarray) -> np.ndarray:

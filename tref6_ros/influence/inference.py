@@ -17,7 +17,9 @@ from tref6_ros.influence.defaults import (
 )
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
 from tref6_ros.influence.estimate import InfluenceEstimate
+from tref6_ros.influence.estimate import direction_residuals
 from tref6_ros.influence.measurement import RecordingMeasure, measure_recording, noise_level
+from tref6_ros.influence.orbit import fit_orbit, orbit_agrees
 from tref6_ros.influence.methods import METHODS
 from tref6_ros.influence.validation import (
     check_accelerations,
@@ -284,7 +286,41 @@ def infer_influence_point(
     indices, accel = path_accelerations(path, deriv, parameterization)
     rng = make_rng(seed) if METHODS[method].uses_rng else None
     est = fit_samples(method, path.x, path.t, indices, accel, rng, params)
-    return describe(est, path, max_uncertainty)
+    est = describe(est, path, max_uncertainty)
+    if method == "tref6" and path.measure is not None and path.window > deriv["window_length"]:
+        est = refine_orbit(est, path, accel[np.searchsorted(indices, est.sample_indices)],
+                           max_uncertainty)
+    return est
+
+
+def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
+                 max_uncertainty: float | None) -> InfluenceEstimate:
+    """A noisy recording's point from its positions, where one orbit explains them.
+
+    :func:`~tref6_ros.influence.orbit.fit_orbit` on the moving samples as recorded,
+    started at the directional estimate; kept only if it explains them to within the
+    measured noise and agrees with ``est`` (:func:`~tref6_ros.influence.orbit.orbit_agrees`).
+    """
+    measure = path.measure
+    orbit = fit_orbit(measure.raw, est.point, measure.roughness)
+    if orbit is None or not orbit_agrees(orbit, est.point, est.covariance, measure.roughness):
+        return est
+    uncertainty = float(np.sqrt(max(np.trace(orbit.covariance), 0.0)))
+    return dataclasses.replace(
+        est,
+        point=orbit.point,
+        covariance=orbit.covariance,
+        residuals=direction_residuals(orbit.point, est.sample_positions, accel),
+        uncertainty=uncertainty,
+        flagged=_exceeds(uncertainty, max_uncertainty),
+        orbit=True,
+    )
+
+
+def _exceeds(uncertainty: float | None, limit: float | None) -> bool:
+    """Whether ``uncertainty`` exceeds ``limit`` (never when either is None or limit <= 0)."""
+    return bool(uncertainty is not None and limit is not None and limit > 0
+                and not uncertainty <= limit)
 
 
 def describe(est: InfluenceEstimate, path: PreparedPath, max_uncertainty: float | None
@@ -302,10 +338,7 @@ def describe(est: InfluenceEstimate, path: PreparedPath, max_uncertainty: float 
         spacing = float(path.t[-1] - path.t[0]) / (path.x.shape[0] - 1)
         covariance = covariance * max(1.0, path.window / spacing)
     uncertainty = None if covariance is None else float(np.sqrt(max(np.trace(covariance), 0.0)))
-    flagged = bool(
-        uncertainty is not None and max_uncertainty is not None and max_uncertainty > 0
-        and not uncertainty <= max_uncertainty
-    )
+    flagged = _exceeds(uncertainty, max_uncertainty)
     kept = path.x.shape[0] if path.measure is None else path.measure.samples_kept
     return dataclasses.replace(
         est,

@@ -50,9 +50,11 @@ _CURVATURE_GAIN = float(np.sqrt(720.0))
 MAX_WINDOW_FRACTION = 0.5
 # seconds of the cubic fit whose residual measures tremor-like roughness (>= 4 Hz)
 ROUGHNESS_WINDOW = 0.25
+# below this (m) a wiggle is the motion's own shape (a fast arc against a cubic), not tremor
+ROUGHNESS_FLOOR = 1e-4
 # fewest moving samples, and the shortest moving path in units of the noise
 MIN_MOVING_SAMPLES = 10
-MIN_PATH_NOISE = 50.0
+MIN_PATH_NOISE = 10.0
 
 
 class RecordingMeasure(NamedTuple):
@@ -62,7 +64,8 @@ class RecordingMeasure(NamedTuple):
     ``noise`` the white position noise (m, per axis); ``window`` the differentiation scale
     (m of path); ``samples_total`` / ``samples_kept`` before and after the rests are
     dropped; ``path_length`` of the kept, smoothed path (m); ``rest_speed`` the speed
-    threshold used (m/s).
+    threshold used (m/s); ``raw`` the moving samples as recorded (duplicates merged);
+    ``roughness`` the larger of the noise and the tremor-like roughness (m).
     """
 
     positions: np.ndarray
@@ -73,6 +76,8 @@ class RecordingMeasure(NamedTuple):
     samples_kept: int
     path_length: float
     rest_speed: float
+    raw: np.ndarray
+    roughness: float
 
 
 def merge_duplicates(positions: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -121,7 +126,8 @@ def roughness(positions: np.ndarray, step: float) -> float:
 
     White noise shows in it as in :func:`noise_level`; hand tremor of a few hertz, which
     is smooth sample to sample and invisible to the 4th differences, shows here too. The
-    differentiation scale is chosen from the larger of the two.
+    differentiation scale is chosen from the larger of the two (roughness counted only
+    above ROUGHNESS_FLOOR).
     """
     n = positions.shape[0]
     window = min(_odd(ROUGHNESS_WINDOW / step, 5), n if n % 2 else n - 1)
@@ -207,6 +213,7 @@ def measure_recording(
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     moving, threshold, speed = moving_samples(x, step, noise)
     x, t = x[moving], t[moving]
+    raw = x
     kept = x.shape[0]
     # the path's length from the fitted speed: the polyline through noisy samples is longer
     length = float(speed[moving].sum() * step) if noise > 0 else path_length(x)
@@ -220,7 +227,8 @@ def measure_recording(
             f"moving samples and a path longer than {MIN_PATH_NOISE:g} times the noise"
         )
     window = default_window
-    rough = max(noise, roughness(x, step))
+    rough = roughness(x, step)
+    rough = max(noise, rough if rough > ROUGHNESS_FLOOR else 0.0)
     if rough > 0:
         coarse = min(MAX_WINDOW_FRACTION * length, max(default_window, 0.02))
         xs = _smooth_in_time(x, t, coarse, length)
@@ -229,7 +237,7 @@ def measure_recording(
         window = min(window, MAX_WINDOW_FRACTION * length, max_window or np.inf)
         if window > default_window:
             x = _smooth_in_time(x, t, window, length)
-    return RecordingMeasure(x, t, noise, window, total, kept, length, threshold)
+    return RecordingMeasure(x, t, noise, window, total, kept, length, threshold, raw, rough)
 
 
 def _smooth_in_time(x: np.ndarray, t: np.ndarray, window: float, length: float) -> np.ndarray:

@@ -11,7 +11,11 @@ influence point is fitted on the tool's path, as ``chain.learn_demo`` does. Infe
 whichever order they arrive.
 
 Output: ``/tref6/influence_point`` (geometry_msgs/PointStamped, reliable transient-local), in
-the path's frame and with the path's stamp. Service ``~/infer`` (std_srvs/Trigger) re-runs the
+the path's frame and with the path's stamp. The status carries what the estimator measured
+on the recording (noise level, scale, samples kept) and the point's uncertainty; an estimate
+whose uncertainty exceeds the core's threshold (config/influence.yaml ``max_uncertainty``,
+2 cm) is published flagged with a WARN status, and refused (ERROR status, nothing
+published) when the node's own ``max_uncertainty`` parameter is set (> 0) and exceeded. Service ``~/infer`` (std_srvs/Trigger) re-runs the
 inference on the last path with the current parameters. Inference runs in its own
 mutually-exclusive callback group, so parameter and status traffic stays responsive.
 """
@@ -174,6 +178,7 @@ class InferNode(Node):
         started = time.perf_counter()
         try:
             point, frame_id, stamp_ns, est, phase = self._estimate(msg, self._last_gripper)
+            self._check_uncertainty(est)
         except ValueError as exc:
             text = f"inference on the path from {source} failed: {exc}"
             self._status.report("error", "error", text)
@@ -190,10 +195,13 @@ class InferNode(Node):
             f"{frame_id} from {est.n_samples} samples ({phase}) of {source} "
             f"[{est.method}, {self.params['parameterization']}, {elapsed * 1e3:.1f} ms]"
         )
+        if est.flagged:
+            text = f"{text}; FLAGGED: {uncertainty_text(est)}"
         self._status.report(
-            "info",
+            "warn" if est.flagged else "info",
             "ok",
             text,
+            **measured_fields(est),
             point=point,
             frame_id=frame_id,
             score=float(est.score),
@@ -204,6 +212,15 @@ class InferNode(Node):
             seconds=elapsed,
         )
         return True, text
+
+    def _check_uncertainty(self, est: Any) -> None:
+        """Refuse an estimate whose uncertainty exceeds ``max_uncertainty`` (when set, > 0)."""
+        limit = float(self.params["max_uncertainty"])
+        if limit > 0 and est.flagged:
+            raise ValueError(
+                f"refused, not published: {uncertainty_text(est)} exceeds max_uncertainty = "
+                f"{limit:.4g} m"
+            )
 
     def _estimate(
         self, msg: Any, gripper: np.ndarray | None
@@ -227,6 +244,7 @@ class InferNode(Node):
             method=self.params["method"],
             parameterization=self.params["parameterization"],
             seed=int(self.params["seed"]),
+            **self._threshold(),
         )
         point = np.asarray(est.point, dtype=np.float64)
         if not np.all(np.isfinite(point)):
@@ -236,6 +254,35 @@ class InferNode(Node):
         if stamp_ns == 0:
             stamp_ns = self.get_clock().now().nanoseconds
         return point, frame_id, stamp_ns, est, phase_note
+
+
+    def _threshold(self) -> dict:
+        """The node's ``max_uncertainty`` for the estimator's flag, if set (else the core's)."""
+        limit = float(self.params["max_uncertainty"])
+        return {"max_uncertainty": limit} if limit > 0 else {}
+
+
+def uncertainty_text(est: Any) -> str:
+    """The uncertainty and the measured noise of an estimate, in words."""
+    noise = "unknown" if est.noise_level is None else f"{est.noise_level:.3g} m"
+    return (
+        f"point uncertainty {est.uncertainty:.3g} m (measured noise {noise}, scale "
+        f"{est.scale:.3g}, {est.samples_kept} samples kept): too noisy to locate the point"
+    )
+
+
+def measured_fields(est: Any) -> dict:
+    """What the estimator measured and used, for the status: plain numbers, None if unknown."""
+    def number(value: Any) -> float | None:
+        return None if value is None else float(value)
+
+    return {
+        "noise_level": number(est.noise_level),
+        "scale": number(est.scale),
+        "samples_kept": None if est.samples_kept is None else int(est.samples_kept),
+        "uncertainty": number(est.uncertainty),
+        "flagged": bool(est.flagged),
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -99,6 +99,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument(
         "--draws", type=int, default=None, help="draws per robustness cell (default 50; quick 5)"
     )
+    parser.add_argument(
+        "--subset",
+        choices=("both", "tuning", "held-out"),
+        default="both",
+        help="robustness seeds to run (choose defaults on 'tuning' only; default both)",
+    )
     return parser.parse_args(argv)
 
 
@@ -111,7 +117,8 @@ def run_robustness(args: argparse.Namespace, out: Path, command: str) -> int:
     seeds = sorted({s for group in robustness.DEMO_SEEDS.values() for s in group})
     for seed, motion in run_tasks(robustness.load_demos, seeds, args.jobs, "demonstrations"):
         robustness._DEMOS[seed] = motion
-    results = run_tasks(robustness.robustness_task, robustness.tasks(draws), args.jobs,
+    subsets = tuple(robustness.SETS) if args.subset == "both" else (args.subset,)
+    results = run_tasks(robustness.robustness_task, robustness.tasks(draws, subsets), args.jobs,
                         "robustness")
     (out / "robustness.md").write_text(robustness.markdown(results, command, draws))
     robustness.write_figure(results, out / "robustness.png")

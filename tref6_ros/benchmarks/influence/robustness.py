@@ -153,10 +153,10 @@ def _switch_error(recording: rec.Recording) -> float:
     return abs(float(recording.times[found[0]] - recording.times[recording.switch_index])) / duration
 
 
-def tasks(draws: int) -> list[tuple]:
+def tasks(draws: int, subsets: tuple[str, ...] = tuple(SETS)) -> list[tuple]:
     """Every (motion, noise, rate, tremor, subset, draw) of the benchmark."""
     out = []
-    for subset in SETS:
+    for subset in subsets:
         for kind in MOTIONS:
             for noise in NOISE_MM:
                 for rate in RATES:
@@ -258,7 +258,7 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
         "mean <= 3 / worst <= 10; 2 mm 10 / 30; 5 mm 25 / 60 (1 mm: the 2 mm row).",
         "",
     ]
-    for subset in ("held-out", "tuning"):
+    for subset in [s for s in ("held-out", "tuning") if any(r["subset"] == s for r in results)]:
         lines += [f"## {subset.capitalize()} seeds", ""]
         lines += ["| motion | noise (mm) | rate (Hz) | tremor | mean | worst | refused | "
                   "flagged | unc. | bound | target |", "|---|---|---|---|---|---|---|---|---|---|---|"]
