@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tref6_ros.influence import infer_influence_point
+from tref6_ros.influence import detect_switches, infer_influence_point
 from tref6_ros.influence.measurement import measure_recording, merge_duplicates, noise_level
 from tref6_ros.sim.recordings import door_arc, reach_then_arc, record
 from tref6_ros.skill.reading import read_demonstration
@@ -107,3 +107,17 @@ def test_the_gripper_rule_finds_the_arc_of_a_two_phase_recording():
     est = infer_influence_point(rec.positions[phase], rec.times[phase],
                                 parameterization="arc_length")
     assert np.linalg.norm(est.point - rec.point) < 10e-3
+
+
+@pytest.mark.parametrize("rate", [100.0, 1000.0])
+def test_detect_switches_finds_the_arc_of_a_noisy_two_phase_recording(rate):
+    # a reach, a grasp pause, a door arc; 0.5 mm noise, rests: the switch within 5 % of
+    # the duration
+    for seed in range(3):
+        rng = np.random.default_rng([seed, 21])
+        rec = record(reach_then_arc(rng, "horizontal"), rng, rate=rate, noise=5e-4,
+                     rest_before=rng.uniform(0, 1), rest_after=rng.uniform(0, 1))
+        (found,) = detect_switches(rec.positions, rec.times, parameterization="arc_length",
+                                   max_switches=1)
+        duration = rec.times[-1] - rec.times[0]
+        assert abs(rec.times[found] - rec.times[rec.switch_index]) <= 0.05 * duration

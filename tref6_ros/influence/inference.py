@@ -32,6 +32,8 @@ from tref6_ros.influence.validation import (
 PARAMETERIZATIONS = ("time", "arc_length")
 # resampled points per differentiation window along the path (arc length)
 POINTS_PER_WINDOW = 10
+# a gap of more than this many median steps between kept samples is a dropped pause
+PAUSE_GAP = 5.0
 
 
 def make_rng(seed):
@@ -126,6 +128,7 @@ class PreparedPath(NamedTuple):
     t: np.ndarray
     source: np.ndarray
     source_after: np.ndarray
+    pauses: np.ndarray
     window: float
     measure: RecordingMeasure | None
     noise: float
@@ -153,30 +156,38 @@ def prepare_path(
         t = check_times(times, x.shape[0])
         index = np.arange(x.shape[0])
         return PreparedPath(x, t, index, np.minimum(index + 1, x.shape[0] - 1),
-                            float(deriv["window_time"]), None, noise_level(x))
+                            np.zeros((0, 2)), float(deriv["window_time"]), None, noise_level(x))
     t = check_times(times, x.shape[0], strict=False)
     measure = measure_recording(x, t, float(deriv["window_length"]), max_window)
-    count = measure.samples_kept
+    count = measure.positions.shape[0]
     if measure.window > float(deriv["window_length"]):
         count = min(count, max(64, math.ceil(POINTS_PER_WINDOW * measure.path_length
                                              / measure.window)))
     resampled, arc = resample_arc_length(measure.positions, count)
-    source, after = _input_samples(measure, t, resampled.shape[0])
-    return PreparedPath(resampled, arc, source, after, measure.window, measure, measure.noise)
+    source, after, pauses = _input_samples(measure, t, arc)
+    return PreparedPath(resampled, arc, source, after, pauses, measure.window, measure,
+                        measure.noise)
 
 
 def _input_samples(
-    measure: RecordingMeasure, times_in: np.ndarray, count: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per resampled point, the input sample at its arc length, and the first one past it."""
+    measure: RecordingMeasure, times_in: np.ndarray, arc: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per resampled point, the input sample at its arc length and the first one past it;
+    the dropped pauses (arc position, input sample where the motion resumes).
+
+    A pause is a gap in the kept samples' stamps of more than PAUSE_GAP median steps.
+    """
     step = np.linalg.norm(np.diff(measure.positions, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(step)])
-    arc = np.linspace(0.0, s[-1], count)
+    s *= arc[-1] / s[-1] if s[-1] > 0 else 1.0
     out = []
     for side in ("left", "right"):
         kept = np.clip(np.searchsorted(s, arc, side=side), 0, s.size - 1)
         out.append(np.clip(np.searchsorted(times_in, measure.times[kept]), 0, times_in.size - 1))
-    return out[0], out[1]
+    gaps = np.diff(measure.times)
+    before = np.flatnonzero(gaps > PAUSE_GAP * np.median(gaps)) if gaps.size else gaps
+    resume = np.clip(np.searchsorted(times_in, measure.times[before + 1]), 0, times_in.size - 1)
+    return out[0], out[1], np.stack([s[before], resume], axis=1)
 
 
 def path_accelerations(

@@ -52,6 +52,10 @@ MAX_WINDOW_FRACTION = 0.5
 ROUGHNESS_WINDOW = 0.25
 # below this (m) a wiggle is the motion's own shape (a fast arc against a cubic), not tremor
 ROUGHNESS_FLOOR = 1e-4
+# a recording denser than this many samples, and noisier than DENSE_NOISE (m), is averaged
+# in blocks of consecutive samples first (the scale chosen is far longer than a block)
+MAX_DENSE = 2000
+DENSE_NOISE = 1e-6
 # fewest moving samples, and the shortest moving path in units of the noise
 MIN_MOVING_SAMPLES = 10
 MIN_PATH_NOISE = 10.0
@@ -64,8 +68,9 @@ class RecordingMeasure(NamedTuple):
     ``noise`` the white position noise (m, per axis); ``window`` the differentiation scale
     (m of path); ``samples_total`` / ``samples_kept`` before and after the rests are
     dropped; ``path_length`` of the kept, smoothed path (m); ``rest_speed`` the speed
-    threshold used (m/s); ``raw`` the moving samples as recorded (duplicates merged);
-    ``roughness`` the larger of the noise and the tremor-like roughness (m).
+    threshold used (m/s); ``raw`` the moving samples as recorded (duplicates merged; block
+    means of a dense noisy recording); ``roughness`` the larger of their noise and the
+    tremor-like roughness (m).
     """
 
     positions: np.ndarray
@@ -78,6 +83,16 @@ class RecordingMeasure(NamedTuple):
     rest_speed: float
     raw: np.ndarray
     roughness: float
+
+
+def block_means(values: np.ndarray, block: int) -> np.ndarray:
+    """Means of consecutive blocks of ``block`` samples (a last partial block included)."""
+    n = values.shape[0]
+    full = n // block * block
+    head = values[:full].reshape(n // block, block, *values.shape[1:]).mean(axis=1)
+    if full == n:
+        return head
+    return np.concatenate([head, values[full:].mean(axis=0, keepdims=True)])
 
 
 def merge_duplicates(positions: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +165,8 @@ def moving_samples(
     MAX_REST_WINDOW, while the noise's speed threshold exceeds REST_FRACTION of the
     recording's 90th-percentile speed); a sample rests when its speed is below REST_SIGMAS
     times the speed noise alone gives (the fit's first-derivative gain times the measured
-    noise, times sqrt(D)). Noise-free input keeps every sample that moves at all.
+    noise, times sqrt(D)); moving runs shorter than half the fit are dropped too. Noise-free
+    input keeps every sample that moves at all.
     """
     n, dim = positions.shape
     seconds = REST_WINDOW
@@ -163,8 +179,22 @@ def moving_samples(
         gain = float(np.linalg.norm(savgol_coeffs(window, 2, deriv=1, delta=step)))
         threshold = REST_SIGMAS * gain * noise * np.sqrt(dim)
         if threshold <= REST_FRACTION * np.percentile(speed, 90) or seconds >= MAX_REST_WINDOW:
-            return speed > threshold, threshold, speed
+            return _drop_blips(speed > threshold, window // 2 + 1), threshold, speed
         seconds *= 2.0
+
+
+def _drop_blips(moving: np.ndarray, shortest: int) -> np.ndarray:
+    """``moving`` without runs shorter than ``shortest`` samples (noise, not motion).
+
+    The speed fit's ends extrapolate and are noisier than its interior: a rest at either
+    end of the recording shows a few "moving" samples there.
+    """
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(np.int8), [0]])))
+    out = moving.copy()
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        if stop - start < shortest:
+            out[start:stop] = False
+    return out
 
 
 def path_length(positions: np.ndarray) -> float:
@@ -210,14 +240,17 @@ def measure_recording(
     x, t = merge_duplicates(positions, times)
     total = x.shape[0]
     noise = noise_level(x)
+    block = -(-total // MAX_DENSE) if noise > DENSE_NOISE and total > MAX_DENSE else 1
+    if block > 1:  # dense and noisy: block means carry the samples' information
+        x, t = block_means(x, block), block_means(t, block)
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
-    moving, threshold, speed = moving_samples(x, step, noise)
+    moving, threshold, speed = moving_samples(x, step, noise / np.sqrt(block))
     x, t = x[moving], t[moving]
     raw = x
-    kept = x.shape[0]
+    kept = x.shape[0] * block
     # the path's length from the fitted speed: the polyline through noisy samples is longer
     length = float(speed[moving].sum() * step) if noise > 0 else path_length(x)
-    if length == 0.0:
+    if length == 0.0 and noise == 0.0:
         raise ValueError("the path has no length (it stands still): nothing to resample")
     if kept < MIN_MOVING_SAMPLES or length <= MIN_PATH_NOISE * noise:
         raise ValueError(
@@ -228,12 +261,12 @@ def measure_recording(
         )
     window = default_window
     rough = roughness(x, step)
-    rough = max(noise, rough if rough > ROUGHNESS_FLOOR else 0.0)
+    rough = max(noise / np.sqrt(block), rough if rough > ROUGHNESS_FLOOR else 0.0)
     if rough > 0:
         coarse = min(MAX_WINDOW_FRACTION * length, max(default_window, 0.02))
         xs = _smooth_in_time(x, t, coarse, length)
         curvature = _mean_curvature(xs, coarse)
-        window = curvature_window(rough, kept / length, curvature, default_window)
+        window = curvature_window(rough, x.shape[0] / length, curvature, default_window)
         window = min(window, MAX_WINDOW_FRACTION * length, max_window or np.inf)
         if window > default_window:
             x = _smooth_in_time(x, t, window, length)

@@ -11,7 +11,8 @@ every sample once instead of differentiating twice: at millimetres of noise far 
 precise than the directions of curvature vectors.
 
 It is used only when it holds: when the orbit explains the recording to within its
-measured noise (RMS residual at most ORBIT_CONSISTENCY times the noise) and agrees with the
+measured noise (RMS residual at most ORBIT_CONSISTENCY times the noise, or ORBIT_RELATIVE of
+the radius: the size of a hand's tremor on a door's arc) and agrees with the
 directional estimate (Mahalanobis distance under both covariances below AGREEMENT_CHI2).
 Otherwise -- a wiping loop, a peg's descent, any path that is not one orbit -- the
 directional estimate stands. Its covariance is (J^T J)^-1 s^2 from the fit's Jacobian.
@@ -24,8 +25,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import least_squares
 
-# the orbit must explain the positions to within this many times the measured noise
+# the orbit must explain the positions to within this many times the measured noise, or
+# within ORBIT_RELATIVE of its radius (hand tremor of a few millimetres on a door's arc)
 ORBIT_CONSISTENCY = 1.5
+ORBIT_RELATIVE = 0.01
 # ... and agree with the directional estimate: chi-square with D dof at 99.9 %
 AGREEMENT_CHI2 = {2: 13.8, 3: 16.3}
 # soft-L1 loss scale, in measured-noise units
@@ -113,7 +116,7 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float) -> Orbit |
 
 def orbit_agrees(orbit: Orbit, point: np.ndarray, covariance: np.ndarray, noise: float) -> bool:
     """Whether the orbit explains the positions (RMS vs noise) and agrees with ``point``."""
-    if orbit.rms > ORBIT_CONSISTENCY * noise:
+    if orbit.rms > max(ORBIT_CONSISTENCY * noise, ORBIT_RELATIVE * orbit.radius):
         return False
     off = orbit.point - point
     joint = orbit.covariance + covariance

@@ -167,10 +167,25 @@ def detect_switches(
         score = _total(costs, cuts, n) + k * per_switch
         if score < best_score:
             best_score, best_cuts = score, cuts
-    # input sample indices: the first input sample past the previous segment's last one
-    # (after a dropped pause, where the new motion starts; in time, the cut itself)
-    return [int(path.source_after[idx[c - 1]]) if path.measure is not None else int(idx[c])
-            for c in best_cuts]
+    if path.measure is None:
+        return [int(idx[c]) for c in best_cuts]
+    return [_input_switch(path, idx[c]) for c in best_cuts]
+
+
+def _input_switch(path, cut: int) -> int:
+    """The input sample of a switch found at resampled sample ``cut`` (arc length).
+
+    A phase changes where the hand pauses (to grasp, to let go): when a dropped pause lies
+    within one differentiation window of the cut -- the resolution of the curvature the
+    cut was found on -- the switch is where the motion resumes after it; otherwise the input
+    sample at the cut's arc length.
+    """
+    if path.pauses.shape[0]:
+        near = np.abs(path.pauses[:, 0] - path.t[cut])
+        best = int(np.argmin(near))
+        if near[best] <= path.window:
+            return int(path.pauses[best, 1])
+    return int(path.source[cut])
 
 
 class _SegmentCosts:
