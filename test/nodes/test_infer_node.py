@@ -13,6 +13,7 @@ from msg_adapters.types import rosbags_factory
 from tref6_ros.bags import BagWriter
 from tref6_ros.nodes.node_support import LATCHED_QOS, STATUS_QOS
 from tref6_ros.sim.pointmass import simulate
+from tref6_ros.sim.recordings import door_arc, record
 
 T0_NS = 1_700_000_000_000_000_000
 
@@ -220,6 +221,45 @@ def test_only_the_task_phase_is_fitted_when_a_gripper_signal_comes(graph, node, 
     assert response is not None and response.success and "whole path" in response.message
     whole = point_stamped_to_array(points.snapshot()[-1])[1]
     assert np.linalg.norm(whole - run.points[1]) > 0.1
+
+
+def test_a_flagged_estimate_is_published_with_a_warning_or_refused(graph, node, io):
+    """A 30 Hz arc under 1 cm of noise: the point's uncertainty exceeds 2 cm."""
+    pub, points, status = io
+    rng = np.random.default_rng(0)
+    motion = door_arc(rng, "vertical", radius=(0.2, 0.2), opening_deg=(45, 45))
+    rec = record(motion, rng, rate=30.0, noise=1e-2, rest_before=0.3, rest_after=0.3,
+                 duplicates=0.0)
+    assert rec.times.size != 100  # not the length of a gripper signal latched earlier
+    (result,) = graph.set_parameters("/infer_node", {"parameterization": "arc_length"})
+    assert result.successful, result.reason
+    n_points = len(points.snapshot())
+    start = len(status.snapshot())
+    pub.publish(arrays_to_path(rec.positions, stamps_ns=stamps(rec.times), frame_id="base_link"))
+    assert points.wait_count(n_points + 1), node.output()
+    warn = wait_status(status, lambda s: s.get("flagged") is True, start=start)
+    assert warn is not None, node.output()
+    report = status_of(warn)
+    assert report["level"] == "warn" and "FLAGGED" in report["message"]
+    assert report["uncertainty"] > 0.02 and 5e-3 < report["noise_level"] < 2e-2
+    assert report["scale"] > 0.005 and 10 < report["samples_kept"] <= rec.times.size
+    # with max_uncertainty set, the same estimate is refused: ERROR, nothing published
+    (result,) = graph.set_parameters("/infer_node", {"max_uncertainty": 0.02})
+    assert result.successful, result.reason
+    n_points = len(points.snapshot())
+    start = len(status.snapshot())
+    response = graph.trigger("/infer_node/infer")
+    assert response is not None and not response.success
+    assert "exceeds max_uncertainty" in response.message
+    err = wait_status(status, lambda s: s["state"] == "error", start=start)
+    assert err is not None and "refused, not published" in status_of(err)["message"]
+    assert len(points.snapshot()) == n_points
+    (result,) = graph.set_parameters("/infer_node", {"max_uncertainty": -1.0})
+    assert not result.successful and "out of range" in result.reason
+    results = graph.set_parameters(
+        "/infer_node", {"max_uncertainty": 0.0, "parameterization": "time"}
+    )
+    assert all(r.successful for r in results) and node.alive()
 
 
 def test_ctrl_c_shuts_down_cleanly(node, io):

@@ -16,11 +16,10 @@ from tref6_ros.influence.defaults import (
     PARAMETERIZATION,
 )
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
-from tref6_ros.influence.estimate import InfluenceEstimate
-from tref6_ros.influence.estimate import direction_residuals
+from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
 from tref6_ros.influence.measurement import RecordingMeasure, measure_recording, noise_level
-from tref6_ros.influence.orbit import fit_orbit, orbit_agrees
 from tref6_ros.influence.methods import METHODS
+from tref6_ros.influence.orbit import fit_orbit, orbit_agrees
 from tref6_ros.influence.validation import (
     check_accelerations,
     check_has_acceleration,
@@ -117,17 +116,17 @@ class PreparedPath(NamedTuple):
     """A path ready to differentiate.
 
     ``x`` / ``t`` the positions and their axis (seconds, or metres of arc length);
-    ``source`` (len(x),) the input sample each prepared one sits at (nearest in arc
-    length when resampled), ``source_after`` the first input sample past it (across a
-    dropped pause: where the motion resumes); ``window`` the differentiation scale (s or m); ``measure``
-    what :func:`~tref6_ros.influence.measurement.measure_recording` found (arc length), or
-    None; ``noise`` the white position noise measured on the input (m).
+    ``source`` (len(x),) the input sample each prepared one sits at (nearest in arc length
+    when resampled); ``pauses`` (k, 2) the arc position (on ``t``'s axis)
+    of each dropped pause and the input sample where the motion resumes after it;
+    ``window`` the differentiation scale (s or m); ``measure`` what
+    :func:`~tref6_ros.influence.measurement.measure_recording` found (arc length), or None;
+    ``noise`` the white position noise measured on the input (m).
     """
 
     x: np.ndarray
     t: np.ndarray
     source: np.ndarray
-    source_after: np.ndarray
     pauses: np.ndarray
     window: float
     measure: RecordingMeasure | None
@@ -143,8 +142,9 @@ def prepare_path(
     With ``"arc_length"`` the recording is measured first (noise, rests, duplicates, the
     differentiation scale: :func:`~tref6_ros.influence.measurement.measure_recording`),
     its moving samples are resampled to POINTS_PER_WINDOW points per window (never more
-    than it has), and the window (at most ``max_window`` m) replaces ``window_length``. Stamps may repeat there
-    (only rests need them); with ``"time"`` they must strictly increase.
+    than it has), and the window (at most ``max_window`` m) replaces ``window_length``.
+    Stamps may repeat there (only rests need them); with ``"time"`` they must strictly
+    increase.
     """
     if parameterization not in PARAMETERIZATIONS:
         raise ValueError(
@@ -155,8 +155,8 @@ def prepare_path(
     if parameterization == "time":
         t = check_times(times, x.shape[0])
         index = np.arange(x.shape[0])
-        return PreparedPath(x, t, index, np.minimum(index + 1, x.shape[0] - 1),
-                            np.zeros((0, 2)), float(deriv["window_time"]), None, noise_level(x))
+        return PreparedPath(x, t, index, np.zeros((0, 2)), float(deriv["window_time"]), None,
+                            noise_level(x))
     t = check_times(times, x.shape[0], strict=False)
     measure = measure_recording(x, t, float(deriv["window_length"]), max_window)
     count = measure.positions.shape[0]
@@ -164,30 +164,27 @@ def prepare_path(
         count = min(count, max(64, math.ceil(POINTS_PER_WINDOW * measure.path_length
                                              / measure.window)))
     resampled, arc = resample_arc_length(measure.positions, count)
-    source, after, pauses = _input_samples(measure, t, arc)
-    return PreparedPath(resampled, arc, source, after, pauses, measure.window, measure,
-                        measure.noise)
+    source, pauses = _input_samples(measure, t, arc)
+    return PreparedPath(resampled, arc, source, pauses, measure.window, measure, measure.noise)
 
 
 def _input_samples(
     measure: RecordingMeasure, times_in: np.ndarray, arc: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per resampled point, the input sample at its arc length and the first one past it;
-    the dropped pauses (arc position, input sample where the motion resumes).
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per resampled point, the input sample at its arc length; the dropped pauses (arc
+    position, input sample where the motion resumes).
 
     A pause is a gap in the kept samples' stamps of more than PAUSE_GAP median steps.
     """
     step = np.linalg.norm(np.diff(measure.positions, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(step)])
     s *= arc[-1] / s[-1] if s[-1] > 0 else 1.0
-    out = []
-    for side in ("left", "right"):
-        kept = np.clip(np.searchsorted(s, arc, side=side), 0, s.size - 1)
-        out.append(np.clip(np.searchsorted(times_in, measure.times[kept]), 0, times_in.size - 1))
+    kept = np.clip(np.searchsorted(s, arc), 0, s.size - 1)
+    source = np.clip(np.searchsorted(times_in, measure.times[kept]), 0, times_in.size - 1)
     gaps = np.diff(measure.times)
     before = np.flatnonzero(gaps > PAUSE_GAP * np.median(gaps)) if gaps.size else gaps
     resume = np.clip(np.searchsorted(times_in, measure.times[before + 1]), 0, times_in.size - 1)
-    return out[0], out[1], np.stack([s[before], resume], axis=1)
+    return source, np.stack([s[before], resume], axis=1)
 
 
 def path_accelerations(
@@ -251,7 +248,15 @@ def infer_influence_point(
     parameterization : {"time", "arc_length"}
         ``"arc_length"`` resamples the path to equal arc length before differentiating
         (the authors' treatment of real demonstrations, whose timing is unreliable): the
-        accelerations become curvature vectors and timing no longer matters.
+        accelerations become curvature vectors and timing no longer matters. The
+        recording is measured first (:mod:`~tref6_ros.influence.measurement`): its white
+        noise, its rests and pauses (dropped), duplicate stamps (merged); the
+        differentiation window grows from ``window_length`` with the measured noise, and a
+        noisy recording that one orbit about a point explains gets that orbit's centre
+        (:mod:`~tref6_ros.influence.orbit`). Noise-free input is differentiated as before.
+    max_uncertainty : float or None
+        The estimate is returned ``flagged`` when its uncertainty (m, sqrt of the trace of
+        its covariance) exceeds this (default: config/influence.yaml, 2 cm; None: never).
     seed : int, np.random.RandomState, np.random.Generator or None
         Random source of ``paper``, ``random_init``, ``cosine`` and ``quadratic`` (their
         start jitter and kicks; see :func:`make_rng`). ``triangulation`` and ``tref6`` are
@@ -290,7 +295,9 @@ def infer_influence_point(
     ------
     ValueError
         For a bad path (shape, D not 2 or 3, NaN/inf, too few samples, no acceleration,
-        all accelerations parallel), bad times, or an unknown method/option.
+        all accelerations parallel), bad times, or an unknown method/option; with
+        ``"arc_length"``, a recording that is mostly rest (the message names the samples
+        kept and the path length).
     """
     deriv, params = split_options(method, options, parameterization)
     path = prepare_path(positions, times, parameterization, deriv)

@@ -15,7 +15,8 @@ the path's frame and with the path's stamp. The status carries what the estimato
 on the recording (noise level, scale, samples kept) and the point's uncertainty; an estimate
 whose uncertainty exceeds the core's threshold (config/influence.yaml ``max_uncertainty``,
 2 cm) is published flagged with a WARN status, and refused (ERROR status, nothing
-published) when the node's own ``max_uncertainty`` parameter is set (> 0) and exceeded. Service ``~/infer`` (std_srvs/Trigger) re-runs the
+published) when the node's own ``max_uncertainty`` parameter is set (> 0) and exceeded.
+Service ``~/infer`` (std_srvs/Trigger) re-runs the
 inference on the last path with the current parameters. Inference runs in its own
 mutually-exclusive callback group, so parameter and status traffic stays responsive.
 """

@@ -1,4 +1,4 @@
-"""Real-like recordings of a demonstration: door arcs and reach-then-arc paths, as sensors give them.
+"""Real-like recordings: door arcs and reach-then-arc paths, as sensors deliver them.
 
 A real recording differs from the simulator's output: white measurement noise (encoders and
 forward kinematics 0.01-0.2 mm; camera, motion capture or teleoperation tracking 0.5-5 mm),
@@ -162,16 +162,9 @@ def tremor_signal(
 
 
 def record(
-    motion: Motion,
-    rng: np.random.Generator,
-    *,
-    rate: float = 100.0,
-    noise: float = 0.0,
-    tremor: float = 0.0,
-    rest_before: float = 0.0,
-    rest_after: float = 0.0,
-    jitter: float = 0.2,
-    duplicates: float = 0.005,
+    motion: Motion, rng: np.random.Generator, *, rate: float = 100.0, noise: float = 0.0,
+    tremor: float = 0.0, rest_before: float = 0.0, rest_after: float = 0.0,
+    jitter: float = 0.2, duplicates: float = 0.005,
 ) -> Recording:
     """Sample ``motion`` as a sensor would.
 
@@ -202,7 +195,8 @@ def record(
         x = x + tremor_signal(true_t, tremor, rng)
     x = x + rng.normal(scale=noise, size=x.shape) if noise > 0 else x
     dt = 1.0 / rate
-    stamps = true_t + np.clip(rng.normal(scale=jitter * dt, size=true_t.size), -0.45 * dt, 0.45 * dt)
+    shift = np.clip(rng.normal(scale=jitter * dt, size=true_t.size), -0.45 * dt, 0.45 * dt)
+    stamps = true_t + shift
     stamps = np.maximum.accumulate(stamps)
     repeat = np.flatnonzero(rng.random(true_t.size) < duplicates)
     repeat = repeat[repeat > 0]

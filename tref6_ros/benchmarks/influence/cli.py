@@ -91,20 +91,13 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="run only the timing section and write only timing.md (the tables are kept)",
     )
-    parser.add_argument(
-        "--robustness",
-        action="store_true",
-        help="run only the real-like recordings benchmark (robustness.md, robustness.png)",
-    )
-    parser.add_argument(
-        "--draws", type=int, default=None, help="draws per robustness cell (default 50; quick 5)"
-    )
-    parser.add_argument(
-        "--subset",
-        choices=("both", "tuning", "held-out"),
-        default="both",
-        help="robustness seeds to run (choose defaults on 'tuning' only; default both)",
-    )
+    robust = parser.add_argument_group("robustness (real-like recordings)")
+    robust.add_argument("--robustness", action="store_true",
+                        help="run only the robustness benchmark (robustness.md, robustness.png)")
+    robust.add_argument("--draws", type=int, default=None,
+                        help="draws per robustness cell (default 50; quick 5)")
+    robust.add_argument("--subset", choices=("both", "tuning", "held-out"), default="both",
+                        help="robustness seeds to run (choose defaults on 'tuning' only)")
     return parser.parse_args(argv)
 
 

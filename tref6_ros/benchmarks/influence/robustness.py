@@ -150,7 +150,8 @@ def _switch_error(recording: rec.Recording) -> float:
     if not found:
         return float("nan")
     duration = float(recording.times[-1] - recording.times[0])
-    return abs(float(recording.times[found[0]] - recording.times[recording.switch_index])) / duration
+    miss = float(recording.times[found[0]] - recording.times[recording.switch_index])
+    return abs(miss) / duration
 
 
 def tasks(draws: int, subsets: tuple[str, ...] = tuple(SETS)) -> list[tuple]:
@@ -167,36 +168,44 @@ def tasks(draws: int, subsets: tuple[str, ...] = tuple(SETS)) -> list[tuple]:
 
 
 def write_figure(results: list[dict], path: Path) -> None:
-    """Mean and worst error against white noise, one panel per motion type (held-out)."""
+    """Mean and worst error against white noise, one panel per motion type.
+
+    Held-out seeds (tuning seeds when only those were run); green: the target means.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(MOTIONS), figsize=(4 * len(MOTIONS), 4), sharey=True)
+    subset = "held-out" if any(r["subset"] == "held-out" for r in results) else "tuning"
+    fig, grid = plt.subplots(2, 3, figsize=(15, 8.5), sharey=True)
+    axes = grid.ravel()
     x = [max(n, 0.02) for n in NOISE_MM]
-    for ax, kind in zip(axes, MOTIONS, strict=True):
+    for ax, kind in zip(axes, MOTIONS, strict=False):
         for rate in RATES:
-            rows = [_cell(results, kind, n, rate, False, "held-out") for n in NOISE_MM]
-            line = ax.plot(x, [r["mean"] for r in rows], marker="o", label=f"{rate:g} Hz mean")
+            rows = [_cell(results, kind, n, rate, False, subset) for n in NOISE_MM]
+            line = ax.plot(x, [r["mean"] for r in rows], marker="o", label=f"{rate:g} Hz, mean")
             ax.plot(x, [r["worst"] for r in rows], ls=":", color=line[0].get_color(),
-                    label=f"{rate:g} Hz worst")
-        rows = [_cell(results, kind, n, TREMOR_RATE, True, "held-out") for n in TREMOR_NOISE_MM]
+                    label=f"{rate:g} Hz, worst")
+        rows = [_cell(results, kind, n, TREMOR_RATE, True, subset) for n in TREMOR_NOISE_MM]
         ax.plot([max(n, 0.02) for n in TREMOR_NOISE_MM], [r["mean"] for r in rows], marker="s",
-                color="k", label="100 Hz + tremor mean")
-        bound = [_cell(results, kind, n, 1000.0, False, "held-out")["bound"] for n in NOISE_MM]
-        ax.plot(x, bound, "k--", label="bound, 1 kHz")
-        for noise, mean, worst in TARGETS:
-            ax.hlines([mean], 0.02, noise, colors="g", lw=1)
+                color="k", label="100 Hz + tremor, mean")
+        bound = [_cell(results, kind, n, 30.0, False, subset)["bound"] for n in NOISE_MM]
+        ax.plot(x, [b if b > 0 else np.nan for b in bound], "k--", label="bound, 30 Hz (mean)")
+        for noise, mean, _ in TARGETS:
+            ax.hlines([mean], 0.02, noise, colors="g", lw=2, alpha=0.6)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("white position noise [mm] (0 plotted at 0.02)")
+        ax.set_ylabel(f"error |p_hat - p| [mm], {subset} seeds")
         ax.set_title(kind, fontsize=10)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("error |p_hat - p| [mm], held-out seeds")
-    axes[-1].legend(fontsize=7)
-    fig.suptitle("Influence point on real-like recordings (defaults, arc length); green: "
-                 "target mean", fontsize=11)
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].axis("off")
+    axes[-1].legend(handles + [plt.Line2D([], [], color="g", lw=2, alpha=0.6)],
+                    labels + ["target mean (per noise row)"], loc="center", fontsize=9)
+    fig.suptitle("Influence point on real-like recordings: infer_influence_point(x, t, "
+                 "parameterization='arc_length'), defaults", fontsize=12)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -231,11 +240,7 @@ def _verdict(cell: dict, noise: float) -> str:
     if target is None:
         return ""
     met = cell["mean"] <= target[0] and cell["worst"] <= target[1] and cell["refused"] == 0
-    if met:
-        return "met"
-    if cell["bound"] > target[0] / 3:
-        return f"missed (bound {cell['bound']:.1f} mm)"
-    return "**missed**"
+    return "met" if met else "**missed**"
 
 
 def markdown(results: list[dict], command: str, draws: int) -> str:
@@ -255,13 +260,15 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
         "a Cramer-Rao bound on the hinge point from the moving samples of the clean arc at the "
         "recording's instants, noise known, radius unknown (`circle_bound`): no estimator "
         "using these samples does better on average. Targets (held-out): <= 0.5 mm noise "
-        "mean <= 3 / worst <= 10; 2 mm 10 / 30; 5 mm 25 / 60 (1 mm: the 2 mm row).",
+        "mean <= 3 / worst <= 10; 2 mm 10 / 30; 5 mm 25 / 60 (1 mm: the 2 mm row). The "
+        "targets are for white noise; the tremor rows (100 Hz, tremor of 0.5-3 mm at 1-12 Hz "
+        "on top of the white noise) are judged against the same row for information.",
         "",
     ]
     for subset in [s for s in ("held-out", "tuning") if any(r["subset"] == s for r in results)]:
         lines += [f"## {subset.capitalize()} seeds", ""]
         lines += ["| motion | noise (mm) | rate (Hz) | tremor | mean | worst | refused | "
-                  "flagged | unc. | bound | target |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "flagged | unc. | bound | target |", "|---" * 11 + "|"]
         for kind in MOTIONS:
             for noise in NOISE_MM:
                 conditions = [(r, False) for r in RATES]
@@ -269,7 +276,8 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
                     conditions.append((TREMOR_RATE, True))
                 for rate, tremor in conditions:
                     c = _cell(results, kind, noise, rate, tremor, subset)
-                    verdict = _verdict(c, noise) if not tremor else "(tremor: no target)"
+                    verdict = _verdict(c, noise)
+                    verdict = f"({verdict}, informative)" if tremor and verdict else verdict
                     lines.append(
                         f"| {kind} | {noise:g} | {rate:g} | {'on' if tremor else 'off'} | "
                         f"{c['mean']:.2f} | {c['worst']:.2f} | {c['refused']} | {c['flagged']} | "
@@ -285,7 +293,7 @@ def _switch_lines(results: list[dict]) -> list[str]:
              f"White noise {SWITCH_NOISE_MM} mm, rests, jitter; `detect_switches(positions, "
              "times, parameterization='arc_length', max_switches=1)` on the whole recording; "
              "error |t_found - t_switch| / duration (target <= 5 %).", "",
-             "| seeds | rate (Hz) | draws | within 5 % | median | worst |", "|---|---|---|---|---|---|"]
+             "| seeds | rate (Hz) | draws | within 5 % | median | worst |", "|---" * 6 + "|"]
     for subset in ("held-out", "tuning"):
         for rate in RATES:
             vals = np.array([r["switch"] for r in results if "switch" in r
