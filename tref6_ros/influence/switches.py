@@ -134,7 +134,12 @@ def detect_switches(
     Returns
     -------
     list of int
-        Sample indices at which new segments start, increasing (empty: one point).
+        Sample indices (into ``positions``) at which new segments start, increasing (empty:
+        one point). With ``parameterization="arc_length"`` the search runs on the measured,
+        resampled path (:func:`~tref6_ros.influence.inference.prepare_path`) and each cut
+        is mapped back to the input sample at its arc length -- or, when a dropped pause
+        lies within one differentiation window of it, to where the motion resumes after
+        the pause (a phase changes where the hand stops to grasp or let go).
     """
     if max_switches < 0 or min_segment < 3 or stride < 1 or penalty < 0:
         raise ValueError(
