@@ -159,10 +159,12 @@ def prepare_path(
                             noise_level(x))
     t = check_times(times, x.shape[0], strict=False)
     measure = measure_recording(x, t, float(deriv["window_length"]), max_window)
-    count = measure.positions.shape[0]
+    # as many points as the recording has (as before the measuring: noise-free input is
+    # resampled exactly as it always was); a noisy one gets POINTS_PER_WINDOW per window
+    count = measure.samples_total
     if measure.window > float(deriv["window_length"]):
-        count = min(count, max(64, math.ceil(POINTS_PER_WINDOW * measure.path_length
-                                             / measure.window)))
+        per_window = math.ceil(POINTS_PER_WINDOW * measure.path_length / measure.window)
+        count = min(measure.positions.shape[0], max(64, per_window))
     resampled, arc = resample_arc_length(measure.positions, count)
     source, pauses = _input_samples(measure, t, arc)
     return PreparedPath(resampled, arc, source, pauses, measure.window, measure, measure.noise)

@@ -91,6 +91,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="run only the timing section and write only timing.md (the tables are kept)",
     )
+    parser.add_argument("--demos-only", action="store_true",
+                        help="run only the demonstrations (demonstrations.md, summary line)")
     robust = parser.add_argument_group("robustness (real-like recordings)")
     robust.add_argument("--robustness", action="store_true",
                         help="run only the robustness benchmark (robustness.md, robustness.png)")
@@ -131,6 +133,22 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     if args.robustness:
         return run_robustness(args, out, command)
+    if args.demos_only:
+        demos = run_tasks(
+            demo_task,
+            [(task, seed) for task in DEMO_TASKS for seed in range(plan.demo_seeds)],
+            args.jobs,
+            "demonstrations",
+        )
+        (out / "demonstrations.md").write_text(demonstrations_markdown(demos, plan, command))
+        summary = out / "summary.md"
+        if summary.exists():
+            line = demo_summary_lines(demos)[-1]
+            kept = [line if old.startswith("Demonstrations,") else old
+                    for old in summary.read_text().splitlines()]
+            summary.write_text("\n".join(kept) + "\n")
+        print("\n".join(demo_summary_lines(demos)))
+        return 0
     if args.timing_only:
         timing = time_calls(plan.timing)
         recording = time_recording()
