@@ -2,14 +2,24 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
-from tref6_ros.influence.defaults import DERIVATIVE_OPTIONS, METHOD, PARAMETERIZATION
+from tref6_ros.influence.defaults import (
+    DERIVATIVE_OPTIONS,
+    MAX_UNCERTAINTY,
+    METHOD,
+    PARAMETERIZATION,
+)
 from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, resample_arc_length
-from tref6_ros.influence.estimate import InfluenceEstimate
+from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
+from tref6_ros.influence.measurement import RecordingMeasure, measure_recording, noise_level
 from tref6_ros.influence.methods import METHODS
+from tref6_ros.influence.orbit import fit_orbit, orbit_agrees
 from tref6_ros.influence.validation import (
     check_accelerations,
     check_has_acceleration,
@@ -19,6 +29,10 @@ from tref6_ros.influence.validation import (
 )
 
 PARAMETERIZATIONS = ("time", "arc_length")
+# resampled points per differentiation window along the path (arc length)
+POINTS_PER_WINDOW = 10
+# a gap of more than this many median steps between kept samples is a dropped pause
+PAUSE_GAP = 5.0
 
 
 def make_rng(seed):
@@ -98,29 +112,93 @@ def resolve_auto(params: dict, parameterization: str) -> dict:
     return params
 
 
-def prepare_path(positions, times, parameterization: str) -> tuple[np.ndarray, np.ndarray]:
-    """Validated positions and times, resampled to equal arc length if asked."""
+class PreparedPath(NamedTuple):
+    """A path ready to differentiate.
+
+    ``x`` / ``t`` the positions and their axis (seconds, or metres of arc length);
+    ``source`` (len(x),) the input sample each prepared one sits at (nearest in arc length
+    when resampled); ``pauses`` (k, 2) the arc position (on ``t``'s axis)
+    of each dropped pause and the input sample where the motion resumes after it;
+    ``window`` the differentiation scale (s or m); ``measure`` what
+    :func:`~tref6_ros.influence.measurement.measure_recording` found (arc length), or None;
+    ``noise`` the white position noise measured on the input (m).
+    """
+
+    x: np.ndarray
+    t: np.ndarray
+    source: np.ndarray
+    pauses: np.ndarray
+    window: float
+    measure: RecordingMeasure | None
+    noise: float
+
+
+def prepare_path(
+    positions, times, parameterization: str, deriv: dict | None = None,
+    max_window: float | None = None,
+) -> PreparedPath:
+    """Validated positions and times; measured and resampled to equal arc length if asked.
+
+    With ``"arc_length"`` the recording is measured first (noise, rests, duplicates, the
+    differentiation scale: :func:`~tref6_ros.influence.measurement.measure_recording`),
+    its moving samples are resampled to POINTS_PER_WINDOW points per window (never more
+    than it has), and the window (at most ``max_window`` m) replaces ``window_length``.
+    Stamps may repeat there (only rests need them); with ``"time"`` they must strictly
+    increase.
+    """
     if parameterization not in PARAMETERIZATIONS:
         raise ValueError(
             f"unknown parameterization {parameterization!r}; choose 'time' or 'arc_length'"
         )
+    deriv = DERIVATIVE_OPTIONS if deriv is None else deriv
     x = check_positions(positions)
-    t = check_times(times, x.shape[0])
-    if parameterization == "arc_length":
-        x, t = resample_arc_length(x)
-    return x, t
+    if parameterization == "time":
+        t = check_times(times, x.shape[0])
+        index = np.arange(x.shape[0])
+        return PreparedPath(x, t, index, np.zeros((0, 2)), float(deriv["window_time"]), None,
+                            noise_level(x))
+    t = check_times(times, x.shape[0], strict=False)
+    measure = measure_recording(x, t, float(deriv["window_length"]), max_window)
+    # as many points as the recording has (as before the measuring: noise-free input is
+    # resampled exactly as it always was); a noisy one gets POINTS_PER_WINDOW per window
+    count = measure.samples_total
+    if measure.window > float(deriv["window_length"]):
+        per_window = math.ceil(POINTS_PER_WINDOW * measure.path_length / measure.window)
+        count = min(measure.positions.shape[0], max(64, per_window))
+    resampled, arc = resample_arc_length(measure.positions, count)
+    source, pauses = _input_samples(measure, t, arc)
+    return PreparedPath(resampled, arc, source, pauses, measure.window, measure, measure.noise)
+
+
+def _input_samples(
+    measure: RecordingMeasure, times_in: np.ndarray, arc: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per resampled point, the input sample at its arc length; the dropped pauses (arc
+    position, input sample where the motion resumes).
+
+    A pause is a gap in the kept samples' stamps of more than PAUSE_GAP median steps.
+    """
+    step = np.linalg.norm(np.diff(measure.positions, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    s *= arc[-1] / s[-1] if s[-1] > 0 else 1.0
+    kept = np.clip(np.searchsorted(s, arc), 0, s.size - 1)
+    source = np.clip(np.searchsorted(times_in, measure.times[kept]), 0, times_in.size - 1)
+    gaps = np.diff(measure.times)
+    before = np.flatnonzero(gaps > PAUSE_GAP * np.median(gaps)) if gaps.size else gaps
+    resume = np.clip(np.searchsorted(times_in, measure.times[before + 1]), 0, times_in.size - 1)
+    return source, np.stack([s[before], resume], axis=1)
 
 
 def path_accelerations(
-    x: np.ndarray, t: np.ndarray, deriv: dict, parameterization: str
+    path: PreparedPath, deriv: dict, parameterization: str
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sample indices and accelerations: the caller's, or differentiated from the path."""
+    x, t = path.x, path.t
     if deriv["accelerations"] is not None:
         if parameterization != "time":
             raise ValueError("accelerations cannot be given with parameterization='arc_length'")
         return np.arange(x.shape[0]), check_accelerations(deriv["accelerations"], x)
     # "auto"'s window: seconds of time, or metres of path once resampled to arc length
-    window = deriv["window_length"] if parameterization == "arc_length" else deriv["window_time"]
     return accelerations(
         x,
         t,
@@ -128,7 +206,7 @@ def path_accelerations(
         smoothing=float(deriv["smoothing"]),
         savgol_window=deriv["savgol_window"],
         savgol_order=deriv["savgol_order"],
-        window_time=float(window),
+        window_time=float(path.window),
     )
 
 
@@ -153,6 +231,7 @@ def infer_influence_point(
     method: str = METHOD,
     parameterization: str = PARAMETERIZATION,
     seed=0,
+    max_uncertainty: float | None = MAX_UNCERTAINTY,
     **options,
 ) -> InfluenceEstimate:
     """Infer the influence point of one trajectory.
@@ -171,7 +250,15 @@ def infer_influence_point(
     parameterization : {"time", "arc_length"}
         ``"arc_length"`` resamples the path to equal arc length before differentiating
         (the authors' treatment of real demonstrations, whose timing is unreliable): the
-        accelerations become curvature vectors and timing no longer matters.
+        accelerations become curvature vectors and timing no longer matters. The
+        recording is measured first (:mod:`~tref6_ros.influence.measurement`): its white
+        noise, its rests and pauses (dropped), duplicate stamps (merged); the
+        differentiation window grows from ``window_length`` with the measured noise, and a
+        noisy recording that one orbit about a point explains gets that orbit's centre
+        (:mod:`~tref6_ros.influence.orbit`). Noise-free input is differentiated as before.
+    max_uncertainty : float or None
+        The estimate is returned ``flagged`` when its uncertainty (m, sqrt of the trace of
+        its covariance) exceeds this (default: config/influence.yaml, 2 cm; None: never).
     seed : int, np.random.RandomState, np.random.Generator or None
         Random source of ``paper``, ``random_init``, ``cosine`` and ``quadratic`` (their
         start jitter and kicks; see :func:`make_rng`). ``triangulation`` and ``tref6`` are
@@ -210,10 +297,75 @@ def infer_influence_point(
     ------
     ValueError
         For a bad path (shape, D not 2 or 3, NaN/inf, too few samples, no acceleration,
-        all accelerations parallel), bad times, or an unknown method/option.
+        all accelerations parallel), bad times, or an unknown method/option; with
+        ``"arc_length"``, a recording that is mostly rest (the message names the samples
+        kept and the path length).
     """
     deriv, params = split_options(method, options, parameterization)
-    x, t = prepare_path(positions, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(positions, times, parameterization, deriv)
+    indices, accel = path_accelerations(path, deriv, parameterization)
     rng = make_rng(seed) if METHODS[method].uses_rng else None
-    return fit_samples(method, x, t, indices, accel, rng, params)
+    est = fit_samples(method, path.x, path.t, indices, accel, rng, params)
+    est = describe(est, path, max_uncertainty)
+    if method == "tref6" and path.measure is not None and path.window > deriv["window_length"]:
+        est = refine_orbit(est, path, accel[np.searchsorted(indices, est.sample_indices)],
+                           max_uncertainty)
+    return est
+
+
+def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
+                 max_uncertainty: float | None) -> InfluenceEstimate:
+    """A noisy recording's point from its positions, where one orbit explains them.
+
+    :func:`~tref6_ros.influence.orbit.fit_orbit` on the moving samples as recorded,
+    started at the directional estimate; kept only if it explains them to within the
+    measured noise and agrees with ``est`` (:func:`~tref6_ros.influence.orbit.orbit_agrees`).
+    """
+    measure = path.measure
+    orbit = fit_orbit(measure.raw, est.point, measure.roughness)
+    if orbit is None or not orbit_agrees(orbit, est.point, est.covariance, measure.roughness):
+        return est
+    uncertainty = float(np.sqrt(max(np.trace(orbit.covariance), 0.0)))
+    return dataclasses.replace(
+        est,
+        point=orbit.point,
+        covariance=orbit.covariance,
+        residuals=direction_residuals(orbit.point, est.sample_positions, accel),
+        uncertainty=uncertainty,
+        flagged=_exceeds(uncertainty, max_uncertainty),
+        orbit=True,
+    )
+
+
+def _exceeds(uncertainty: float | None, limit: float | None) -> bool:
+    """Whether ``uncertainty`` exceeds ``limit`` (never when either is None or limit <= 0)."""
+    return bool(uncertainty is not None and limit is not None and limit > 0
+                and not uncertainty <= limit)
+
+
+def describe(est: InfluenceEstimate, path: PreparedPath, max_uncertainty: float | None
+             ) -> InfluenceEstimate:
+    """``est`` with what the recording measured, the scale used and the point's uncertainty.
+
+    The uncertainty is the root of the trace of the point's covariance (the inverse
+    observed information of the likelihood, ``tref6`` only). In arc length neighbouring
+    curvature samples share one differentiation window, so the covariance of independent
+    samples is scaled by the resampled points per window (the likelihood counts each
+    window that many times). Flagged when above ``max_uncertainty`` (m; None or <= 0: never).
+    """
+    covariance = est.covariance
+    if covariance is not None and path.measure is not None and path.x.shape[0] > 1:
+        spacing = float(path.t[-1] - path.t[0]) / (path.x.shape[0] - 1)
+        covariance = covariance * max(1.0, path.window / spacing)
+    uncertainty = None if covariance is None else float(np.sqrt(max(np.trace(covariance), 0.0)))
+    flagged = _exceeds(uncertainty, max_uncertainty)
+    kept = path.x.shape[0] if path.measure is None else path.measure.samples_kept
+    return dataclasses.replace(
+        est,
+        covariance=covariance,
+        noise_level=path.noise,
+        scale=path.window,
+        samples_kept=int(kept),
+        uncertainty=uncertainty,
+        flagged=flagged,
+    )

@@ -92,8 +92,9 @@ def infer_segments(
             )
         return out
     deriv, params = split_options(method, options, parameterization)
-    x, t = prepare_path(x_in, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(x_in, times, parameterization, deriv)
+    x, t = path.x, path.t
+    indices, accel = path_accelerations(path, deriv, parameterization)
     segment = np.searchsorted(np.asarray(cuts, dtype=int), indices, side="right")
     out = []
     for j in range(len(cuts) + 1):
@@ -133,7 +134,12 @@ def detect_switches(
     Returns
     -------
     list of int
-        Sample indices at which new segments start, increasing (empty: one point).
+        Sample indices (into ``positions``) at which new segments start, increasing (empty:
+        one point). With ``parameterization="arc_length"`` the search runs on the measured,
+        resampled path (:func:`~tref6_ros.influence.inference.prepare_path`) and each cut
+        is mapped back to the input sample at its arc length -- or, when a dropped pause
+        lies within one differentiation window of it, to where the motion resumes after
+        the pause (a phase changes where the hand stops to grasp or let go).
     """
     if max_switches < 0 or min_segment < 3 or stride < 1 or penalty < 0:
         raise ValueError(
@@ -145,8 +151,9 @@ def detect_switches(
     deriv, params = split_options(
         "tref6", {"magnitude": DETECT_SWITCHES["magnitude"], **options}, parameterization
     )
-    x, t = prepare_path(positions, times, parameterization)
-    indices, accel = path_accelerations(x, t, deriv, parameterization)
+    path = prepare_path(positions, times, parameterization, deriv)
+    x = path.x
+    indices, accel = path_accelerations(path, deriv, parameterization)
     norms = np.linalg.norm(accel, axis=1)
     keep = norms > params["min_accel_ratio"] * norms.max() if norms.size else norms > 0
     xs, ys, idx = x[indices[keep]], accel[keep] / norms[keep, None], indices[keep]
@@ -165,7 +172,25 @@ def detect_switches(
         score = _total(costs, cuts, n) + k * per_switch
         if score < best_score:
             best_score, best_cuts = score, cuts
-    return [int(idx[c]) for c in best_cuts]
+    if path.measure is None:
+        return [int(idx[c]) for c in best_cuts]
+    return [_input_switch(path, idx[c]) for c in best_cuts]
+
+
+def _input_switch(path, cut: int) -> int:
+    """The input sample of a switch found at resampled sample ``cut`` (arc length).
+
+    A phase changes where the hand pauses (to grasp, to let go): when a dropped pause lies
+    within one differentiation window of the cut -- the resolution of the curvature the
+    cut was found on -- the switch is where the motion resumes after it; otherwise the input
+    sample at the cut's arc length.
+    """
+    if path.pauses.shape[0]:
+        near = np.abs(path.pauses[:, 0] - path.t[cut])
+        best = int(np.argmin(near))
+        if near[best] <= path.window:
+            return int(path.pauses[best, 1])
+    return int(path.source[cut])
 
 
 class _SegmentCosts:

@@ -18,6 +18,9 @@ opening with the command that made it:
   demonstrations (``tref6_ros.sim.demos``), both parameterisations;
 * ``summary.md`` -- the headline numbers against the targets.
 
+``--robustness`` runs only the real-like recordings instead (``robustness.md`` and
+``robustness.png``: :mod:`tref6_ros.benchmarks.influence.robustness`).
+
 Every ``paper`` / ``random_init`` / ``cosine`` / ``quadratic`` fit draws from the
 simulation's own generator right after its draws, as the reference code does.
 """
@@ -55,7 +58,7 @@ from tref6_ros.benchmarks.influence.report import (
     timing_lines,
     timing_markdown,
 )
-from tref6_ros.benchmarks.influence.running import run_tasks, time_calls
+from tref6_ros.benchmarks.influence.running import run_tasks, time_calls, time_recording
 from tref6_ros.benchmarks.influence.sequential import SEQ_FRACTIONS, SEQ_NOISE, sequential_task
 
 RESULTS = Path("bench/results/influence")
@@ -88,7 +91,35 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="run only the timing section and write only timing.md (the tables are kept)",
     )
+    parser.add_argument("--demos-only", action="store_true",
+                        help="run only the demonstrations (demonstrations.md, summary line)")
+    robust = parser.add_argument_group("robustness (real-like recordings)")
+    robust.add_argument("--robustness", action="store_true",
+                        help="run only the robustness benchmark (robustness.md, robustness.png)")
+    robust.add_argument("--draws", type=int, default=None,
+                        help="draws per robustness cell (default 50; quick 5)")
+    robust.add_argument("--subset", choices=("both", "tuning", "held-out"), default="both",
+                        help="robustness seeds to run (choose defaults on 'tuning' only)")
     return parser.parse_args(argv)
+
+
+def run_robustness(args: argparse.Namespace, out: Path, command: str) -> int:
+    """The robustness benchmark: every cell on tuning and held-out seeds, table and figure."""
+    from tref6_ros.benchmarks.influence import robustness
+
+    started = time.perf_counter()
+    draws = args.draws or (5 if args.quick else 50)
+    seeds = sorted({s for group in robustness.DEMO_SEEDS.values() for s in group})
+    for seed, motion in run_tasks(robustness.load_demos, seeds, args.jobs, "demonstrations"):
+        robustness._DEMOS[seed] = motion
+    subsets = tuple(robustness.SETS) if args.subset == "both" else (args.subset,)
+    results = run_tasks(robustness.robustness_task, robustness.tasks(draws, subsets), args.jobs,
+                        "robustness")
+    (out / "robustness.md").write_text(robustness.markdown(results, command, draws))
+    robustness.write_figure(results, out / "robustness.png")
+    print(f"wrote {out / 'robustness.md'} and robustness.png in "
+          f"{time.perf_counter() - started:.0f} s")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,10 +131,30 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     command = " ".join(["tref6-bench influence", *argv])
     started = time.perf_counter()
+    if args.robustness:
+        return run_robustness(args, out, command)
+    if args.demos_only:
+        demos = run_tasks(
+            demo_task,
+            [(task, seed) for task in DEMO_TASKS for seed in range(plan.demo_seeds)],
+            args.jobs,
+            "demonstrations",
+        )
+        (out / "demonstrations.md").write_text(demonstrations_markdown(demos, plan, command))
+        summary = out / "summary.md"
+        if summary.exists():
+            line = demo_summary_lines(demos)[-1]
+            kept = [line if old.startswith("Demonstrations,") else old
+                    for old in summary.read_text().splitlines()]
+            summary.write_text("\n".join(kept) + "\n")
+        print("\n".join(demo_summary_lines(demos)))
+        return 0
     if args.timing_only:
         timing = time_calls(plan.timing)
-        (out / "timing.md").write_text(timing_markdown(timing, command))
+        recording = time_recording()
+        (out / "timing.md").write_text(timing_markdown(timing, command, recording))
         print("\n".join(timing_lines(timing)))
+        print(f"10 s recording at 1 kHz: {recording['median'] * 1e3:.1f} ms median")
         print(f"\nwrote {out / 'timing.md'} in {time.perf_counter() - started:.0f} s")
         return 0
 
@@ -153,13 +204,14 @@ def main(argv: list[str] | None = None) -> int:
         "demonstrations",
     )
     timing = time_calls(plan.timing)
+    recording = None if plan.quick else time_recording()
 
     files = {
         "table_3d.md": table_markdown(tables, 3, plan, command),
         "table_2d.md": table_markdown(tables, 2, plan, command),
         "partial.md": partial_markdown(partial, plan, command),
         "sequential.md": sequential_markdown(sequential, plan, command),
-        "timing.md": timing_markdown(timing, command),
+        "timing.md": timing_markdown(timing, command, recording),
         "differentiation.md": differentiation_markdown(tables, recordings, laws, plan, command),
         "demonstrations.md": demonstrations_markdown(demos, plan, command),
     }
