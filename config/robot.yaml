@@ -35,3 +35,30 @@ timing:
   max_duration: 300.0           # s, longest trajectory the stretching may produce
   min_segment: 0.002            # s, shortest time between two points (controller runs 1 kHz)
   smoothing_window: 0.05        # s, half-width of the neighbourhood stretched together
+
+# Collision model (tref6_ros.robot.collision): one volume per link, fitted to the segment from
+# the link's joint to the next joint (Kinova's link lengths, read from the URDF), with these
+# radii (m; the Gen3's large actuators are about 9 cm across, the small ones about 8 cm).
+# base_link and bracelet_link are flat-ended cylinders (the base stands on the table, the
+# bracelet ends at the tool flange), the others capsules.
+collision:
+  radii:
+    base_link: 0.05
+    shoulder_link: 0.05
+    half_arm_1_link: 0.045
+    half_arm_2_link: 0.045
+    forearm_link: 0.04
+    spherical_wrist_1_link: 0.04
+    spherical_wrist_2_link: 0.04
+    bracelet_link: 0.045
+  # The tool: a cylinder of this radius from end_effector_link to tool_frame (the gripper's
+  # body up to the tool point); none while the tool offset is shorter than 1 mm.
+  tool_radius: 0.045
+  clearance: 0.02          # m, a plan closer than this to the table or a scene point is refused
+  self_clearance: 0.01     # m, two links of the arm closer than this are refused
+  # The task object's contact region: scene points within this distance (m) of the tool
+  # point are not obstacles while the tool is in contact (task phase, and the approach
+  # within this distance of the task start).
+  contact_radius: 0.08
+  sweep_margin: 0.01       # m, the plan is checked at points this far apart in link motion
+  self_filter: 0.03        # m, scene points this near the arm at the plan's start are the arm

@@ -25,6 +25,7 @@ from tref6_ros.robot import (
     check_stop,
     time_parameterize,
 )
+from tref6_ros.robot.clearance import ClearanceChecker, PlanClearance
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
 from tref6_ros.skill.phases import switch_index
 from tref6_ros.skill.reach import minimum_jerk
@@ -83,13 +84,15 @@ def plan_motion(
     velocity_fraction: float,
     max_duration: float,
     stop: Callable[[], bool] | None = None,
+    clearance: ClearanceChecker | None = None,
 ) -> Motion:
     """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
 
     When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
     (:func:`joint_space_reach`) before giving up; the task phase is never altered. ``stop``
     (None: never) is asked between IK waypoints and attempts: the IK of a far frame takes tens
-    of seconds, and a node that shuts down must not wait for it.
+    of seconds, and a node that shuts down must not wait for it. ``clearance`` adds the
+    validator's ``collision`` rule (the task phase is the contact phase); None: not checked.
 
     Raises
     ------
@@ -133,7 +136,9 @@ def plan_motion(
     except ValueError as exc:
         raise MotionRefused("time parameterisation", str(exc)) from None
     try:
-        validated = plan.validated(limits=model.limits)
+        rule = None if clearance is None else PlanClearance(clearance,
+                                                            trajectory.task_start_index)
+        validated = plan.validated(limits=model.limits, clearance=rule)
     except TrajectoryRejected as exc:
         raise MotionRefused("validator", str(exc)) from None
     return Motion(trajectory, report, validated, scale, reach)

@@ -53,14 +53,28 @@ class TimingSettings:
 
 
 @dataclass(frozen=True)
+class CollisionSettings:
+    """Collision model and plan-check settings (see :mod:`tref6_ros.robot.collision`)."""
+
+    radii: dict[str, float]
+    tool_radius: float
+    clearance: float
+    self_clearance: float
+    contact_radius: float
+    sweep_margin: float
+    self_filter: float
+
+
+@dataclass(frozen=True)
 class RobotConfig:
-    """Everything in ``robot.yaml``: URDF path, tool offset (4x4) and the three sections."""
+    """Everything in ``robot.yaml``: URDF path, tool offset (4x4) and the four sections."""
 
     urdf: Path
     tool_offset: np.ndarray
     ik: IKSettings
     cartesian: CartesianSettings
     timing: TimingSettings
+    collision: CollisionSettings
 
 
 def config_dir() -> Path:
@@ -116,6 +130,7 @@ def _read(path: Path) -> RobotConfig:
             ik=IKSettings(**raw["ik"]),
             cartesian=CartesianSettings(**raw["cartesian"]),
             timing=TimingSettings(**raw["timing"]),
+            collision=CollisionSettings(**raw["collision"]),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{path}: malformed robot config ({exc})") from exc

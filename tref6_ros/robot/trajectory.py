@@ -23,6 +23,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 if TYPE_CHECKING:
     from tref6_ros.robot.limits import JointLimits
+    from tref6_ros.robot.validator import ClearanceRule
 
 _MINT = object()  # only tref6_ros.robot.validator creates ValidatedPlan objects
 
@@ -102,7 +103,10 @@ class JointTrajectoryPlan:
         return float(self.times[-1]) if self.times.size else 0.0
 
     def validated(
-        self, limits: JointLimits | None = None, now: float | None = None
+        self,
+        limits: JointLimits | None = None,
+        now: float | None = None,
+        clearance: ClearanceRule | None = None,
     ) -> ValidatedPlan:
         """Check every rule: a :class:`ValidatedPlan`, or :class:`TrajectoryRejected` naming it.
 
@@ -112,10 +116,12 @@ class JointTrajectoryPlan:
             Default: the limits of the default Gen3 model.
         now : float, optional
             Current time on the controller's clock (s); required when ``stamp`` is non-zero.
+        clearance : ClearanceRule, optional
+            The collision check (:class:`tref6_ros.robot.clearance.PlanClearance`).
         """
         from tref6_ros.robot.validator import validate_trajectory
 
-        return validate_trajectory(self, limits=limits, now=now)
+        return validate_trajectory(self, limits=limits, now=now, clearance=clearance)
 
     def sample(self, t: object) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities the controller's cubic interpolation passes through at ``t``.

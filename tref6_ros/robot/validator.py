@@ -12,6 +12,7 @@ and, where it applies, the joint.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -35,6 +36,9 @@ RULES = {
     "segment_velocity": "package: the mean velocity between consecutive points (and from the "
     "start state to the first point) inside the joint velocity limits",
     "continuous_unwrapped": "package: continuous joints move at most pi between consecutive points",
+    "collision": "package (when a clearance check is given): no link within clearance of the "
+    "table or a scene point, or within self_clearance of another link, at any point "
+    "(tref6_ros.robot.clearance; the task object's contact region exempt)",
 }
 
 # JTC compares the last velocities with float epsilon, not exactly zero.
@@ -64,6 +68,13 @@ class TrajectoryRejected(ValueError):
         self.point = violations[0].point
         more = f" (+{len(violations) - 1} more)" if len(violations) > 1 else ""
         super().__init__(f"trajectory rejected {violations[0]}{more}")
+
+
+class ClearanceRule(Protocol):
+    """A collision check the validator runs last (:class:`tref6_ros.robot.clearance.PlanClearance`)."""
+
+    def violations(self, plan: JointTrajectoryPlan) -> list[Violation]:
+        """The ``collision`` violations of ``plan`` (empty when it keeps clear)."""
 
 
 def _structure(plan: JointTrajectoryPlan, limits: JointLimits) -> list[Violation]:
@@ -230,22 +241,32 @@ def _limits(plan: JointTrajectoryPlan, limits: JointLimits) -> list[Violation]:
 
 
 def find_violations(
-    plan: JointTrajectoryPlan, limits: JointLimits | None = None, now: float | None = None
+    plan: JointTrajectoryPlan,
+    limits: JointLimits | None = None,
+    now: float | None = None,
+    clearance: ClearanceRule | None = None,
 ) -> list[Violation]:
     """Every broken rule of ``plan`` (empty when it is ready for the arm).
 
     Structural rules (names, sizes, finiteness) are checked first; when one fails, the others
-    are not evaluated, since they would be meaningless.
+    are not evaluated, since they would be meaningless. The ``collision`` rule runs only with
+    a ``clearance`` check, and only on a plan that passed every other rule.
     """
     limits = default_limits() if limits is None else limits
     out = _structure(plan, limits)
     if out:
         return out
-    return _timing(plan, now) + _limits(plan, limits)
+    out = _timing(plan, now) + _limits(plan, limits)
+    if clearance is not None and not out:
+        out = clearance.violations(plan)
+    return out
 
 
 def validate_trajectory(
-    plan: JointTrajectoryPlan, limits: JointLimits | None = None, now: float | None = None
+    plan: JointTrajectoryPlan,
+    limits: JointLimits | None = None,
+    now: float | None = None,
+    clearance: ClearanceRule | None = None,
 ) -> ValidatedPlan:
     """``plan`` as a :class:`ValidatedPlan` when it passes every rule of :data:`RULES`.
 
@@ -257,13 +278,15 @@ def validate_trajectory(
         Default: the limits of the default Gen3 model.
     now : float, optional
         Controller clock (s), needed only when ``plan.stamp`` is non-zero.
+    clearance : ClearanceRule, optional
+        The collision check (the ``collision`` rule); None: not checked.
 
     Raises
     ------
     TrajectoryRejected
         (a ``ValueError``) with ``rule``, ``point`` and all ``violations``.
     """
-    violations = find_violations(plan, limits, now)
+    violations = find_violations(plan, limits, now, clearance)
     if violations:
         raise TrajectoryRejected(violations)
     return ValidatedPlan(plan, now, _key=_MINT)
