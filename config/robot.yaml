@@ -62,3 +62,4 @@ collision:
   contact_radius: 0.08
   sweep_margin: 0.01       # m, the plan is checked at points this far apart in link motion
   self_filter: 0.03        # m, scene points this near the arm at the plan's start are the arm
+  table_band: 0.01         # m, scene points less than this above the table top are the table

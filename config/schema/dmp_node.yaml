@@ -100,3 +100,30 @@ dmp_node:
       with an error
     validation:
       bounds<>: [0.0, 60.0]
+  collision_check:
+    type: bool
+    default_value: true
+    description: >-
+      refuse a plan that brings a link within clearance of the table or of the scene's points
+      (/tref6/scene_points of the same grounding), or two links within self_clearance
+      (robot.yaml); the validator's collision rule
+  clearance:
+    type: double
+    default_value: 0.02
+    description: smallest distance (m) a plan may keep from the table and the scene's points
+    validation:
+      bounds<>: [0.0, 0.2]
+  table_height:
+    type: double
+    default_value: 0.0
+    description: height (m) of the table top in base_link, a plane no link may come within clearance of
+    validation:
+      bounds<>: [-2.0, 2.0]
+  contact_radius:
+    type: double
+    default_value: 0.08
+    description: >-
+      scene points within this distance (m) of the tool point are the task object while the tool
+      is in contact (task phase, and the approach within this distance of its start): not obstacles
+    validation:
+      bounds<>: [0.0, 0.3]

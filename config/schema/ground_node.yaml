@@ -146,3 +146,11 @@ ground_node:
     read_only: true
     validation:
       absolute_topic: []
+  scene_points_voxel:
+    type: double
+    default_value: 0.01
+    description: >-
+      voxel edge (m) of the new scene's points published on /tref6/scene_points for
+      dmp_node's collision check (one point per occupied voxel)
+    validation:
+      bounds<>: [0.002, 0.1]

@@ -39,10 +39,13 @@ from tref6_ros.perception.grounding import (
     make_segmenter,
     make_vlm,
 )
+from tref6_ros.perception.scene_points import scene_points
 from tref6_ros.pipeline.evaluation import judge_poses
 from tref6_ros.pipeline.motion import Motion, MotionRefused, plan_motion
 from tref6_ros.pipeline.success import frame_errors, load_criteria, report_line
 from tref6_ros.robot import TOOL_FRAME, Gen3
+from tref6_ros.robot.clearance import ClearanceChecker, Obstacles
+from tref6_ros.robot.collision import CollisionModel
 from tref6_ros.sim.demos import DemoRecording, make_demo, start_joint_state
 from tref6_ros.sim.scenes import Scene, make_scene
 from tref6_ros.skill import Demonstration, Skill
@@ -55,6 +58,8 @@ REASONS = {
     "perception: bad normal": "the task frame's z axis is more than 10 deg off the normal",
     "reachability": "IK failed along the path (joint limits, workspace)",
     "trajectory rejected": "time parameterisation or the validator refused the plan",
+    "collision": "the validator's collision rule refused the plan (a link near the table, a "
+    "scene point or another link)",
     "task missed": "a valid motion that does not meet the task's success criterion",
 }
 #: A grounded frame this far off the truth is the wrong segment / a bad normal.
@@ -64,6 +69,9 @@ BAD_NORMAL_DEG = 10.0
 PERCEPTION = ("grounded", "truth")
 #: Planning settings: dmp_node's defaults (config/schema/dmp_node.yaml).
 PLAN = {k: defaults("dmp_node")[k] for k in ("dt", "velocity_fraction", "max_duration")}
+#: The collision check's settings: dmp_node's and ground_node's defaults.
+COLLISION = {k: defaults("dmp_node")[k] for k in ("clearance", "table_height", "contact_radius")}
+VOXEL = defaults("ground_node")["scene_points_voxel"]
 
 
 @dataclass
@@ -189,6 +197,7 @@ def run_variation(
     model: Gen3 | None = None,
     segmenter: Segmenter | None = None,
     criteria: dict | None = None,
+    collision: CollisionModel | None = None,
 ) -> Outcome:
     """Generalise ``learnt`` to ``variation`` and judge the planned motion.
 
@@ -196,8 +205,10 @@ def run_variation(
     demonstration's places (peg, wiping), the true interaction point given as the task
     start, the motion not re-oriented. ``perception="truth"`` takes the task frame and the
     interaction point from the scene's ground truth instead of grounding them (what the
-    rest of the chain can do with perfect perception). Never raises for a failing variation:
-    the :class:`Outcome` says why it failed.
+    rest of the chain can do with perfect perception). With a ``collision`` model the plan is
+    checked against the table and the scene's points as ground_node publishes them
+    (:func:`scene_clearance`). Never raises for a failing variation: the :class:`Outcome` says
+    why it failed.
     """
     if perception not in PERCEPTION:
         raise ValueError(f"perception must be one of {PERCEPTION}, got {perception!r}")
@@ -229,15 +240,17 @@ def run_variation(
         out.frame = frame_errors(frame.origin, frame.rotation, truth)
         out.frame["interaction_m"] = float(np.linalg.norm(task_start - truth.interaction_point))
     t0 = time.perf_counter()
+    clearance = None if collision is None else scene_clearance(collision, scene)
     try:
         out.motion = plan_motion(learnt.skill, model, frame, q_start, mode=mode,
                                  goal_scaling=goal_scaling or learnt.skill.params.goal_scaling,
-                                 task_start=task_start, **PLAN)
+                                 task_start=task_start, clearance=clearance, **PLAN)
     except MotionRefused as exc:
         out.seconds["plan"] = time.perf_counter() - t0
         reachability = exc.stage == "inverse kinematics"
         out.reason = _classify_frame(out.frame) if out.frame else ""
-        out.reason = out.reason or ("reachability" if reachability else "trajectory rejected")
+        rejected = "collision" if "[collision]" in str(exc) else "trajectory rejected"
+        out.reason = out.reason or ("reachability" if reachability else rejected)
         out.detail = str(exc)
         return out
     out.seconds["plan"] = time.perf_counter() - t0
@@ -248,6 +261,19 @@ def run_variation(
         out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
         out.detail = report_line(task, out.report)
     return out
+
+
+def scene_clearance(collision: CollisionModel, scene: Scene, **settings: float
+                    ) -> ClearanceChecker:
+    """dmp_node's collision check for a scene: its points as ground_node publishes them.
+
+    ``settings`` override dmp_node's defaults (``clearance``, ``table_height``,
+    ``contact_radius``).
+    """
+    options = {**COLLISION, **settings}
+    obstacles = Obstacles(scene_points(scene.depth, scene.camera, VOXEL),
+                          options.pop("table_height"))
+    return ClearanceChecker(collision, obstacles, **options)
 
 
 def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen3
@@ -274,4 +300,5 @@ def judge(learnt: Learnt, motion: Motion, truth: Any, criteria: dict, model: Gen
                        task_start=motion.trajectory.task_start_index or 0, **stroke)
 
 
-__all__ = ["REASONS", "Learnt", "Outcome", "demo_influence", "learn_demo", "run_variation"]
+__all__ = ["REASONS", "Learnt", "Outcome", "demo_influence", "learn_demo", "run_variation",
+           "scene_clearance"]

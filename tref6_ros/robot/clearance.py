@@ -21,7 +21,8 @@ Method (exact at every plan point, without computing every point):
 The contact region: while the tool is in contact with the task object (from the plan point
 ``contact_start``, the task phase, and before it wherever the tool is within
 ``contact_radius`` of the task start), scene points within ``contact_radius`` of the tool
-point are the object being handled, not obstacles. Scene points within ``self_filter`` of the
+point are the object being handled, not obstacles; so is the table where its nearest point to
+a link is that near the tool (the object's support: a handle 6 cm above the table top). Scene points within ``self_filter`` of the
 arm at the plan's start are the arm itself as the camera saw it, and are dropped.
 Not covered: the motion between two plan points (the controller interpolates; at the default
 dt of 10 ms no link moves more than a few mm between them), dynamic obstacles, people.
@@ -122,6 +123,22 @@ class ClearanceChecker:
         self.margin = settings.sweep_margin
         self._moving = np.array([v.joint > 0 for v in model.volumes])  # the base never moves
         self._pairs = np.array(model.self_pairs, dtype=int).reshape(-1, 2)
+        self.points = self._reachable(obstacles)
+
+    def _reachable(self, obstacles: Obstacles) -> np.ndarray:
+        """The scene points a link could come within clearance of, above the table band.
+
+        Points farther from joint_1's origin (fixed) than any link can be (the chain lengths
+        plus the radii, ``CollisionModel.joint_reach``) plus the clearance are out of reach;
+        points less than ``table_band`` above the table top are the table, which the table
+        plane already stands for.
+        """
+        points = obstacles.points
+        if obstacles.table_height is not None:
+            points = points[points[:, 2] >= obstacles.table_height + self.model.settings.table_band]
+        shoulder = self.model.joint_poses(np.zeros(self.model.robot.n_joints))[0, 1, :3, 3]
+        reach = self.model.joint_reach[:, 0].max() + self.clearance
+        return points[np.linalg.norm(points - shoulder, axis=1) <= reach]
 
     # ------------------------------------------------------------------ public
     def check(self, positions: np.ndarray, start: np.ndarray | None = None,
@@ -140,15 +157,15 @@ class ClearanceChecker:
         """
         q = np.atleast_2d(np.asarray(positions, dtype=float))
         q0 = q[0] if start is None else np.asarray(start, dtype=float)
-        points = self._without_arm(self.obstacles.points, q0)
+        points = self._without_arm(self.points, q0)
         tree = cKDTree(points) if len(points) else None
         travel = np.vstack([np.zeros((1, q.shape[1])),
                             np.cumsum(np.abs(np.diff(q, axis=0)), axis=0)])
-        runs = self._runs(travel @ self.model.joint_reach.T)
-        heads = np.array([a for a, _ in runs])
-        moved = np.array([travel[b - 1] - travel[a] for a, b in runs])  # (runs, 7) rad
+        heads, ends = self._runs(travel)
+        runs = list(zip(heads.tolist(), ends.tolist(), strict=True))
+        moved = travel[ends - 1] - travel[heads]  # (runs, 7) rad
         window = self._contact_window(q, contact_start)
-        run_window = np.array([window[a:b].all() for a, b in runs])
+        run_window = np.minimum.reduceat(window.astype(int), heads).astype(bool)
         s, e, tool = self.model.segments(q[heads])
         pairs_ok, scene_ok = self._bounds(s, e, tool, moved, run_window, points, tree)
         exact = 0
@@ -183,16 +200,16 @@ class ClearanceChecker:
             on_arm[idx[d < self.model.settings.self_filter]] = True
         return points[~on_arm]
 
-    def _runs(self, sweep: np.ndarray) -> list[tuple[int, int]]:
-        """Runs [a, b) in which no volume moves more than the margin from point a."""
-        runs, a, n = [], 0, len(sweep)
-        while a < n:
-            stops = [np.searchsorted(sweep[:, v], sweep[a, v] + self.margin, side="right")
-                     for v in range(sweep.shape[1])]
-            b = max(min(stops), a + 1)
-            runs.append((a, b))
-            a = b
-        return runs
+    def _runs(self, travel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Runs [head, end) in which no volume moves more than the margin from the head.
+
+        The bound on any volume's motion uses each joint's largest reach; the runs are the
+        points whose cumulative bound falls in one ``sweep_margin`` bin.
+        """
+        bound = travel @ self.model.joint_reach.max(axis=0)
+        bins = np.floor(bound / self.margin) if self.margin > 0 else np.arange(len(bound))
+        heads = np.flatnonzero(np.r_[True, np.diff(bins) != 0])
+        return heads, np.r_[heads[1:], len(bound)]
 
     def _contact_window(self, q: np.ndarray, contact_start: int | None) -> np.ndarray:
         """Plan points where the contact region applies (see the module docstring)."""
@@ -277,8 +294,8 @@ class ClearanceChecker:
                tree: cKDTree | None, *, pairs: bool, scene: bool) -> Contact | None:
         """The first plan point of a run closer than a limit, by coal and exact distances."""
         scene_d = np.full(len(q), np.inf)
+        s, e, tool = self.model.segments(q)
         if scene and tree is not None:
-            s, e, tool = self.model.segments(q)
             scene_d, vol, near = self._scene_nearest(s, e, tool, window, points, tree,
                                                      0.0, 0.0, 0.0)
         for k in range(len(q)):
@@ -286,9 +303,11 @@ class ClearanceChecker:
                 for a, b, dist, point in self.model.pair_distances(q[k],
                                                                    self.obstacles.table_height):
                     limit = self.clearance if b == TABLE else self.self_clearance
-                    if dist < limit:
-                        other = "the table" if b == TABLE else b
-                        return Contact(int(offset + k), a, other, point, dist, limit)
+                    if dist >= limit or (b == TABLE and window[k] and np.linalg.norm(
+                            point - tool[k]) < self.contact_radius):
+                        continue  # clear, or the table under the task object near the tool
+                    other = "the table" if b == TABLE else b
+                    return Contact(int(offset + k), a, other, point, dist, limit)
             if np.isfinite(scene_d[k]):
                 return Contact(int(offset + k), self.model.names[vol[k]], "a scene point",
                                near[k], float(scene_d[k]), self.clearance)

@@ -63,6 +63,7 @@ class CollisionSettings:
     contact_radius: float
     sweep_margin: float
     self_filter: float
+    table_band: float
 
 
 @dataclass(frozen=True)

@@ -71,7 +71,7 @@ class TrajectoryRejected(ValueError):
 
 
 class ClearanceRule(Protocol):
-    """A collision check the validator runs last (:class:`tref6_ros.robot.clearance.PlanClearance`)."""
+    """A collision check the validator runs last (``tref6_ros.robot.clearance.PlanClearance``)."""
 
     def violations(self, plan: JointTrajectoryPlan) -> list[Violation]:
         """The ``collision`` violations of ``plan`` (empty when it keeps clear)."""
