@@ -30,6 +30,10 @@ Thin wrapper over :mod:`tref6_ros.skill` and :mod:`tref6_ros.robot`:
   demonstration's task start is carried over through the frames.
 - Refusals never publish: the rollout Path and the JointTrajectory go out only for a plan that
   passed IK (every waypoint reached, no branch jump), time parameterisation and the validator.
+- Collisions (``collision_check``): the validator's ``collision`` rule checks the plan against
+  the table plane (``table_height``), the scene's points (``/tref6/scene_points``, used when its
+  stamp equals the task frame's, as the interaction point) and the arm itself
+  (:mod:`tref6_ros.robot.clearance`); a refusal names the link, the point and the time.
 
 All learning and planning runs in one mutually-exclusive "work" callback group, subscriptions
 in another, so the executor stays responsive while IK runs. ``destroy_node`` waits (bounded)
@@ -49,7 +53,7 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -57,6 +61,7 @@ from trajectory_msgs.msg import JointTrajectory
 from msg_adapters.frames import pose_stamped_to_task_frame
 from msg_adapters.joint_state import joint_state_to_arrays
 from msg_adapters.path import point_stamped_to_array
+from msg_adapters.point_cloud import cloud_to_points
 from msg_adapters.skill_io import (
     features_to_dict,
     gripper_signal_to_array,
@@ -80,6 +85,8 @@ from tref6_ros.nodes.node_support import (
 from tref6_ros.nodes.stopping import STOP
 from tref6_ros.pipeline.motion import Motion, plan_motion, switch_task_start
 from tref6_ros.robot import Gen3, PlanningStopped
+from tref6_ros.robot.clearance import ClearanceChecker, Obstacles
+from tref6_ros.robot.collision import CollisionModel
 from tref6_ros.skill import Demonstration, Skill
 from tref6_ros.skill.reading import read_demonstration
 
@@ -98,6 +105,8 @@ topics (remap with -r):
   subscribes  /tref6/interaction_point  geometry_msgs/PointStamped, optional, the new scene's
               task start, used when its stamp equals the task frame's (latched)
   subscribes  /tref6/features  std_msgs/String, JSON feature descriptions (latched)
+  subscribes  /tref6/scene_points  sensor_msgs/PointCloud2, the scene's obstacles, used when
+              its stamp equals the task frame's (latched)
   subscribes  /joint_states  sensor_msgs/JointState (reliable, volatile)
   publishes   /tref6/rollout  nav_msgs/Path, the validated motion's tool path (latched)
   publishes   <trajectory_topic>  trajectory_msgs/JointTrajectory, validated, unless dry_run
@@ -116,6 +125,8 @@ class DmpNode(Node):
         self._status = StatusReporter(self)
         self.params = declare_parameters(self, NAME)
         self._model = Gen3()
+        self._collision = CollisionModel(self._model)
+        self._cloud: tuple[int, np.ndarray] | None = None  # (stamp ns, (N, 3) base_link)
         self._lock = threading.Lock()
         self._guard = CallbackGuard()  # destroy_node waits for running callbacks
         # demonstration inputs (written by subscriptions, read by the work group)
@@ -150,6 +161,7 @@ class DmpNode(Node):
             (String, "/tref6/features", self._on_features, LATCHED_QOS),
             (PoseStamped, "/tref6/task_frame", self._on_task_frame, LATCHED_QOS),
             (PointStamped, "/tref6/interaction_point", self._on_point, LATCHED_QOS),
+            (PointCloud2, "/tref6/scene_points", self._on_cloud, LATCHED_QOS),
             (JointState, "/joint_states", self._on_joint_state, DEFAULT_QOS),
         )
         for cls, topic, callback, qos in subscriptions:
@@ -254,6 +266,36 @@ class DmpNode(Node):
             return
         with self._lock:
             self._point = (to_nanoseconds(msg.header.stamp), frame_id, xyz)
+
+    @guarded
+    def _on_cloud(self, msg: PointCloud2) -> None:
+        try:
+            stamp, frame_id, points = cloud_to_points(msg)
+            if (frame_id or self.params["base_frame"]) != self.params["base_frame"]:
+                raise ValueError(f"in frame {frame_id!r}, not {self.params['base_frame']!r}")
+        except ValueError as exc:
+            with self._lock:
+                self._cloud = None
+            self._report("error", "error", f"/tref6/scene_points ignored: {exc}")
+            return
+        with self._lock:
+            self._cloud = (stamp, points)
+
+    def _clearance(self, frame_stamp: int) -> tuple[ClearanceChecker | None, str]:
+        """The collision check for a plan to the frame stamped ``frame_stamp``, and a note."""
+        if not self.params["collision_check"]:
+            return None, "collision check off"
+        with self._lock:
+            cloud = self._cloud
+        if cloud is not None and cloud[0] == frame_stamp:
+            points, note = cloud[1], f"collision check: table and {len(cloud[1])} scene points"
+        else:
+            points, note = np.zeros((0, 3)), ("collision check: table and arm only (no "
+                                              "/tref6/scene_points of this task frame)")
+        checker = ClearanceChecker(self._collision, Obstacles(points, self.params["table_height"]),
+                                   clearance=self.params["clearance"],
+                                   contact_radius=self.params["contact_radius"])
+        return checker, note
 
     @guarded
     def _on_joint_state(self, msg: JointState) -> None:
@@ -418,6 +460,7 @@ class DmpNode(Node):
             self._report("error", "refused", text)
             return False, text
         task_start, point_note = self._task_start(point, frame_stamp)
+        clearance, clearance_note = self._clearance(frame_stamp)
         params = dict(self.params)
         started = time.perf_counter()
         try:
@@ -425,7 +468,7 @@ class DmpNode(Node):
                 skill, self._model, frame, q_now, mode=params["mode"],
                 goal_scaling=params["goal_scaling"], task_start=task_start, dt=params["dt"],
                 velocity_fraction=params["velocity_fraction"],
-                max_duration=params["max_duration"], stop=STOP.is_set,
+                max_duration=params["max_duration"], stop=STOP.is_set, clearance=clearance,
             )
         except PlanningStopped:
             return False, f"{trigger}: planning stopped, {NAME} is shutting down"
@@ -439,7 +482,8 @@ class DmpNode(Node):
             text = f"{trigger}: planning crashed: {type(exc).__name__}: {exc}"
             self._report("error", "error", text)
             return False, text
-        return self._publish(motion, trigger, point_note, time.perf_counter() - started)
+        return self._publish(motion, trigger, f"{point_note}; {clearance_note}",
+                             time.perf_counter() - started)
 
     def _task_start(self, point: tuple | None, frame_stamp: int) -> tuple[np.ndarray | None, str]:
         """The interaction point if it belongs to the task frame's scene (same stamp)."""

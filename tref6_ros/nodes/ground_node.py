@@ -19,8 +19,9 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
   pose (grounding.yaml's ``interaction_index``).
 - New scenes: after the demonstration is grounded, the live camera stream is grounded with the
   demonstration's descriptions (``influence_point=None``: the feature's own anchor point) and
-  ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared stamp (the
-  colour image's), plus the debug image. Only frames that ARRIVED AFTER the demonstration's
+  ``/tref6/scene_points`` (the depth image in base_link, voxel-downsampled: dmp_node's
+  obstacles), ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared
+  stamp (the colour image's), plus the debug image. Only frames that ARRIVED AFTER the demonstration's
   grounding finished count, so a demonstration frame still buffered is never taken for the
   new scene. ``~/ground_scene`` grounds the newest such frame (waiting up to ``scene_wait`` s
   for one). With ``auto_ground_scene``, the first such frame is grounded automatically, once
@@ -51,7 +52,7 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
@@ -60,6 +61,7 @@ from msg_adapters.camera_info import camera_from_info
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.image import numpy_to_image
 from msg_adapters.path import path_to_arrays, point_stamped_msg, point_stamped_to_array
+from msg_adapters.point_cloud import points_to_cloud
 from msg_adapters.rgbd import colour_problem, depth_problem, rgbd_from_msgs
 from msg_adapters.skill_io import features_msg, gripper_signal_to_array
 from msg_adapters.time import to_nanoseconds
@@ -88,6 +90,7 @@ from tref6_ros.perception.frame_buffer import (
 from tref6_ros.perception.grounding import extract_task_frame, overlays
 from tref6_ros.perception.grounding.backends import GroundingBackends, ground_demonstration
 from tref6_ros.perception.grounding.vlm import key_env_names, register_keys
+from tref6_ros.perception.scene_points import scene_points
 from tref6_ros.skill.reading import read_demonstration
 
 NAME = "ground_node"
@@ -127,6 +130,8 @@ topics (remap with -r, e.g. -r /camera/depth/image_raw:=/camera/depth_registered
   publishes   /tref6/demo/refined_point  geometry_msgs/PointStamped (latched)
   publishes   /tref6/task_frame  geometry_msgs/PoseStamped, the new scene's (latched)
   publishes   /tref6/interaction_point  geometry_msgs/PointStamped, same stamp (latched)
+  publishes   /tref6/scene_points  sensor_msgs/PointCloud2, the scene's points in base_link,
+              one per scene_points_voxel, same stamp (latched): dmp_node's obstacles
   publishes   /tref6/debug_image  sensor_msgs/Image rgb8: masks, points, frame axes (latched)
   publishes   /tref6/vlm/{trajectory_image,point_image}  sensor_msgs/Image (publish_vlm_images)
   publishes   ~/status  std_msgs/String, JSON status lines (reliable, last 10 latched)
@@ -184,6 +189,7 @@ class GroundNode(Node):
             "refined_point": pub(PointStamped, "/tref6/demo/refined_point", LATCHED_QOS),
             "task_frame": pub(PoseStamped, "/tref6/task_frame", LATCHED_QOS),
             "interaction_point": pub(PointStamped, "/tref6/interaction_point", LATCHED_QOS),
+            "scene_points": pub(PointCloud2, "/tref6/scene_points", LATCHED_QOS),
             "debug_image": pub(Image, "/tref6/debug_image", LATCHED_QOS),
             "vlm_trajectory": pub(Image, "/tref6/vlm/trajectory_image", LATCHED_QOS),
             "vlm_point": pub(Image, "/tref6/vlm/point_image", LATCHED_QOS),
@@ -570,6 +576,7 @@ class GroundNode(Node):
             result = extract_task_frame(frame.rgb, frame.depth, camera, None,
                                         features["feature"], features["interaction"],
                                         segmenter=self._backends.segmenter())
+            points = scene_points(frame.depth, camera, self.params["scene_points_voxel"])
         except ValueError as exc:
             text = f"{trigger}: scene grounding failed: {exc}"
             self._report("error", "error", text)
@@ -581,7 +588,8 @@ class GroundNode(Node):
         stamp_ns = _stamp_or_now(colour.stamp_ns, self)
         base = self.params["base_frame"]
         debug = result.debug_image(frame.rgb, camera)
-        # The point first: dmp_node plans when the frame arrives and pairs them by stamp.
+        # Points and point first: dmp_node plans when the frame arrives, pairs them by stamp.
+        self._publish("scene_points", points_to_cloud(points, frame_id=base, stamp_ns=stamp_ns))
         self._publish("interaction_point", point_stamped_msg(
             result.interaction_point, frame_id=base, stamp_ns=stamp_ns))
         self._publish("task_frame", task_frame_to_pose_stamped(result.frame, stamp_ns=stamp_ns))
