@@ -21,12 +21,12 @@ Thin wrapper over :mod:`tref6_ros.perception.grounding`:
   demonstration's descriptions (``influence_point=None``: the feature's own anchor point) and
   ``/tref6/scene_points`` (the depth image in base_link, voxel-downsampled: dmp_node's
   obstacles), ``/tref6/interaction_point`` then ``/tref6/task_frame`` go out with one shared
-  stamp (the colour image's), plus the debug image. Only frames that ARRIVED AFTER the demonstration's
-  grounding finished count, so a demonstration frame still buffered is never taken for the
-  new scene. ``~/ground_scene`` grounds the newest such frame (waiting up to ``scene_wait`` s
-  for one). With ``auto_ground_scene``, the first such frame is grounded automatically, once
-  per demonstration grounding (a failed attempt is retried on newer frames); with
-  ``continuous`` every newer frame is, at most once per ``scene_period`` s.
+  stamp (the colour image's), plus the debug image. Only frames that ARRIVED AFTER the
+  demonstration's grounding finished count, so a demonstration frame still buffered is never
+  taken for the new scene. ``~/ground_scene`` grounds the newest such frame (waiting up to
+  ``scene_wait`` s for one). With ``auto_ground_scene``, the first such frame is grounded
+  automatically, once per demonstration grounding (a failed attempt is retried on newer
+  frames); with ``continuous`` every newer frame is, at most once per ``scene_period`` s.
 - Frames: colour, depth and colour CameraInfo are paired by header stamp (within
   ``sync_tolerance``). The depth image must be aligned to the colour image (registered depth,
   same size and optical frame; the colour CameraInfo is used for both). Camera pose:
