@@ -10,7 +10,7 @@ import sys
 import tref6_ros.benchmarks as _pkg
 
 #: Modules of this package that serve a benchmark and are not one (no ``main``).
-HELPERS = frozenset({"tasks_report", "tasks_figures"})
+HELPERS = frozenset({"tasks_report", "tasks_figures", "safety_cases"})
 
 
 def available() -> list[str]:

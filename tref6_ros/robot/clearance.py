@@ -30,6 +30,7 @@ dt of 10 ms no link moves more than a few mm between them), dynamic obstacles, p
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,13 +67,20 @@ class Contact:
     point: np.ndarray
     distance: float
     limit: float
+    others: tuple[str, ...] = ()  # the other links too close at the same plan point
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        """Every link too close at this plan point, the deepest first."""
+        return (self.link, *self.others)
 
     def describe(self, time: float | None = None) -> str:
         """One line naming the link, the obstacle, the point and the time."""
         when = f" at t = {time:.2f} s" if time is not None else ""
         xyz = ", ".join(f"{v:.3f}" for v in self.point)
+        also = f"; also too close: {', '.join(self.others)}" if self.others else ""
         return (f"{self.link} {self.distance * 100:.1f} cm from {self.obstacle} at "
-                f"({xyz}) m{when} (point {self.index}; limit {self.limit * 100:.1f} cm)")
+                f"({xyz}) m{when} (point {self.index}; limit {self.limit * 100:.1f} cm{also})")
 
 
 @dataclass(frozen=True)
@@ -240,8 +248,14 @@ class ClearanceChecker:
             pairs_ok &= (d - moved @ self.model.pair_reach.T >= self.self_clearance).all(axis=1)
         height = self.obstacles.table_height
         if height is not None:
-            low = np.minimum(s[..., 2], e[..., 2]) - radii - height - sweep
-            pairs_ok &= (low[:, self._moving] >= self.clearance).all(axis=1)
+            lower = np.where((s[..., 2] <= e[..., 2])[..., None], s, e)  # (runs, volumes, 3)
+            low = lower[..., 2] - radii - height - sweep
+            # the table near the tool in contact: the volume's nearest table point lies within
+            # its radius (plus the run's motion) of the lower end's foot
+            foot = np.linalg.norm(lower[..., :2] - tool[:, None, :2], axis=-1)
+            under = np.hypot(foot, tool[:, None, 2] - height) + radii + 2 * sweep
+            exempt = in_window[:, None] & (under < self.contact_radius)
+            pairs_ok &= ((low >= self.clearance) | exempt)[:, self._moving].all(axis=1)
         scene_ok = np.ones(len(s), dtype=bool)
         if tree is not None:
             tool_sweep = sweep[:, -1]
@@ -299,6 +313,7 @@ class ClearanceChecker:
             scene_d, vol, near = self._scene_nearest(s, e, tool, window, points, tree,
                                                      0.0, 0.0, 0.0)
         for k in range(len(q)):
+            found = []
             if pairs:
                 for a, b, dist, point in self.model.pair_distances(q[k],
                                                                    self.obstacles.table_height):
@@ -307,12 +322,15 @@ class ClearanceChecker:
                             point - tool[k]) < self.contact_radius):
                         continue  # clear, or the table under the task object near the tool
                     other = "the table" if b == TABLE else b
-                    return Contact(int(offset + k), a, other, point, dist, limit)
+                    found.append(Contact(int(offset + k), a, other, point, dist, limit))
             if np.isfinite(scene_d[k]):
-                return Contact(int(offset + k), self.model.names[vol[k]], "a scene point",
-                               near[k], float(scene_d[k]), self.clearance)
+                found.append(Contact(int(offset + k), self.model.names[vol[k]], "a scene point",
+                                     near[k], float(scene_d[k]), self.clearance))
+            if found:  # the deepest at the first point too close, naming the others
+                found.sort(key=lambda c: c.distance - c.limit)
+                others = tuple(dict.fromkeys(c.link for c in found[1:] if c.link != found[0].link))
+                return dataclasses.replace(found[0], others=others)
         return None
-
 
 @dataclass(frozen=True)
 class PlanClearance:
