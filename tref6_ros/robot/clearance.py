@@ -22,8 +22,9 @@ The contact region: while the tool is in contact with the task object (from the 
 ``contact_start``, the task phase, and before it wherever the tool is within
 ``contact_radius`` of the task start), scene points within ``contact_radius`` of the tool
 point are the object being handled, not obstacles; so is the table where its nearest point to
-a link is that near the tool (the object's support: a handle 6 cm above the table top). Scene points within ``self_filter`` of the
-arm at the plan's start are the arm itself as the camera saw it, and are dropped.
+a link is that near the tool (the object's support: a handle 6 cm above the table top).
+Scene points within ``self_filter`` of the arm at the plan's start are the arm itself as the
+camera saw it, and are dropped.
 Not covered: the motion between two plan points (the controller interpolates; at the default
 dt of 10 ms no link moves more than a few mm between them), dynamic obstacles, people.
 """
