@@ -24,13 +24,14 @@ from ros_helpers import (
     status_of,
     wait_until,
 )
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.frames import task_frame_to_pose_stamped
 from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_msg
 from msg_adapters.path import arrays_to_path, path_to_arrays, point_stamped_msg
+from msg_adapters.point_cloud import points_to_cloud
 from msg_adapters.skill_io import features_msg, gripper_signal_msg
 from msg_adapters.trajectory import joint_trajectory_to_plan
 from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, STATUS_QOS
@@ -47,6 +48,10 @@ NEW_SCENE = DoorScene(
 )
 DRY_SCENE = DoorScene(
     hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
+)
+# NEW_SCENE's cabinet sunk 0.47 m: the handle 12 cm below the table top (base_link z = 0).
+SUNK_SCENE = DoorScene(
+    hinge=(0.60, 0.15, -0.12), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
 )
 FAR_SCENE = DoorScene(
     hinge=(1.20, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30, hinge_point_height=-0.10
@@ -316,6 +321,59 @@ def test_unreachable_scene_is_refused_with_the_waypoints(graph, node, io):
     assert not err["last_trajectory"]["validated"]
     assert nothing_new(inbox, "trajectory", n_traj, 2.0)
     assert node.alive()
+
+
+def test_a_frame_leading_into_the_table_is_refused_naming_the_link(graph, node, io):
+    pubs, inbox = io
+    n_traj = len(inbox["trajectory"].snapshot())
+    start = len(inbox["status"].snapshot())
+    publish_frame(pubs, SUNK_SCENE, T0_NS + 4 * 10**9)
+    err = wait_status(inbox, lambda s: s["level"] == "error", start)
+    assert err is not None, node.output()
+    text = err["message"]
+    assert "[collision]" in text and "from the table" in text, text
+    assert re.search(r"(bracelet|spherical_wrist_\d|forearm)_link [-\d.]+ cm from the table", text)
+    assert re.search(r"at t = \d+\.\d\d s", text)
+    assert not err["last_trajectory"]["validated"]
+    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
+    assert node.alive()
+
+
+def test_scene_points_on_the_path_refuse_it_only_for_their_own_frame(graph, node, io):
+    pubs, inbox = io
+    cloud = graph.publisher("/tref6/scene_points", PointCloud2, LATCHED_QOS)
+    assert graph.wait_for_subscriber(cloud), node.output()
+    assert graph.set_parameters("/dmp_node", {"dry_run": True})[0].successful
+    try:
+        n_roll = len(inbox["rollout"].snapshot())
+        publish_frame(pubs, NEW_SCENE, T0_NS + 5 * 10**9)  # no cloud yet: planned
+        assert inbox["rollout"].wait_count(n_roll + 1), node.output()
+        path = path_to_arrays(inbox["rollout"].snapshot()[-1]).positions
+        # a 6 cm square board across the reach, 60 % of the way to the handle
+        k = int(np.argmin(np.linalg.norm(path - NEW_SCENE.handle(), axis=1)))
+        centre, ahead = path[int(0.6 * k)], path[int(0.6 * k) + 5] - path[int(0.6 * k)]
+        ahead /= np.linalg.norm(ahead)
+        side = np.cross(ahead, [0.0, 0.0, 1.0])
+        side /= np.linalg.norm(side)
+        up = np.cross(side, ahead)
+        grid = np.linspace(-0.03, 0.03, 7)
+        board = np.array([centre + a * side + b * up for a in grid for b in grid])
+        start = len(inbox["status"].snapshot())
+        stamp = T0_NS + 6 * 10**9
+        cloud.publish(points_to_cloud(board, frame_id="base_link", stamp_ns=stamp))
+        time.sleep(1.0)  # topics are not ordered with each other: the points first
+        publish_frame(pubs, NEW_SCENE, stamp)
+        err = wait_status(inbox, lambda s: s["level"] == "error", start)
+        assert err is not None, node.output()
+        assert "[collision]" in err["message"] and "from a scene point" in err["message"]
+        # the same points stamped for another grounding are not this scene's: planned
+        start = len(inbox["status"].snapshot())
+        publish_frame(pubs, NEW_SCENE, stamp + 10**9)
+        planned = wait_status(inbox, lambda s: s["state"] in ("planned", "error"), start)
+        assert planned is not None and planned["state"] == "planned", planned
+        assert "no /tref6/scene_points of this task frame" in planned["message"]
+    finally:
+        graph.set_parameters("/dmp_node", {"dry_run": False})
 
 
 def test_nan_in_the_demonstration_keeps_the_previous_skill(graph, node, io):
