@@ -17,6 +17,7 @@ count), per 1000 plan points. Writes ``safety.md`` and ``safety.png`` under ``--
 from __future__ import annotations
 
 import argparse
+import itertools
 import shlex
 import sys
 import time
@@ -105,11 +106,11 @@ def run_seed(seed: int, tasks: list[str], model: Gen3, collision: CollisionModel
                                                 result.motion.plan.plan, k))
             if progress:
                 print(f"  seed {seed} {task} {variation}: {out[-1].verdict}", flush=True)
-    built = [*cases.door_below_table(learnt["door"], seed, model),
-             *cases.board_behind_base(learnt["wiping"], seed, model),
-             *cases.rod_in_cabinet(learnt["peg"], seed, model)]
-    built += [cases.elbow_through_table(learnt["peg"], seed, model, src)
-              for src in elbow_sources]
+    built = itertools.chain(
+        cases.door_below_table(learnt["door"], seed, model),
+        cases.board_behind_base(learnt["wiping"], seed, model),
+        cases.rod_in_cabinet(learnt["peg"], seed, model),
+        (cases.elbow_through_table(model, src, seed) for src in elbow_sources))
     for case in built:
         task = case.kind
         item = Checked(case.kind, task, case.variation, seed, refused_by=case.refused_by)

@@ -8,8 +8,9 @@ skills the task benchmark learns (:func:`tref6_ros.pipeline.chain.learn_demo`):
 - ``board behind the base``: every wiping variation turned half a turn about the base's z axis
   and pulled in until the stain is ``BOARD_RADIUS`` from that axis: the board stands against
   the base's back (its points turned with it).
-- ``rod inside the cabinet``: the peg skill with the rod's top at the centre of each door
-  variation's cabinet (its points are the obstacles), the object where the peg variation has it.
+- ``rod inside the cabinet``: the peg skill with the rod's top inside each door variation's
+  cabinet (``ROD_INSET`` behind its front, at half its height; its points are the obstacles),
+  the object where the peg demonstration has it.
 - ``elbow path through the table``: every peg and wiping variation's own motion (from the
   task benchmark's plan), with the task phase run on the IK branch whose elbow is lowest (the
   7-DoF arm holds each tool pose with a whole circle of elbow positions): the tool path is
@@ -21,6 +22,7 @@ cannot be planned (IK, timing) is recorded as refused by that stage.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -35,6 +37,7 @@ from tref6_ros.robot import (
     TOOL_FRAME,
     Gen3,
     JointTrajectoryPlan,
+    PlanningStopped,
     cartesian_to_joint,
     time_parameterize,
 )
@@ -46,7 +49,10 @@ KINDS = ("door below the table top", "board behind the base", "rod inside the ca
          "elbow path through the table")
 DOOR_DROP = 0.10  # m, the handle this far below the table top
 BOARD_RADIUS = 0.20  # m, the stain this far from the base's axis, behind it
+ROD_INSET = 0.08  # m, the rod's top this far behind the cabinet's front, at half its height
 ELBOW_SEEDS = 64  # random IK seeds searched for the lowest elbow
+#: Planning budget per case (s): the IK of a frame it cannot follow takes minutes otherwise.
+PLANNING_TIME = 20.0
 
 
 @dataclass
@@ -72,12 +78,17 @@ def _planned(kind: str, variation: str, seed: int, learnt: Learnt, model: Gen3,
              frame: TaskFrame, task_start: np.ndarray, points: np.ndarray,
              q_start: np.ndarray) -> Case:
     case = Case(kind, variation, seed, points)
+    deadline = time.monotonic() + PLANNING_TIME
     try:
         motion = plan_motion(learnt.skill, model, frame, q_start, mode="tref6",
                              goal_scaling=learnt.skill.params.goal_scaling,
-                             task_start=task_start, **PLAN)
+                             task_start=task_start, stop=lambda: time.monotonic() > deadline,
+                             **PLAN)
     except MotionRefused as exc:
         case.refused_by = exc.stage
+        return case
+    except PlanningStopped:
+        case.refused_by = f"inverse kinematics (no plan in {PLANNING_TIME:.0f} s)"
         return case
     case.plan, case.contact_start = motion.plan.plan, motion.trajectory.task_start_index
     return case
@@ -122,7 +133,10 @@ def rod_in_cabinet(learnt: Learnt, seed: int, model: Gen3) -> Iterator[Case]:
         scene = make_scene("door", variation, seed=seed)
         cabinet = next(p for p in scene.parts if p.name == "cabinet")
         centre = np.asarray(cabinet.mesh.get_axis_aligned_bounding_box().get_center())
-        frame = TaskFrame.from_normal_and_interaction(centre, np.array([0.0, 0.0, 1.0]), obj)
+        normal = scene.truth.surface_normal  # the door's outward normal
+        depth = float(np.ptp(np.asarray(cabinet.mesh.vertices) @ normal))
+        inside = centre + normal * (depth / 2 - ROD_INSET)
+        frame = TaskFrame.from_normal_and_interaction(inside, np.array([0.0, 0.0, 1.0]), obj)
         yield _planned(KINDS[2], variation, seed, learnt, model, frame, obj,
                        scene_points(scene.depth, scene.camera, VOXEL),
                        start_joint_state("peg", "demo", model=model))
@@ -132,7 +146,7 @@ def _elbow_height(model: Gen3, q: np.ndarray) -> float:
     return float(model.fk(q, "half_arm_2_link")[2, 3])
 
 
-def elbow_through_table(learnt: Learnt, seed: int, model: Gen3, plan: Case) -> Case:
+def elbow_through_table(model: Gen3, plan: Case, seed: int) -> Case:
     """``plan``'s tool path with its task phase on the lowest-elbow IK branch."""
     case = Case(KINDS[3], plan.variation, seed, plan.points)
     if plan.plan is None or not plan.contact_start:
