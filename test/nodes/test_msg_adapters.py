@@ -426,3 +426,40 @@ def test_status_report_to_diagnostic_status_and_back():
     assert (restored.header.stamp.sec, restored.header.stamp.nanosec) == (1_700_000_000,
                                                                           250_000_000)
     assert diagnostic_to_dict(restored.status[0]) == back
+
+
+# ----------------------------------------------------------------------------- PointCloud2
+
+
+def test_point_cloud_round_trip_through_cdr_and_rosbags():
+    from msg_adapters.point_cloud import cloud_to_points, points_to_cloud
+
+    points = np.random.default_rng(0).uniform(-1.0, 1.0, (100, 3))
+    for msg in both(points_to_cloud(points, frame_id="base_link", stamp_ns=1_234_567_891)):
+        stamp, frame_id, back = cloud_to_points(msg)
+        assert (stamp, frame_id) == (1_234_567_891, "base_link")
+        np.testing.assert_allclose(back, points, atol=1e-6)  # float32 on the wire
+    rosbags_msg = points_to_cloud(points, frame_id="base_link", types=rosbags_factory())
+    np.testing.assert_allclose(cloud_to_points(rosbags_msg)[2], points, atol=1e-6)
+
+
+def test_point_cloud_with_other_fields_big_endian_doubles_and_rows_is_read():
+    from msg_adapters.point_cloud import cloud_to_points
+
+    points = np.array([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]])
+    # x, y, z as big-endian float64 after a 4-byte intensity, 32-byte points, 2 rows of 2
+    raw = b"".join(struct.pack(">f", 0.5) + struct.pack(">ddd", *p) + b"\0" * 4 for p in points)
+    cls = rclpy_message_class("sensor_msgs/msg/PointCloud2")
+    field = rclpy_message_class("sensor_msgs/msg/PointField")
+    msg = cls(height=2, width=2, point_step=32, row_step=64, is_bigendian=True, data=raw,
+              fields=[field(name="intensity", offset=0, datatype=7, count=1)]
+              + [field(name=n, offset=4 + 8 * i, datatype=8, count=1)
+                 for i, n in enumerate("xyz")])
+    _, _, back = cloud_to_points(msg)
+    np.testing.assert_array_equal(back, points[[0, 2, 3]])  # the NaN point is dropped
+    msg.fields = msg.fields[:3]
+    with pytest.raises(ValueError, match="no field"):
+        cloud_to_points(msg)
+    msg.fields = [field(name=n, offset=4 + 8 * i, datatype=2, count=1) for i, n in enumerate("xyz")]
+    with pytest.raises(ValueError, match="datatype"):
+        cloud_to_points(msg)
