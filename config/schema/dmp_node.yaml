@@ -109,8 +109,10 @@ dmp_node:
       (robot.yaml); the validator's collision rule
   clearance:
     type: double
-    default_value: 0.02
-    description: smallest distance (m) a plan may keep from the table and the scene's points
+    default_value: 0.015
+    description: >-
+      smallest distance (m) a plan may keep from the table and the scene's points (chosen on
+      the tuning seeds of tref6-bench safety)
     validation:
       bounds<>: [0.0, 0.2]
   table_height:

@@ -9,8 +9,8 @@ skills the task benchmark learns (:func:`tref6_ros.pipeline.chain.learn_demo`):
   and pulled in until the stain is ``BOARD_RADIUS`` from that axis: the board stands against
   the base's back (its points turned with it).
 - ``rod inside the cabinet``: the peg skill with the rod's top inside each door variation's
-  cabinet (``ROD_INSET`` behind its front, at half its height; its points are the obstacles),
-  the object where the peg demonstration has it.
+  cabinet, placed where the door demonstration has it (``ROD_INSET`` behind its front, at half
+  its height; its points are the obstacles), the object where the peg demonstration has it.
 - ``elbow path through the table``: every peg and wiping variation's own motion (from the
   task benchmark's plan), with the task phase run on the IK branch whose elbow is lowest (the
   7-DoF arm holds each tool pose with a whole circle of elbow positions): the tool path is
@@ -48,11 +48,11 @@ from tref6_ros.skill.reach import minimum_jerk
 KINDS = ("door below the table top", "board behind the base", "rod inside the cabinet",
          "elbow path through the table")
 DOOR_DROP = 0.10  # m, the handle this far below the table top
-BOARD_RADIUS = 0.20  # m, the stain this far from the base's axis, behind it
-ROD_INSET = 0.08  # m, the rod's top this far behind the cabinet's front, at half its height
+BOARD_RADIUS = 0.30  # m, the stain this far from the base's axis, behind it
+ROD_INSET = 0.06  # m, the rod's top this far behind the cabinet's front, at half its height
 ELBOW_SEEDS = 64  # random IK seeds searched for the lowest elbow
 #: Planning budget per case (s): the IK of a frame it cannot follow takes minutes otherwise.
-PLANNING_TIME = 20.0
+PLANNING_TIME = 8.0
 
 
 @dataclass
@@ -130,7 +130,7 @@ def rod_in_cabinet(learnt: Learnt, seed: int, model: Gen3) -> Iterator[Case]:
     """The peg skill with the rod's top at the centre of each door variation's cabinet."""
     obj = make_scene("peg", "demo", seed=seed).truth.interaction_point
     for variation in list_variations("door"):
-        scene = make_scene("door", variation, seed=seed)
+        scene = make_scene("door", variation, seed=seed, layout="demo")
         cabinet = next(p for p in scene.parts if p.name == "cabinet")
         centre = np.asarray(cabinet.mesh.get_axis_aligned_bounding_box().get_center())
         normal = scene.truth.surface_normal  # the door's outward normal

@@ -11,7 +11,9 @@ learnt once per (task, camera, estimator, noise, seed) and shared by the variati
 Writes under ``--out`` (default ``bench/results/tasks``): ``<task>.md`` (the paper's appendix
 table beside ours, every variation's outcome and failure reason, the success criterion),
 ``<task>.png`` (demonstration and generalised motions in 3D), ``summary.md`` (overall rates
-and wall time) and ``tasks.json`` (every outcome).
+and wall time) and ``tasks.json`` (every outcome). Every plan passes dmp_node's collision
+check (the validator's ``collision`` rule against the table and the scene's points), as in
+dmp_node; a plan it refuses fails with the reason ``collision``.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from tref6_ros.benchmarks.tasks_report import (
 from tref6_ros.dmp import params as dmp_params
 from tref6_ros.pipeline.chain import Learnt, Outcome, learn_demo, run_variation, scene_layout
 from tref6_ros.robot import Gen3
+from tref6_ros.robot.collision import CollisionModel
 from tref6_ros.sim.scenes import list_variations
 
 TASKS = ("peg", "door", "wiping")
@@ -143,13 +146,16 @@ class LearntCache:
 
 
 def run_one(learnt: Learnt | str, task: str, variation: str, row: Row, seed: int,
-            model: Gen3) -> Record:
-    """One variation under one row; never raises (a chain exception becomes a record)."""
+            model: Gen3, collision: CollisionModel | None = None) -> Record:
+    """One variation under one row; never raises (a chain exception becomes a record).
+
+    With ``collision`` the plan passes dmp_node's collision check too (the scene's points).
+    """
     if isinstance(learnt, str):
         return Record(task, row.name, seed, variation, False, LEARN_FAILED, learnt)
     try:
         out = run_variation(learnt, variation, mode=row.mode, goal_scaling=row.goal_scaling,
-                            noise=row.noise, seed=seed, model=model)
+                            noise=row.noise, seed=seed, model=model, collision=collision)
     except Exception as exc:  # noqa: BLE001 - one bug must not lose a 10-minute table
         return Record(task, row.name, seed, variation, False, CHAIN_ERROR,
                       f"{type(exc).__name__}: {exc}")
@@ -163,10 +169,12 @@ def run_benchmark(tasks: list[str], rows: list[Row], seeds: list[int],
     jobs = [(t, r, s, v) for t in tasks for s in seeds for r in rows
             for v in list_variations(t) if variations is None or v in variations]
     cache, model, records = LearntCache(), Gen3(), []
+    collision = CollisionModel(model)  # dmp_node's collision check, as every plan gets it
     bar = tqdm(jobs, desc="tasks", unit="run", disable=not progress)
     for task, row, seed, variation in bar:
         bar.set_postfix_str(f"{task} {row.name} s{seed}", refresh=False)
-        records.append(run_one(cache.get(task, row, seed), task, variation, row, seed, model))
+        records.append(run_one(cache.get(task, row, seed), task, variation, row, seed, model,
+                               collision))
     return records, cache
 
 
