@@ -49,9 +49,10 @@ NEW_SCENE = DoorScene(
 DRY_SCENE = DoorScene(
     hinge=(0.55, 0.10, 0.40), yaw=np.radians(-20.0), radius=0.30, hinge_point_height=-0.10
 )
-# NEW_SCENE's cabinet sunk 0.47 m: the handle 12 cm below the table top (base_link z = 0).
+# NEW_SCENE's cabinet sunk 0.35 m: the handle at the table top (base_link z = 0), where the
+# wrist, square to the door, lies in the table (reachable: IK plans it).
 SUNK_SCENE = DoorScene(
-    hinge=(0.60, 0.15, -0.12), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
+    hinge=(0.60, 0.15, 0.0), yaw=np.radians(25.0), radius=0.30, hinge_point_height=-0.10
 )
 FAR_SCENE = DoorScene(
     hinge=(1.20, 0.10, 0.30), yaw=np.radians(10.0), radius=0.30, hinge_point_height=-0.10
