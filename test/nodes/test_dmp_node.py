@@ -311,33 +311,30 @@ def test_nan_task_frame_is_refused_and_the_node_keeps_running(graph, node, io):
     assert node.alive()
 
 
-def test_unreachable_scene_is_refused_with_the_waypoints(graph, node, io):
+def refusal_of(node, io, scene, stamp_ns):
+    """The error status for ``scene``'s frame; no trajectory goes out, the node runs on."""
     pubs, inbox = io
     n_traj = len(inbox["trajectory"].snapshot())
     start = len(inbox["status"].snapshot())
-    publish_frame(pubs, FAR_SCENE, T0_NS + 3 * 10**9)
+    publish_frame(pubs, scene, stamp_ns)
     err = wait_status(inbox, lambda s: s["level"] == "error", start)
     assert err is not None, node.output()
-    assert "inverse kinematics" in err["message"] and "unreachable waypoints:" in err["message"]
     assert not err["last_trajectory"]["validated"]
     assert nothing_new(inbox, "trajectory", n_traj, 2.0)
     assert node.alive()
+    return err["message"]
+
+
+def test_unreachable_scene_is_refused_with_the_waypoints(graph, node, io):
+    text = refusal_of(node, io, FAR_SCENE, T0_NS + 3 * 10**9)
+    assert "inverse kinematics" in text and "unreachable waypoints:" in text
 
 
 def test_a_frame_leading_into_the_table_is_refused_naming_the_link(graph, node, io):
-    pubs, inbox = io
-    n_traj = len(inbox["trajectory"].snapshot())
-    start = len(inbox["status"].snapshot())
-    publish_frame(pubs, SUNK_SCENE, T0_NS + 4 * 10**9)
-    err = wait_status(inbox, lambda s: s["level"] == "error", start)
-    assert err is not None, node.output()
-    text = err["message"]
+    text = refusal_of(node, io, SUNK_SCENE, T0_NS + 4 * 10**9)
     assert "[collision]" in text and "from the table" in text, text
     assert re.search(r"(bracelet|spherical_wrist_\d|forearm)_link [-\d.]+ cm from the table", text)
     assert re.search(r"at t = \d+\.\d\d s", text)
-    assert not err["last_trajectory"]["validated"]
-    assert nothing_new(inbox, "trajectory", n_traj, 2.0)
-    assert node.alive()
 
 
 def test_scene_points_on_the_path_refuse_it_only_for_their_own_frame(graph, node, io):
