@@ -23,7 +23,7 @@ from fake_vlm_server import Failure, FakeVLMServer
 from geometry_msgs.msg import Point, PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from ros_helpers import GraphClient, NodeProcess, node_help, status_of, wait_until
-from sensor_msgs.msg import CameraInfo, CompressedImage, Image
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, PointCloud2
 from std_msgs.msg import Float64MultiArray, Header, String
 
 from msg_adapters.camera_info import camera_to_camera_info
@@ -32,6 +32,7 @@ from msg_adapters.frames import pose_stamped_to_task_frame
 from msg_adapters.image import depth_to_image, image_to_rgb, numpy_to_image
 from msg_adapters.joint_state import ARM_JOINTS, joint_state_msg
 from msg_adapters.path import arrays_to_path, point_stamped_msg, point_stamped_to_array
+from msg_adapters.point_cloud import cloud_to_points
 from msg_adapters.skill_io import features_to_dict, gripper_signal_msg
 from msg_adapters.time import to_nanoseconds
 from tref6_ros.nodes.node_support import DEFAULT_QOS, LATCHED_QOS, SENSOR_QOS, STATUS_QOS
@@ -124,6 +125,7 @@ def io(node):
         "refined": graph.subscribe("/tref6/demo/refined_point", PointStamped, LATCHED_QOS),
         "task_frame": graph.subscribe("/tref6/task_frame", PoseStamped, LATCHED_QOS),
         "point": graph.subscribe("/tref6/interaction_point", PointStamped, LATCHED_QOS),
+        "cloud": graph.subscribe("/tref6/scene_points", PointCloud2, LATCHED_QOS),
         "debug": graph.subscribe("/tref6/debug_image", Image, LATCHED_QOS),
         "diagnostics": graph.subscribe("/diagnostics", DiagnosticArray, DEFAULT_QOS),
     }
@@ -308,6 +310,15 @@ def test_new_scene_is_grounded_from_frames_after_the_demo_only(node, io, new_sce
     assert np.linalg.norm(xyz - new_scene.truth.interaction_point) < 0.02
     status = wait_status(inbox, lambda s: s["state"] == "scene_grounded")
     assert status["last_scene"]["stamp_ns"] == stamp
+    # The scene's points for dmp_node's collision check: same stamp, base_link, downsampled.
+    cloud = inbox["cloud"].wait_for(lambda m: to_nanoseconds(m.header.stamp) == stamp,
+                                    timeout=10.0)
+    assert cloud is not None, node.output()
+    _, frame_id, points = cloud_to_points(cloud)
+    assert frame_id == "base_link"
+    assert 100 < len(points) < 0.5 * new_scene.depth.size  # one per 1 cm voxel
+    nearest = np.linalg.norm(points - new_scene.truth.interaction_point, axis=1).min()
+    assert nearest < 0.015  # the handle is among them, where the scene has it
     # Not continuous: one automatic grounding per demonstration grounding.
     live.show(frame_msgs(new_scene, stamp + SECOND), seconds=1.5)
     live.show(None)
