@@ -247,7 +247,7 @@ def run_variation(
                                  task_start=task_start, clearance=clearance, **PLAN)
     except MotionRefused as exc:
         out.seconds["plan"] = time.perf_counter() - t0
-        reachability = exc.stage == "inverse kinematics"
+        reachability = exc.stage in ("reachability", "inverse kinematics")
         out.reason = _classify_frame(out.frame) if out.frame else ""
         rejected = "collision" if "[collision]" in str(exc) else "trajectory rejected"
         out.reason = out.reason or ("reachability" if reachability else rejected)
