@@ -29,6 +29,7 @@ from tref6_ros.robot import (
     check_stop,
     time_parameterize,
 )
+from tref6_ros.robot.clearance import ClearanceChecker, PlanClearance
 from tref6_ros.robot.workspace import reachability_refusal
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
 from tref6_ros.skill.gripper import GripperEvent, on_trajectory, retime
@@ -121,13 +122,15 @@ def plan_motion(
     velocity_fraction: float,
     max_duration: float,
     stop: Callable[[], bool] | None = None,
+    clearance: ClearanceChecker | None = None,
 ) -> Motion:
     """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
 
     When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
     (:func:`joint_space_reach`) before giving up; the task phase is never altered. ``stop``
     (None: never) is asked between IK waypoints and attempts: the IK of a far frame takes tens
-    of seconds, and a node that shuts down must not wait for it.
+    of seconds, and a node that shuts down must not wait for it. ``clearance`` adds the
+    validator's ``collision`` rule (the task phase is the contact phase); None: not checked.
 
     Raises
     ------
@@ -171,21 +174,27 @@ def plan_motion(
                             f"before waypoints {report.jumps[:10].tolist()} (the arm would "
                             "leave the Cartesian path between them)")
     events = on_trajectory(skill.gripper_events, trajectory.times, trajectory.task_start_index)
-    validated = _timed(model, q, q_now, trajectory, velocity_fraction, max_duration)
+    validated = _timed(model, q, q_now, trajectory, velocity_fraction, max_duration, clearance)
     return Motion(trajectory, report, validated, scale, reach,
                   retime(events, trajectory.times, validated.times))
 
 
 def _timed(model: Gen3, q: np.ndarray, q_now: np.ndarray, trajectory: PoseTrajectory,
-           velocity_fraction: float, max_duration: float) -> ValidatedPlan:
-    """Time-parameterise joint waypoints ``q`` from ``q_now`` and validate (stages named)."""
+           velocity_fraction: float, max_duration: float,
+           clearance: ClearanceChecker | None = None) -> ValidatedPlan:
+    """Time-parameterise joint waypoints ``q`` from ``q_now`` and validate (stages named).
+
+    ``clearance``: the validator's collision rule too (the task phase is the contact phase).
+    """
     try:
         plan = time_parameterize(q, q_now, times=trajectory.times, limits=model.limits,
                                  velocity_fraction=velocity_fraction, max_duration=max_duration)
     except ValueError as exc:
         raise MotionRefused("time parameterisation", str(exc)) from None
     try:
-        return plan.validated(limits=model.limits)
+        rule = None if clearance is None else PlanClearance(clearance,
+                                                            trajectory.task_start_index)
+        return plan.validated(limits=model.limits, clearance=rule)
     except TrajectoryRejected as exc:
         raise MotionRefused("validator", str(exc)) from None
 
