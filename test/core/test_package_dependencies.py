@@ -32,6 +32,7 @@ IMPORT_KEYS = {
     "openai": "python3-openai-pip",
     # ROS 2 Jazzy packages (jazzy/distribution.yaml)
     "pinocchio": "pinocchio",
+    "coal": "coal",  # the collision library pinocchio ships with (coal-library/coal, in Jazzy)
     "rclpy": "rclpy",
     "rcl_interfaces": "rcl_interfaces",
     "rosgraph_msgs": "rosgraph_msgs",
