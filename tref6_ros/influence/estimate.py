@@ -59,6 +59,10 @@ class InfluenceEstimate:
         ``tref6`` only: sqrt(trace) of ``covariance`` (m), the point's approximate RMS error.
     flagged : bool
         The uncertainty exceeds ``max_uncertainty``: the point is not to be trusted.
+    flag_reason : str
+        Why it is flagged, with the numbers ("" when not flagged): the uncertainty alone, or
+        the orbit fit of the positions disagreeing with the directional estimate
+        (:func:`tref6_ros.influence.orbit.orbit_disagreement`).
     orbit : bool
         The point is the centre of the orbit fitted to a noisy recording's positions
         (:mod:`tref6_ros.influence.orbit`), not the directional estimate.
@@ -83,6 +87,7 @@ class InfluenceEstimate:
     uncertainty: float | None = None
     flagged: bool = False
     orbit: bool = False
+    flag_reason: str = ""
 
 
 def direction_residuals(point: np.ndarray, positions: np.ndarray, accel: np.ndarray) -> np.ndarray:

@@ -19,7 +19,13 @@ from tref6_ros.influence.derivatives import DIFFERENTIATIONS, accelerations, res
 from tref6_ros.influence.estimate import InfluenceEstimate, direction_residuals
 from tref6_ros.influence.measurement import RecordingMeasure, measure_recording, noise_level
 from tref6_ros.influence.methods import METHODS
-from tref6_ros.influence.orbit import fit_orbit, orbit_agrees
+from tref6_ros.influence.orbit import (
+    AGREEMENT_CHI2,
+    Orbit,
+    fit_orbit,
+    orbit_distance,
+    orbit_explains,
+)
 from tref6_ros.influence.validation import (
     check_accelerations,
     check_has_acceleration,
@@ -307,23 +313,33 @@ def infer_influence_point(
     rng = make_rng(seed) if METHODS[method].uses_rng else None
     est = fit_samples(method, path.x, path.t, indices, accel, rng, params)
     est = describe(est, path, max_uncertainty)
-    if method == "tref6" and path.measure is not None and path.window > deriv["window_length"]:
+    if method == "tref6" and path.measure is not None:
         est = refine_orbit(est, path, accel[np.searchsorted(indices, est.sample_indices)],
-                           max_uncertainty)
+                           max_uncertainty, path.window > deriv["window_length"])
     return est
 
 
 def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
-                 max_uncertainty: float | None) -> InfluenceEstimate:
-    """A noisy recording's point from its positions, where one orbit explains them.
+                 max_uncertainty: float | None, refine: bool = True) -> InfluenceEstimate:
+    """The point from the positions where one orbit explains them; flagged where it disagrees.
 
     :func:`~tref6_ros.influence.orbit.fit_orbit` on the moving samples as recorded,
-    started at the directional estimate; kept only if it explains them to within the
-    measured noise and agrees with ``est`` (:func:`~tref6_ros.influence.orbit.orbit_agrees`).
+    started at the directional estimate. When the orbit explains them
+    (:func:`~tref6_ros.influence.orbit.orbit_explains`) and agrees with ``est`` (squared
+    Mahalanobis distance under both covariances within AGREEMENT_CHI2), a noisy
+    recording's point (``refine``) becomes the orbit's centre. When it explains them but
+    disagrees, the two cues contradict each other and ``est`` is returned, its point
+    unchanged, with the disagreement in its uncertainty (:func:`flag_disagreement`): this
+    is what sees the smooth low-frequency tremor whose own curvature the directions fit.
     """
     measure = path.measure
-    orbit = fit_orbit(measure.raw, est.point, measure.roughness)
-    if orbit is None or not orbit_agrees(orbit, est.point, est.covariance, measure.roughness):
+    # no measured noise (the scale at its default) gives the robust loss no scale
+    orbit = fit_orbit(measure.raw, est.point, measure.roughness, robust=refine)
+    if orbit is None or est.covariance is None or not orbit_explains(orbit, measure.roughness):
+        return est
+    if orbit_distance(orbit, est.point, est.covariance) > AGREEMENT_CHI2[est.point.shape[0]]:
+        return flag_disagreement(est, orbit, max_uncertainty)
+    if not refine:
         return est
     uncertainty = float(np.sqrt(max(np.trace(orbit.covariance), 0.0)))
     return dataclasses.replace(
@@ -333,8 +349,39 @@ def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
         residuals=direction_residuals(orbit.point, est.sample_positions, accel),
         uncertainty=uncertainty,
         flagged=_exceeds(uncertainty, max_uncertainty),
+        flag_reason=_limit_reason(uncertainty, max_uncertainty),
         orbit=True,
     )
+
+
+def flag_disagreement(est: InfluenceEstimate, orbit: Orbit, max_uncertainty: float | None
+                      ) -> InfluenceEstimate:
+    """``est`` (point unchanged) whose uncertainty includes the orbit fit's disagreement.
+
+    Two estimates of one point from the same recording, one from its curvature directions
+    and one from its positions, that differ by more than their combined uncertainty say
+    that the model does not hold for at least one of them: the distance between them is
+    then a lower bound on the point's error scale, added in quadrature to the directional
+    uncertainty; flagged above ``max_uncertainty``, the reason naming both.
+    """
+    gap = float(np.linalg.norm(orbit.point - est.point))
+    combined = float(np.sqrt(max(np.trace(orbit.covariance + est.covariance), 0.0)))
+    uncertainty = float(np.hypot(est.uncertainty or 0.0, gap))
+    flagged = _exceeds(uncertainty, max_uncertainty)
+    reason = ""
+    if flagged:
+        reason = (f"the orbit fitted to the positions puts the point {gap * 1e3:.1f} mm from "
+                  f"the directional estimate (combined uncertainty {combined * 1e3:.1f} mm); "
+                  f"point uncertainty {uncertainty * 1e3:.1f} mm")
+    return dataclasses.replace(est, uncertainty=uncertainty, flagged=flagged, flag_reason=reason)
+
+
+def _limit_reason(uncertainty: float | None, limit: float | None) -> str:
+    """The reason of a flag from the uncertainty alone ("" when not flagged)."""
+    if not _exceeds(uncertainty, limit):
+        return ""
+    return (f"point uncertainty {uncertainty * 1e3:.1f} mm exceeds max_uncertainty "
+            f"{limit * 1e3:.1f} mm")
 
 
 def _exceeds(uncertainty: float | None, limit: float | None) -> bool:
@@ -368,4 +415,5 @@ def describe(est: InfluenceEstimate, path: PreparedPath, max_uncertainty: float 
         samples_kept=int(kept),
         uncertainty=uncertainty,
         flagged=flagged,
+        flag_reason=_limit_reason(uncertainty, max_uncertainty),
     )

@@ -54,7 +54,8 @@ def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(normal, e1)
 
 
-def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float) -> Orbit | None:
+def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float, robust: bool = True
+              ) -> Orbit | None:
     """Robust least-squares circle about p, in a plane through p, to the positions.
 
     Parameters
@@ -65,6 +66,9 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float) -> Orbit |
         Where the fit starts (the directional estimate).
     noise : float
         Measured white position noise (m); sets the robust loss's scale.
+    robust : bool
+        Soft-L1 loss (True) or plain least squares (False: for a recording with no
+        measured noise, which gives the robust loss no scale).
 
     Returns
     -------
@@ -97,7 +101,8 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float) -> Orbit |
         theta0 = np.concatenate([start, [r0]])
     scale = LOSS_SCALE * max(noise, 1e-12)
     try:
-        fit = least_squares(residuals, theta0, loss="soft_l1", f_scale=scale, x_scale="jac")
+        fit = least_squares(residuals, theta0, loss="soft_l1" if robust else "linear",
+                            f_scale=scale, x_scale="jac")
     except (ValueError, np.linalg.LinAlgError):
         return None
     res = residuals(fit.x)
@@ -114,14 +119,24 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float) -> Orbit |
     return Orbit(point, cov[:dim, :dim], float(fit.x[dim]), rms * np.sqrt(block))
 
 
+def orbit_explains(orbit: Orbit, noise: float) -> bool:
+    """Whether the orbit explains the positions: RMS residual within the noise or radius."""
+    return orbit.rms <= max(ORBIT_CONSISTENCY * noise, ORBIT_RELATIVE * orbit.radius)
+
+
+def orbit_distance(orbit: Orbit, point: np.ndarray, covariance: np.ndarray) -> float:
+    """Squared Mahalanobis distance of ``point`` from the orbit's centre, both covariances.
+
+    Infinite when their sum is singular.
+    """
+    off = orbit.point - point
+    try:
+        return float(off @ np.linalg.solve(orbit.covariance + covariance, off))
+    except np.linalg.LinAlgError:
+        return float("inf")
+
+
 def orbit_agrees(orbit: Orbit, point: np.ndarray, covariance: np.ndarray, noise: float) -> bool:
     """Whether the orbit explains the positions (RMS vs noise) and agrees with ``point``."""
-    if orbit.rms > max(ORBIT_CONSISTENCY * noise, ORBIT_RELATIVE * orbit.radius):
-        return False
-    off = orbit.point - point
-    joint = orbit.covariance + covariance
-    try:
-        d2 = float(off @ np.linalg.solve(joint, off))
-    except np.linalg.LinAlgError:
-        return False
-    return d2 <= AGREEMENT_CHI2[point.shape[0]]
+    return (orbit_explains(orbit, noise)
+            and orbit_distance(orbit, point, covariance) <= AGREEMENT_CHI2[point.shape[0]])
