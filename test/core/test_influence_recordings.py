@@ -121,3 +121,55 @@ def test_detect_switches_finds_the_arc_of_a_noisy_two_phase_recording(rate):
                                    max_switches=1)
         duration = rec.times[-1] - rec.times[0]
         assert abs(rec.times[found] - rec.times[rec.switch_index]) <= 0.05 * duration
+
+
+def _door_demo_arc(seed: int):
+    """The task phase of a shipped door demonstration as a clean motion to re-record."""
+    from tref6_ros.sim.demos import make_demo
+    from tref6_ros.sim.recordings import demonstration_arc
+    from tref6_ros.skill.reading import read
+
+    recording = make_demo("door", "demo", seed, camera="fixed")
+    demo = recording.demonstration
+    phase = read(demo).task_phase
+    return demonstration_arc(demo.positions[phase], demo.times[phase],
+                             recording.truth.influence_point)
+
+
+def test_smooth_tremor_that_bends_the_directions_is_flagged_by_the_orbit_fit():
+    # 2.2 mm of 1-12 Hz tremor, no white noise: the scale stays at 5 mm, the curvature
+    # directions follow the tremor and point ~29 cm away with a small uncertainty of their
+    # own; the orbit fitted to the positions disagrees and flags it, the point unchanged
+    motion = _door_demo_arc(4)
+    rng = np.random.default_rng([34, 0, 100, 1])
+    amplitude = rng.uniform(0.5e-3, 3e-3)
+    rec = record(motion, rng, rate=100.0, tremor=amplitude,
+                 rest_before=rng.uniform(0.0, 1.0), rest_after=rng.uniform(0.0, 1.0))
+    est = infer_influence_point(rec.positions, rec.times, parameterization="arc_length")
+    error = np.linalg.norm(est.point - rec.point)
+    assert error > 0.1 and est.scale == 0.005
+    assert est.flagged and est.uncertainty >= 0.9 * error
+    assert "orbit fitted to the positions" in est.flag_reason
+    relaxed = infer_influence_point(rec.positions, rec.times, parameterization="arc_length",
+                                    max_uncertainty=None)
+    np.testing.assert_array_equal(relaxed.point, est.point)
+    assert not relaxed.flagged and relaxed.flag_reason == ""
+    # the same arc clean, and with 0.2 mm of white noise: close and not flagged
+    for noise in (0.0, 2e-4):
+        rng = np.random.default_rng([34, 1])
+        clean = record(motion, rng, rate=100.0, noise=noise, rest_before=0.5, rest_after=0.5)
+        good = infer_influence_point(clean.positions, clean.times, parameterization="arc_length")
+        assert np.linalg.norm(good.point - clean.point) < 5e-3
+        assert not good.flagged and good.flag_reason == ""
+
+
+@pytest.mark.parametrize("axis", ["vertical", "tilted"])
+def test_clean_and_lightly_noisy_door_arcs_are_not_flagged(axis):
+    for seed in range(3):
+        for noise in (0.0, 2e-4):
+            rng = np.random.default_rng([seed, 21])
+            rec = record(door_arc(rng, axis), rng, rate=100.0, noise=noise,
+                         rest_before=0.5, rest_after=0.5)
+            est = infer_influence_point(rec.positions, rec.times, parameterization="arc_length")
+            assert np.linalg.norm(est.point - rec.point) < 3e-3
+            assert not est.flagged and est.uncertainty < 0.005

@@ -56,7 +56,9 @@ class InfluenceEstimate:
     samples_kept : int or None
         Input samples fitted once rests, pauses and duplicate stamps are dropped.
     uncertainty : float or None
-        ``tref6`` only: sqrt(trace) of ``covariance`` (m), the point's approximate RMS error.
+        ``tref6`` only: sqrt(trace) of ``covariance`` (m), the point's approximate RMS error;
+        where the orbit fit of the positions disagrees with the directional estimate, the
+        distance between the two added in quadrature.
     flagged : bool
         The uncertainty exceeds ``max_uncertainty``: the point is not to be trusted.
     flag_reason : str

@@ -380,8 +380,8 @@ def _limit_reason(uncertainty: float | None, limit: float | None) -> str:
     """The reason of a flag from the uncertainty alone ("" when not flagged)."""
     if not _exceeds(uncertainty, limit):
         return ""
-    return (f"point uncertainty {uncertainty * 1e3:.1f} mm exceeds max_uncertainty "
-            f"{limit * 1e3:.1f} mm")
+    return (f"too noisy, too short or too little curved to locate the point (uncertainty "
+            f"{uncertainty * 1e3:.1f} mm > {limit * 1e3:.1f} mm)")
 
 
 def _exceeds(uncertainty: float | None, limit: float | None) -> bool:

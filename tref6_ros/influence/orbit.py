@@ -16,6 +16,12 @@ the radius: the size of a hand's tremor on a door's arc) and agrees with the
 directional estimate (Mahalanobis distance under both covariances below AGREEMENT_CHI2).
 Otherwise -- a wiping loop, a peg's descent, any path that is not one orbit -- the
 directional estimate stands. Its covariance is (J^T J)^-1 s^2 from the fit's Jacobian.
+
+When the orbit explains the positions but disagrees with the directional estimate, the
+two cues contradict each other: the directional point is kept and flagged
+(:func:`tref6_ros.influence.inference.flag_disagreement`). A recording with no measured
+noise -- smooth tremor of a few hertz, which the curvature directions follow -- is
+checked that way too, with a plain least-squares orbit (no noise scale for the loss).
 """
 
 from __future__ import annotations

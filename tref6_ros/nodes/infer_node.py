@@ -266,9 +266,10 @@ class InferNode(Node):
 def uncertainty_text(est: Any) -> str:
     """The uncertainty and the measured noise of an estimate, in words."""
     noise = "unknown" if est.noise_level is None else f"{est.noise_level:.3g} m"
+    why = getattr(est, "flag_reason", "") or "too noisy to locate the point"
     return (
         f"point uncertainty {est.uncertainty:.3g} m (measured noise {noise}, scale "
-        f"{est.scale:.3g}, {est.samples_kept} samples kept): too noisy to locate the point"
+        f"{est.scale:.3g}, {est.samples_kept} samples kept): {why}"
     )
 
 

@@ -216,7 +216,10 @@ def _cell(results, kind, noise, rate, tremor, subset) -> dict:
             and r["rate"] == rate and r["tremor"] == tremor and r["subset"] == subset]
     err = np.array([r["error"] for r in rows], dtype=float)
     ok = err[np.isfinite(err)]
+    trusted = np.array([r["error"] for r in rows if not r["flagged"]], dtype=float)
+    trusted = trusted[np.isfinite(trusted)]
     return {
+        "unflagged": float(trusted.max()) if trusted.size else float("nan"),
         "n": len(rows),
         "mean": float(ok.mean()) if ok.size else float("nan"),
         "worst": float(ok.max()) if ok.size else float("nan"),
@@ -255,7 +258,9 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
         f"{draws} draws per cell. Errors |p_hat - p| in mm: mean / worst over the cell's "
         "draws that returned a point; `refused` counts the recordings refused with a "
         "ValueError (mostly rest, too short), `flagged` the estimates returned with "
-        "`flagged=True` (uncertainty above max_uncertainty = 2 cm; they count in the errors). "
+        "`flagged=True` (uncertainty above max_uncertainty = 2 cm, or the orbit fit and the "
+        "directional estimate disagreeing by more; they count in the errors), `worst unfl.` "
+        "the worst error of the unflagged ones. "
         "`unc.` is the mean reported uncertainty (mm). `bound` is the mean over the draws of "
         "a Cramer-Rao bound on the hinge point from the moving samples of the clean arc at the "
         "recording's instants, noise known, radius unknown (`circle_bound`): no estimator "
@@ -268,7 +273,7 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
     for subset in [s for s in ("held-out", "tuning") if any(r["subset"] == s for r in results)]:
         lines += [f"## {subset.capitalize()} seeds", ""]
         lines += ["| motion | noise (mm) | rate (Hz) | tremor | mean | worst | refused | "
-                  "flagged | unc. | bound | target |", "|---" * 11 + "|"]
+                  "flagged | worst unfl. | unc. | bound | target |", "|---" * 12 + "|"]
         for kind in MOTIONS:
             for noise in NOISE_MM:
                 conditions = [(r, False) for r in RATES]
@@ -281,6 +286,7 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
                     lines.append(
                         f"| {kind} | {noise:g} | {rate:g} | {'on' if tremor else 'off'} | "
                         f"{c['mean']:.2f} | {c['worst']:.2f} | {c['refused']} | {c['flagged']} | "
+                        f"{c['unflagged']:.2f} | "
                         f"{c['uncertainty']:.1f} | {c['bound']:.2f} | {verdict} |"
                     )
         lines.append("")
