@@ -105,7 +105,7 @@ class Receiver:
         self.types = {t: rclpy_message_class(m) for t, (m, _) in topics.items()}
         for topic, (msgtype, latched) in topics.items():
             # replay_node's QoS, with a deep history: a slow reader must not be why a message
-            # is lost (record_node takes /joint_states the same way, depth 200).
+            # is lost (record_node takes /joint_states the same way, depth 1000).
             offered = qos_for(topic, msgtype, latched)
             qos = QoSProfile(depth=max(offered.depth, READER_DEPTH), history=offered.history,
                              reliability=offered.reliability, durability=offered.durability)

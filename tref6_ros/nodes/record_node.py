@@ -59,7 +59,7 @@ from tref6_ros.nodes.node_support import (
 )
 
 NAME = "record_node"
-JOINT_STATES_QOS = QoSProfile(depth=200)
+JOINT_STATES_QOS = QoSProfile(depth=1000)
 # key -> (default topic, message class, type name, snapshot topic suffix)
 STREAMS: dict[str, tuple[str, type, str, str]] = {
     "joint_states": ("/joint_states", JointState, "sensor_msgs/msg/JointState", "joint_states"),
@@ -93,7 +93,7 @@ STREAMS: dict[str, tuple[str, type, str, str]] = {
 CAMERA_KEYS = ("color", "color_compressed", "color_info", "depth", "depth_compressed", "depth_info")
 INTERFACES = """\
 topics (remap with -r, e.g. -r /camera/color/image_raw:=/wrist/color/image_raw):
-  subscribes  /joint_states  sensor_msgs/JointState (reliable, depth 200)
+  subscribes  /joint_states  sensor_msgs/JointState (reliable, depth 1000)
   subscribes  /camera/color/image_raw, /camera/depth/image_raw  sensor_msgs/Image (sensor QoS)
   subscribes  /camera/color/image_raw/compressed, /camera/depth/image_raw/compressedDepth
               sensor_msgs/CompressedImage (sensor QoS)
