@@ -54,12 +54,7 @@ collision:
   # The tool: a cylinder of this radius from end_effector_link to tool_frame (the gripper's
   # body up to the tool point); none while the tool offset is shorter than 1 mm.
   tool_radius: 0.045
-  clearance: 0.015         # m, a plan closer than this to the table or a scene point is refused
   self_clearance: 0.01     # m, two links of the arm closer than this are refused
-  # The task object's contact region: scene points within this distance (m) of the tool
-  # point are not obstacles while the tool is in contact (task phase, and the approach
-  # within this distance of the task start).
-  contact_radius: 0.08
   sweep_margin: 0.01       # m, the plan is checked at points this far apart in link motion
   self_filter: 0.03        # m, scene points this near the arm at the plan's start are the arm
   table_band: 0.01         # m, scene points less than this above the table top are the table

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from tref6_ros.parameters import defaults
 from tref6_ros.robot import RULES, TrajectoryRejected, time_parameterize
 from tref6_ros.robot.clearance import ClearanceChecker, Obstacles, PlanClearance
 from tref6_ros.robot.collision import LINKS, TABLE, CollisionModel
@@ -28,8 +29,12 @@ def model():
     return CollisionModel()
 
 
+#: dmp_node's clearance and contact radius: the plan check's defaults.
+CHECK = {k: defaults("dmp_node")[k] for k in ("clearance", "contact_radius")}
+
+
 def checker(model, points=NO_POINTS, table=0.0, **kw):
-    return ClearanceChecker(model, Obstacles(points, table), **kw)
+    return ClearanceChecker(model, Obstacles(points, table), **{**CHECK, **kw})
 
 
 def test_the_volumes_are_kinovas_links_with_their_urdf_lengths(model):
@@ -135,7 +140,7 @@ def test_the_plan_check_finds_the_same_first_point_as_checking_every_point(model
     exhaustive = dataclasses.replace(model.settings, sweep_margin=0.0)
     fast = checker(model).check(q).contact
     every = ClearanceChecker(CollisionModel(model.robot, exhaustive),
-                             Obstacles(NO_POINTS, 0.0)).check(q).contact
+                             Obstacles(NO_POINTS, 0.0), **CHECK).check(q).contact
     assert fast is not None and every is not None
     assert (fast.index, fast.link, fast.obstacle) == (every.index, every.link, every.obstacle)
     assert fast.index > 0

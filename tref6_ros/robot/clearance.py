@@ -118,13 +118,12 @@ class ClearanceChecker:
     """Checks joint plans against one set of obstacles (the scene's k-d tree built once)."""
 
     def __init__(self, model: CollisionModel, obstacles: Obstacles, *,
-                 clearance: float | None = None, contact_radius: float | None = None) -> None:
+                 clearance: float, contact_radius: float) -> None:
         settings = model.settings
         self.model = model
         self.obstacles = obstacles
-        self.clearance = settings.clearance if clearance is None else float(clearance)
-        self.contact_radius = (settings.contact_radius if contact_radius is None
-                               else float(contact_radius))
+        self.clearance = float(clearance)
+        self.contact_radius = float(contact_radius)
         if self.clearance < 0 or self.contact_radius < 0:
             raise ValueError(f"clearance {self.clearance} and contact_radius "
                              f"{self.contact_radius} must be >= 0 m")

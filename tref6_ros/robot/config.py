@@ -58,9 +58,7 @@ class CollisionSettings:
 
     radii: dict[str, float]
     tool_radius: float
-    clearance: float
     self_clearance: float
-    contact_radius: float
     sweep_margin: float
     self_filter: float
     table_band: float
