@@ -1,0 +1,52 @@
+# Physical properties of the task objects in the MuJoCo world (tref6_ros.sim.physics.tasks)
+# and the physics judges' thresholds (tref6_ros.sim.physics.judges). The objects' geometry is
+# not here: it is config/scenes.yaml's, shared with the open3d scenes. SI units, angles in
+# degrees, friction as MuJoCo's (sliding, torsional, rolling).
+
+door:
+  mass: 1.0                     # kg, the door panel with its handle (MDF, 33 x 33 x 2 cm)
+  hinge:
+    range_deg: 100.0            # the door swings from closed (0) to 100 deg
+    damping: 0.2                # N m s / rad
+    frictionloss: 0.3           # N m: about 1 N at the handle, a cabinet hinge's stiction
+    armature: 0.002             # kg m^2
+  # A flap stay carries the weight of a top- or bottom-hinged door (gravcomp), so the door
+  # stays where it is left rather than falling shut or open.
+  stay: true
+  handle_friction: [1.0, 0.01, 0.0001]
+
+peg:
+  friction: [0.8, 0.005, 0.0001]
+  rod_friction: [0.3, 0.005, 0.0001]   # painted steel: the object slides down it
+  # Mass of each object and the half-width (cube: half the side of its square hole; cap: its
+  # bore's radius) of the through hole that lets it drop over a rod; the ring's hole is the
+  # torus's own (radius - tube).
+  objects:
+    red_cube: {mass: 0.030, hole: 0.011}
+    blue_cap: {mass: 0.015, hole: 0.011}
+    green_ring: {mass: 0.010}
+  segments: 12                  # boxes (cap) or capsules (ring) around the hole
+
+wiping:
+  brush_mass: 0.08              # kg
+  board_friction: [0.4, 0.005, 0.0001]
+  # The felt pad's contact: a spring of this stiffness (N/m) and damping (N s/m), MuJoCo's
+  # direct solref (negative numbers): 20 N press the 8 mm felt about 4 mm.
+  felt_stiffness: 5000.0
+  felt_damping: 40.0
+  felt_friction: [0.5, 0.005, 0.0001]
+
+judges:
+  door: {min_angle_deg: 60.0}
+  # The object's centre within the rod's radius plus this much of its axis, below its top,
+  # moving slower than rest_speed over the last rest_window seconds.
+  peg: {tolerance: 0.012, rest_speed: 0.01, rest_window: 0.2}
+  wiping:
+    force_range: [1.0, 20.0]    # N, the felt's normal force on the board
+    force_fraction: 0.9         # of the stroke's duration inside force_range
+    swept_fraction: 0.8         # of the stain's area under the felt at some time
+    contact_gap: 0.003          # m: a felt point this near the board touches it
+    raster: 0.001               # m, the stain's raster cell
+  # A grasp slips when the held object loses its holder for longer than this before release.
+  slip_time: 0.1
+  collision_force: 0.5          # N: lighter touches of the fixed parts are not collisions
