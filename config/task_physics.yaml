@@ -18,6 +18,10 @@ door:
 peg:
   friction: [0.8, 0.005, 0.0001]
   rod_friction: [0.3, 0.005, 0.0001]   # painted steel: the object slides down it
+  # Stiff contacts (MuJoCo solref: time constant s, damping ratio; the time constant at
+  # least twice the world's 2 ms step): a light object dropped from the rod's top meets the
+  # 12 mm base at 2 m/s, which the default 20 ms contact would let it sink through.
+  solref: [0.004, 1.0]
   # Mass of each object and the half-width (cube: half the side of its square hole; cap: its
   # bore's radius) of the through hole that lets it drop over a rod; the ring's hole is the
   # torus's own (radius - tube).

@@ -184,15 +184,16 @@ def swept_fraction(truth: WipingTruth, poses: Sequence[tuple[np.ndarray, np.ndar
     """Fraction of the stain's area that the felt covered at some pose.
 
     The stain is rasterised in ``cell`` squares; a cell is swept when it lies under the felt's
-    rectangle (``felt_size`` in the brush body's x, y) within ``gap`` of its bottom face
-    (the body's z = 0). Consecutive poses farther apart than ``cell`` are interpolated
+    rectangle (``felt_size``'s length and width in the brush body's x, y) no more than ``gap``
+    beyond its bottom face (the body's z = 0) and not deeper in than the felt is thick (a
+    pressed felt sinks into the board). Consecutive poses farther apart than ``cell`` are interpolated
     (positions linearly, the rotation of the earlier pose), so a fast stroke sweeps its path.
     """
     cells = _stain_cells(truth, cell)
     if len(cells) == 0:
         raise ValueError("the stain's polygon holds no raster cell")
     swept = np.zeros(len(cells), dtype=bool)
-    half = np.asarray(truth.felt_size) / 2
+    half = np.asarray(truth.felt_size[:2]) / 2
     samples = []
     for k, (pos, quat) in enumerate(poses):
         if k > 0:
@@ -204,7 +205,7 @@ def swept_fraction(truth: WipingTruth, poses: Sequence[tuple[np.ndarray, np.ndar
     for pos, quat in samples:
         local = Rotation.from_quat(quat).inv().apply(cells - pos)
         swept |= ((np.abs(local[:, 0]) <= half[0]) & (np.abs(local[:, 1]) <= half[1])
-                  & (np.abs(local[:, 2]) <= gap))
+                  & (local[:, 2] >= -gap) & (local[:, 2] <= truth.felt_size[2]))
     return float(swept.mean())
 
 

@@ -8,7 +8,8 @@ Built from the open3d scene's truth (:func:`tref6_ros.sim.scenes.tasks.peg.build
 - ``peg_object`` (a free body, its mass and friction from ``config/task_physics.yaml``): the
   red cube (four walls around a square through hole), the blue cap (a tube of
   ``segments`` boxes around its bore) or the green ring (``segments`` capsules along the
-  torus's centre line); geoms ``peg_object_<k>``. The open3d scene draws the cube and the cap
+  torus's centre line); geoms ``peg_object_<k>``. Objects and rods have stiff contacts
+  (``solref``), so a dropped object stops on the rod's thin base. The open3d scene draws the cube and the cap
   solid; here they have the hole that lets them drop over a rod.
 """
 
@@ -44,7 +45,7 @@ class PegTruth(TaskTruth):
     object_rest: np.ndarray
 
 
-def object_geoms(spec: dict, phys: dict, friction: str, segments: int
+def object_geoms(spec: dict, phys: dict, segments: int
                  ) -> tuple[list[tuple[str, tuple, np.ndarray]], float, float]:
     """The object's convex pieces ``(kind, half size, pose in the object's frame)``, its
     hole's radius and its centre's height above the table when it lies flat.
@@ -111,7 +112,8 @@ class PegTask(PhysicsTask):
         parts, scene = scene_peg.build(cfg, variation, rng, layout=layout, jitter=jitter,
                                        distractors=distractors)
         p = scene.params
-        rod_friction = f'friction="{_numbers(phys["rod_friction"])}"'
+        solref = f'solref="{_numbers(phys["solref"])}"'
+        rod_friction = f'friction="{_numbers(phys["rod_friction"])}" {solref}'
         rods = [_rod_xml(cfg, p["rod"], np.asarray(p["rod_xy"]), "peg_rod", rod_friction)]
         fixed = ["peg_rod", "peg_rod_base"]
         for colour in p["distractors"]:
@@ -122,8 +124,8 @@ class PegTask(PhysicsTask):
 
         spec = cfg["peg"]["objects"][p["object"]]
         obj_phys = phys["objects"][p["object"]]
-        friction = f'friction="{_numbers(phys["friction"])}" condim="4"'
-        pieces, hole, centre_z = object_geoms(spec, obj_phys, friction, int(phys["segments"]))
+        friction = f'friction="{_numbers(phys["friction"])}" condim="4" {solref}'
+        pieces, hole, centre_z = object_geoms(spec, obj_phys, int(phys["segments"]))
         mass = float(obj_phys["mass"]) / len(pieces)
         centre = np.array([*p["object_xy"], centre_z])
         geoms = [geom_xml(f"peg_object_{k}", kind, size, T, spec["albedo"],

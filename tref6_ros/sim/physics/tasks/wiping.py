@@ -45,14 +45,15 @@ class WipingTruth(TaskTruth):
     ``stain_centre``: the stain's centre on the writing surface; ``board_axes``: (3, 3) rows
     up-slope ``u``, across ``w`` and the writing surface's normal ``n``; ``stain_polygon``:
     (K, 2) vertices in (u, w) about ``stain_centre`` (m); ``stain_area`` (m^2, the
-    polygon's); ``felt_size``: the felt's (length, width) in the brush body's x, y.
+    polygon's); ``felt_size``: the felt's (length, width, thickness) along the brush body's
+    x, y, z.
     """
 
     stain_centre: np.ndarray
     board_axes: np.ndarray
     stain_polygon: np.ndarray
     stain_area: float
-    felt_size: tuple[float, float]
+    felt_size: tuple[float, float, float]
 
 
 def _polygon_area(xy: np.ndarray) -> float:
@@ -125,7 +126,8 @@ class WipingTask(PhysicsTask):
             task="wiping", fixed_geoms=("wiping_board_box",),
             moving_geoms=("wiping_brush_block", "wiping_brush_felt"), scene=scene,
             stain_centre=on_board.copy(), board_axes=np.vstack([u, w, n]),
-            stain_polygon=polygon, stain_area=_polygon_area(polygon), felt_size=(lx, ly))
+            stain_polygon=polygon, stain_area=_polygon_area(polygon),
+            felt_size=(lx, ly, felt))
         fragment = MjcfFragment(
             "wiping", worldbody=worldbody,
             sensor='<touch name="wiping_touch" site="wiping_felt_site"/>')

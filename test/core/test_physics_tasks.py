@@ -1,0 +1,349 @@
+"""The task objects of the physical world and their physics judges (issue 15)."""
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from tref6_ros.sim.physics.environment import environment_fragment
+from tref6_ros.sim.physics.fragment import Contact, MjcfFragment, TaskState, compose
+from tref6_ros.sim.physics.judges import (
+    classify_failure,
+    judge,
+    judge_door,
+    judge_peg,
+    judge_wiping,
+)
+from tref6_ros.sim.physics.tasks import TASKS, make_task
+from tref6_ros.sim.physics.tasks.family import randomised_variant, randomised_variants
+from tref6_ros.sim.scenes import list_variations
+from tref6_ros.sim.scenes.layout import load_config, rotation_about
+
+CFG = load_config()
+MM = 1e-3
+
+
+def world(task, *extra):
+    model = mujoco.MjModel.from_xml_string(compose([environment_fragment(CFG), task.fragment,
+                                                    *extra]))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def run(task, model, data, seconds, control=None, every=5):
+    """Step for ``seconds``, calling ``control(t)`` first; the task's states every few steps."""
+    states = []
+    steps = int(round(seconds / model.opt.timestep))
+    for k in range(steps):
+        if control is not None:
+            control(data.time)
+        mujoco.mj_step(model, data)
+        if k % every == 0 or k == steps - 1:
+            states.append(task.state(model, data))
+    return states
+
+
+def test_the_36_variations_compile_and_report_their_state():
+    names = {t: list_variations(t) for t in TASKS}
+    assert sum(len(v) for v in names.values()) == 36
+    for task, variations in names.items():
+        for variation in [*variations, "demo"]:
+            t = make_task(task, variation)
+            model, data = world(t)
+            state = t.state(model, data)
+            assert all(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) >= 0
+                       for b in t.bodies)
+            assert all(model.geom(g).name.startswith(f"{task}_")
+                       for g in range(model.ngeom) if not model.geom(g).name.startswith("env_"))
+            # At rest only the free objects (peg object, brush) touch, and only the table.
+            for c in state.contacts:
+                assert {c.geom1, c.geom2} & set(t.truth.moving_geoms), c
+                assert "env_table" in (c.geom1, c.geom2), c
+            assert set(state.joints) == set(t.joints)
+
+
+def _corners(model, data, name):
+    size = model.geom(name).size
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    R = data.geom(name).xmat.reshape(3, 3)
+    return data.geom(name).xpos + (signs * size) @ R.T
+
+
+def _near_mesh(points, part):
+    """Largest distance (m) from a point to the nearest vertex of the open3d part's mesh."""
+    vertices = np.asarray(part.mesh.vertices)
+    d = np.linalg.norm(points[:, None, :] - vertices[None], axis=2).min(axis=1)
+    return float(d.max())
+
+
+PAIRS = {  # physics box geom -> the open3d part it stands for
+    "door": {"door_cabinet_box": "cabinet", "door_panel": "door", "door_tape": "seam",
+             "door_handle_bar": "handle", "door_handle_post_0": "handle",
+             "door_handle_post_1": "handle", "door_plinth": "plinth"},
+    "wiping": {"wiping_board_box": "board", "wiping_brush_felt": "brush_felt",
+               "wiping_brush_block": "brush"},
+    "peg": {},
+}
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_physics_geometry_is_the_open3d_scenes(task):
+    module = __import__("tref6_ros.sim.scenes.tasks", fromlist=[task]).__dict__[task]
+    for variation in [*list_variations(task), "demo"]:
+        t = make_task(task, variation, seed=3, jitter=0.02)
+        parts, scene = module.build(CFG, variation, np.random.default_rng([3, 0]), jitter=0.02)
+        model, data = world(t)
+        by_name = {}
+        for p in parts:
+            by_name.setdefault(p.name, []).append(p)
+        for geom, part in PAIRS[task].items():
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom) < 0:
+                assert part not in by_name  # only raised cabinets have a plinth
+                continue
+            assert _near_mesh(_corners(model, data, geom), by_name[part][0]) < MM, (variation,
+                                                                                    geom)
+        if task == "door":
+            anchor, axis = data.xanchor[0], data.xaxis[0]
+            assert scene.constraint.distance(anchor[None])[0] < MM
+            assert axis @ scene.constraint.vector == pytest.approx(1.0, abs=1e-9)
+            bar = data.geom("door_handle_bar")
+            front = bar.xpos + t.truth.normal * model.geom("door_handle_bar").size[0]
+            assert np.linalg.norm(front - scene.interaction_point) < MM
+        elif task == "peg":
+            rod = data.geom("peg_rod")
+            top = rod.xpos + np.array([0, 0, model.geom("peg_rod").size[1]])
+            assert np.linalg.norm(top - scene.influence_point) < MM
+            assert model.geom("peg_rod").size[0] == pytest.approx(CFG["peg"]["rod"]["radius"])
+            lo, hi = (np.asarray(x) for x in (by_name["rod"][0].mesh.get_min_bound(),
+                                              by_name["rod"][0].mesh.get_max_bound()))
+            assert np.allclose((lo + hi) / 2, rod.xpos, atol=MM)
+        else:
+            stain = data.geom("wiping_stain")
+            n = t.truth.board_axes[2]
+            surface = stain.xpos - n * model.geom("wiping_stain").size[1]
+            assert np.linalg.norm(surface - scene.constraint.point) < MM
+            assert scene.constraint.distance(surface[None])[0] < MM
+
+
+# --- door -------------------------------------------------------------------------------------
+
+def _drive_door(variation, degrees, seconds=2.0):
+    """Open the door by a mocap hand connected to its handle, along the hinge's arc."""
+    t = make_task("door", variation)
+    h = t.truth.handle_point
+    rig = MjcfFragment(
+        "rig", worldbody=f'<body name="rig_hand" mocap="true" pos="{h[0]} {h[1]} {h[2]}"/>',
+        equality='<connect name="rig_grip" body1="rig_hand" body2="door_door" anchor="0 0 0"/>')
+    model, data = world(t, rig)
+    target = np.deg2rad(degrees)
+
+    def control(time):
+        T = rotation_about(t.truth.axis_point, t.truth.axis_dir, target * min(time / seconds, 1))
+        data.mocap_pos[0] = T[:3, :3] @ h + T[:3, 3]
+
+    return t, run(t, model, data, seconds + 0.5, control)
+
+
+@pytest.mark.parametrize("variation", ["hinge_right-frontal", "hinge_bottom-left_angled",
+                                       "hinge_top-right_angled"])
+def test_a_scripted_opening_reaches_its_angle_and_the_judge_says_so(variation):
+    t, states = _drive_door(variation, 70.0)
+    angle = np.rad2deg(states[-1].joints["door_hinge"])
+    assert angle == pytest.approx(70.0, abs=1.0)
+    outcome = judge(t.truth, states)
+    assert outcome.success, outcome.reason
+    assert outcome.measures["max_angle_deg"] >= 60.0
+
+
+def test_a_motion_that_stops_at_30_deg_fails_with_its_reason():
+    t, states = _drive_door("hinge_left-frontal", 30.0)
+    outcome = judge_door(t.truth, states)
+    assert not outcome.success and outcome.failure == "not_achieved"
+    assert outcome.measures["max_angle_deg"] == pytest.approx(30.0, abs=1.0)
+    assert "short of 60 deg" in outcome.reason
+
+
+def test_the_hinge_resists_a_push_below_its_friction_and_yields_to_a_firm_one():
+    angles = []
+    for push in (0.5, 5.0):  # N at the handle, along the opening direction
+        t = make_task("door", "hinge_right-frontal")
+        model, data = world(t)
+        radius = t.truth.scene.params["handle_radius"]
+        body = model.body("door_door").id
+
+        def control(time, push=push):
+            d = data.xpos[body] - t.truth.axis_point
+            tangent = np.cross(t.truth.axis_dir, d - (d @ t.truth.axis_dir) * t.truth.axis_dir)
+            data.xfrc_applied[body, 3:] = np.cross(d, push * tangent / np.linalg.norm(tangent))
+            data.xfrc_applied[body, 3:] *= radius / np.linalg.norm(d)
+
+        angles.append(np.rad2deg(run(t, model, data, 1.0, control)[-1].joints["door_hinge"]))
+    assert angles[0] < 0.5  # 0.5 N x 0.3 m is below the hinge's 0.3 N m friction loss
+    assert angles[1] > 20.0
+
+
+# --- peg --------------------------------------------------------------------------------------
+
+def _drop(variation, offset):
+    """Release the object 3 cm above the rod's top, ``offset`` (m) beside its axis."""
+    t = make_task("peg", variation)
+    model, data = world(t)
+    top, rest = t.truth.rod_top, t.truth.object_rest
+    data.qpos[:3] = [top[0] + offset, top[1], top[2] + rest[2] + 0.03]
+    data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+    mujoco.mj_forward(model, data)
+    return t, run(t, model, data, 2.5, every=10)
+
+
+@pytest.mark.parametrize("variation", ["red_cube-blue_rod", "blue_cap-yellow_rod",
+                                       "green_ring-purple_rod"])
+def test_a_peg_object_released_above_the_rod_lands_on_it(variation):
+    t, states = _drop(variation, 0.0)
+    outcome = judge_peg(t.truth, states, released_at=0.0)
+    assert outcome.success, outcome.reason
+    z = states[-1].poses["peg_object"][0][2]
+    base = CFG["peg"]["rod"]["base_height"]
+    assert z == pytest.approx(base + t.truth.object_rest[2], abs=2 * MM)  # on the rod's base
+    assert outcome.measures["speed_mps"] < 0.01
+
+
+def test_a_peg_object_released_beside_the_rod_misses_it():
+    t, states = _drop("red_cube-green_rod", 0.06)
+    outcome = judge_peg(t.truth, states, released_at=0.0)
+    assert not outcome.success and outcome.failure == "not_achieved"
+    assert "off the rod's axis" in outcome.reason
+    assert outcome.measures["off_axis_m"] > 0.04
+
+
+# --- wiping -----------------------------------------------------------------------------------
+
+def _stroke(variation, across, press=0.004, seconds=2.0):
+    """Press the brush on the stain by a mocap hand (a 2000 N/m weld) and stroke it up the
+    slope through the stain, ``across`` (m) beside its centre.
+    """
+    t = make_task("wiping", variation)
+    u, w, n = t.truth.board_axes
+    q = Rotation.from_matrix(np.column_stack([u, w, n])).as_quat()
+    wxyz = f"{q[3]} {q[0]} {q[1]} {q[2]}"
+    centre = t.truth.stain_centre + w * across
+    start = centre - u * 0.08 + n * 0.01
+    rig = MjcfFragment(
+        "rig", worldbody=f'<body name="rig_hand" mocap="true" pos="{" ".join(map(str, start))}" '
+                         f'quat="{wxyz}"/>',
+        equality='<weld name="rig_hold" body1="rig_hand" body2="wiping_brush" '
+                 'relpose="0 0 0 1 0 0 0" solref="-2000 -100"/>')
+    model, data = world(t, rig)
+    data.qpos[:3] = start
+    data.qpos[3:7] = [q[3], q[0], q[1], q[2]]
+    mujoco.mj_forward(model, data)
+
+    def control(time):
+        down = min(time / 0.3, 1.0)
+        along = -0.08 + 0.16 * np.clip((time - 0.3) / (seconds - 0.3), 0.0, 1.0)
+        data.mocap_pos[0] = centre + u * along + n * (0.01 * (1 - down) - press * down)
+
+    return t, run(t, model, data, seconds + 0.2, control)
+
+
+@pytest.mark.parametrize("variation", ["blue_stain-tilt_30", "red_stain-tilt_90"])
+def test_a_brush_pressed_on_a_tilted_board_senses_its_force_and_sweeps_the_stain(variation):
+    t, states = _stroke(variation, 0.0)
+    n = t.truth.board_axes[2]
+    pressed = [s for s in states if s.time > 0.5]
+    force = np.array([s.forces["wiping_contact"] @ n for s in pressed])
+    touch = np.array([s.forces["wiping_touch"][0] for s in pressed])
+    assert np.all((force > 1.0) & (force < 20.0)), (force.min(), force.max())
+    assert np.allclose(touch, force, rtol=0.05, atol=0.2)  # the touch sensor agrees
+    outcome = judge_wiping(t.truth, states)
+    # The 5 cm wide felt drawn through the middle of a 5.6 cm stain covers the band
+    # |w| <= 2.5 cm of the disc: (2 / pi R^2) (a sqrt(R^2 - a^2) + R^2 asin(a / R)).
+    R, a = CFG["wiping"]["stain"]["radius"], CFG["wiping"]["brush"]["size"][1] / 2
+    band = 2 / (np.pi * R**2) * (a * np.sqrt(R**2 - a**2) + R**2 * np.arcsin(a / R))
+    assert outcome.measures["swept_fraction"] == pytest.approx(band, abs=0.02)
+    assert outcome.measures["force_fraction"] >= 0.9
+    assert outcome.success, outcome.reason
+
+
+def test_a_stroke_beside_the_stain_sweeps_too_little_of_it():
+    t, states = _stroke("black_stain-tilt_45", 0.04)
+    outcome = judge_wiping(t.truth, states)
+    assert not outcome.success and outcome.failure == "not_achieved"
+    assert outcome.measures["swept_fraction"] < 0.3
+    assert outcome.measures["force_fraction"] >= 0.9  # it pressed well, on the wrong place
+
+
+def test_pressing_too_hard_is_out_of_the_force_range():
+    t, states = _stroke("blue_stain-tilt_45", 0.0, press=0.02)
+    outcome = judge_wiping(t.truth, states)
+    assert not outcome.success
+    assert outcome.measures["max_force_n"] > 20.0 and outcome.measures["force_fraction"] < 0.9
+
+
+# --- failure reasons --------------------------------------------------------------------------
+
+def test_a_foreign_body_on_the_cabinet_is_a_collision():
+    t = make_task("door", "hinge_right-frontal")
+    top = t.truth.axis_point.copy()
+    top[2] = CFG["door"]["cabinet"]["height"] + 0.05
+    top[:2] -= t.truth.normal[:2] * 0.15  # above the cabinet's middle
+    probe = MjcfFragment("probe", worldbody=f'<body name="forearm" pos="{" ".join(map(str, top))}">'
+                         '<freejoint/><geom name="forearm_link" type="box" size="0.03 0.03 0.03"'
+                         ' mass="1"/></body>')
+    model, data = world(t, probe)
+    states = run(t, model, data, 1.0)
+    kind, reason = classify_failure(t.truth, states)
+    assert kind == "collision" and "forearm_link touched door_cabinet_box" in reason
+    outcome = judge(t.truth, states)
+    assert outcome.failure == "collision" and not outcome.success
+
+
+def _state(time, *contacts):
+    return TaskState(time=time, joints={"door_hinge": 0.2}, contacts=tuple(contacts))
+
+
+def test_a_handle_lost_before_the_release_is_a_slip_and_the_table_is_no_collision():
+    t = make_task("door", "hinge_left-frontal")
+    held = Contact("right_finger_pad", "door_handle_bar", 4.0)
+    table = Contact("env_table", "door_cabinet_box", 30.0)
+    states = [_state(0.01 * k, held, table) for k in range(50)]
+    states += [_state(0.5 + 0.01 * k, table) for k in range(50)]
+    kind, reason = classify_failure(t.truth, states, released_at=1.2)
+    assert kind == "slip" and "at 0.50 s" in reason
+    assert classify_failure(t.truth, states, released_at=0.52) is None  # let go on purpose
+    assert classify_failure(t.truth, states) is None
+    outcome = judge_door(t.truth, states, released_at=1.2)
+    assert outcome.failure == "slip" and "short of 60 deg" in outcome.reason
+
+
+# --- the randomised family --------------------------------------------------------------------
+
+def test_the_randomised_family_is_deterministic_and_its_splits_differ():
+    a, b = randomised_variant("door", 4, "tuning"), randomised_variant("door", 4, "tuning")
+    assert a.params == b.params and a.variation == b.variation
+    assert randomised_variant("door", 4, "held-out").params != a.params
+    with pytest.raises(ValueError, match="split"):
+        randomised_variant("door", 0, "nope")
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_randomised_variants_compile_and_match_their_open3d_scene(task):
+    variants = randomised_variants(task, 20, "tuning") + randomised_variants(task, 5,
+                                                                             "held-out-wide")
+    assert len({str(v.params) for v in variants}) == len(variants)
+    for v in variants:
+        t = v.physics_task()
+        model = mujoco.MjModel.from_xml_string(compose([environment_fragment(v.cfg),
+                                                        t.fragment]))
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        _, scene = v.scene_parts()
+        if task == "door":
+            assert scene.constraint.distance(data.xanchor[0][None])[0] < MM
+        elif task == "peg":
+            rod = data.geom("peg_rod")
+            top = rod.xpos + np.array([0, 0, model.geom("peg_rod").size[1]])
+            assert np.linalg.norm(top - scene.influence_point) < MM
+            assert t.truth.hole_radius > t.truth.rod_radius + 2 * MM
+        else:
+            assert np.linalg.norm(t.truth.stain_centre - scene.constraint.point) < MM
