@@ -164,23 +164,19 @@ def test_a_motion_that_stops_at_30_deg_fails_with_its_reason():
     assert "short of 60 deg" in outcome.reason
 
 
+def _push_door(push):
+    """The hinge angle (deg) after 1 s of ``push`` (N) at the handle, about the hinge axis."""
+    t = make_task("door", "hinge_right-frontal")
+    model, data = world(t)
+    torque = push * t.truth.scene.params["handle_radius"] * t.truth.axis_dir
+    data.xfrc_applied[model.body("door_door").id, 3:] = torque
+    return np.rad2deg(run(t, model, data, 1.0)[-1].joints["door_hinge"])
+
+
 def test_the_hinge_resists_a_push_below_its_friction_and_yields_to_a_firm_one():
-    angles = []
-    for push in (0.5, 5.0):  # N at the handle, along the opening direction
-        t = make_task("door", "hinge_right-frontal")
-        model, data = world(t)
-        radius = t.truth.scene.params["handle_radius"]
-        body = model.body("door_door").id
-
-        def control(time, push=push):
-            d = data.xpos[body] - t.truth.axis_point
-            tangent = np.cross(t.truth.axis_dir, d - (d @ t.truth.axis_dir) * t.truth.axis_dir)
-            data.xfrc_applied[body, 3:] = np.cross(d, push * tangent / np.linalg.norm(tangent))
-            data.xfrc_applied[body, 3:] *= radius / np.linalg.norm(d)
-
-        angles.append(np.rad2deg(run(t, model, data, 1.0, control)[-1].joints["door_hinge"]))
-    assert angles[0] < 0.5  # 0.5 N x 0.3 m is below the hinge's 0.3 N m friction loss
-    assert angles[1] > 20.0
+    # 0.5 N x 0.3 m is below the hinge's 0.3 N m friction loss; 5 N is well above it.
+    assert _push_door(0.5) < 0.5
+    assert _push_door(5.0) > 20.0
 
 
 # --- peg --------------------------------------------------------------------------------------

@@ -186,8 +186,9 @@ def swept_fraction(truth: WipingTruth, poses: Sequence[tuple[np.ndarray, np.ndar
     The stain is rasterised in ``cell`` squares; a cell is swept when it lies under the felt's
     rectangle (``felt_size``'s length and width in the brush body's x, y) no more than ``gap``
     beyond its bottom face (the body's z = 0) and not deeper in than the felt is thick (a
-    pressed felt sinks into the board). Consecutive poses farther apart than ``cell`` are interpolated
-    (positions linearly, the rotation of the earlier pose), so a fast stroke sweeps its path.
+    pressed felt sinks into the board). Consecutive poses farther apart than ``cell`` are
+    interpolated (positions linearly, the rotation of the earlier pose), so a fast stroke
+    sweeps its path.
     """
     cells = _stain_cells(truth, cell)
     if len(cells) == 0:

@@ -9,8 +9,8 @@ Built from the open3d scene's truth (:func:`tref6_ros.sim.scenes.tasks.peg.build
   red cube (four walls around a square through hole), the blue cap (a tube of
   ``segments`` boxes around its bore) or the green ring (``segments`` capsules along the
   torus's centre line); geoms ``peg_object_<k>``. Objects and rods have stiff contacts
-  (``solref``), so a dropped object stops on the rod's thin base. The open3d scene draws the cube and the cap
-  solid; here they have the hole that lets them drop over a rod.
+  (``solref``), so a dropped object stops on the rod's thin base. The open3d scene draws the
+  cube and the cap solid; here they have the hole that lets them drop over a rod.
 """
 
 from __future__ import annotations
