@@ -54,3 +54,42 @@ judges:
   # A grasp slips when the held object loses its holder for longer than this before release.
   slip_time: 0.1
   collision_force: 0.5          # N: lighter touches of the fixed parts are not collisions
+
+# The randomised family (tref6_ros.sim.physics.tasks.family): uniform ranges (metres,
+# degrees) of what it draws. The tuning and held-out splits draw from `ranges` with other
+# seeds; held-out-wide from `ranges` with `wide`'s entries instead.
+family:
+  ranges:
+    cabinet_size_m: [0.30, 0.42]      # the cabinet's width and height
+    door_yaw_deg: [-35.0, 35.0]
+    door_x_m: [0.64, 0.72]            # the cabinet's front centre
+    door_y_m: [-0.12, 0.12]
+    plinth_m: [0.10, 0.14]            # a bottom-hinged cabinet stands on a plinth
+    handle_length_m: [0.06, 0.10]
+    object_scale: [0.85, 1.15]        # of the peg object's sizes (its hole keeps its size)
+    object_x_m: [0.32, 0.44]
+    object_y_m: [-0.28, -0.14]
+    rod_x_m: [0.46, 0.65]
+    rod_y_m: [-0.08, 0.20]
+    rod_height_m: [0.14, 0.25]
+    rod_radius_m: [0.005, 0.008]
+    tilt_deg: [30.0, 90.0]
+    board_x_jitter_m: [-0.02, 0.02]   # about the paper's place for the drawn tilt
+    board_y_m: [-0.08, 0.08]
+    stain_radius_m: [0.020, 0.035]
+    stain_along: [0.35, 0.65]         # fraction of the board's length
+    stain_across_m: [-0.06, 0.06]
+  wide:
+    cabinet_size_m: [0.26, 0.46]
+    door_yaw_deg: [-40.0, 40.0]
+    door_x_m: [0.62, 0.74]
+    door_y_m: [-0.15, 0.15]
+    handle_length_m: [0.05, 0.12]
+    object_scale: [0.8, 1.2]
+    rod_height_m: [0.12, 0.27]
+    rod_radius_m: [0.004, 0.0085]
+    tilt_deg: [25.0, 90.0]
+    board_y_m: [-0.10, 0.10]
+    stain_radius_m: [0.016, 0.04]
+    stain_along: [0.3, 0.7]
+    stain_across_m: [-0.08, 0.08]

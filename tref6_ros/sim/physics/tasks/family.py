@@ -4,7 +4,7 @@ A :class:`Variant` is the scenes configuration (``config/scenes.yaml``) with one
 values drawn, and that variation's name in it: the open3d scene
 (:meth:`Variant.scene_parts`) and the physical task (:meth:`Variant.physics_task`) are both
 built from it, so they match as the paper's variations do. What is drawn (uniform, ranges in
-:class:`FamilyRanges`):
+``config/task_physics.yaml``'s ``family``, :func:`family_ranges`):
 
 - door: hinge side, the cabinet's yaw, place, width and height (a bottom-hinged cabinet on a
   plinth), the handle's length, the tape's, the door's and the cabinet's colours;
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tref6_ros.sim.physics.tasks.base import PhysicsTask
+from tref6_ros.sim.physics.tasks.base import PhysicsTask, load_physics
 from tref6_ros.sim.scenes.layout import environment_parts, load_config
 from tref6_ros.sim.scenes.primitives import Part
 from tref6_ros.sim.scenes.randomised import (
@@ -34,52 +34,32 @@ from tref6_ros.sim.scenes.randomised import (
     SPLITS,
     SURFACE_ALBEDOS,
     _jitter_albedo,
+    _u,
 )
 from tref6_ros.sim.scenes.scene import SceneTruth
 from tref6_ros.sim.scenes.tasks import TASKS as SCENE_TASKS
 
-__all__ = ["FAMILY_SPLITS", "FamilyRanges", "Variant", "randomised_variant",
+__all__ = ["FAMILY_SPLITS", "Variant", "family_ranges", "randomised_variant",
            "randomised_variants"]
 
 TASK_ORDER = ("door", "wiping", "peg")
 
 
-@dataclass(frozen=True)
-class FamilyRanges:
-    """What the family draws from (uniform in each interval; metres, degrees)."""
-
-    cabinet_size_m: tuple[float, float] = (0.30, 0.42)
-    door_yaw_deg: tuple[float, float] = (-35.0, 35.0)
-    door_x_m: tuple[float, float] = (0.64, 0.72)
-    door_y_m: tuple[float, float] = (-0.12, 0.12)
-    plinth_m: tuple[float, float] = (0.10, 0.14)
-    handle_length_m: tuple[float, float] = (0.06, 0.10)
-    object_scale: tuple[float, float] = (0.85, 1.15)
-    object_x_m: tuple[float, float] = (0.32, 0.44)
-    object_y_m: tuple[float, float] = (-0.28, -0.14)
-    rod_x_m: tuple[float, float] = (0.46, 0.65)
-    rod_y_m: tuple[float, float] = (-0.08, 0.20)
-    rod_height_m: tuple[float, float] = (0.14, 0.25)
-    rod_radius_m: tuple[float, float] = (0.005, 0.008)
-    tilt_deg: tuple[float, float] = (30.0, 90.0)
-    board_y_m: tuple[float, float] = (-0.08, 0.08)
-    board_x_jitter_m: float = 0.02
-    stain_radius_m: tuple[float, float] = (0.020, 0.035)
-    stain_along: tuple[float, float] = (0.35, 0.65)
-    stain_across_m: tuple[float, float] = (-0.06, 0.06)
-
-
-#: Split name -> (seed stream, ranges); the streams are the randomised scenes' own.
-FAMILY_SPLITS: dict[str, tuple[int, FamilyRanges]] = {
-    "tuning": (SPLITS["tuning"][0], FamilyRanges()),
-    "held-out": (SPLITS["held-out"][0], FamilyRanges()),
-    "held-out-wide": (SPLITS["held-out-wide"][0], FamilyRanges(
-        cabinet_size_m=(0.26, 0.46), door_yaw_deg=(-40.0, 40.0), door_x_m=(0.62, 0.74),
-        door_y_m=(-0.15, 0.15), handle_length_m=(0.05, 0.12), object_scale=(0.8, 1.2),
-        rod_height_m=(0.12, 0.27), rod_radius_m=(0.004, 0.0085), tilt_deg=(25.0, 90.0),
-        board_y_m=(-0.10, 0.10), stain_radius_m=(0.016, 0.04), stain_along=(0.3, 0.7),
-        stain_across_m=(-0.08, 0.08))),
+#: Split name -> its seed stream (the randomised scenes' own) and whether it is wide.
+FAMILY_SPLITS: dict[str, tuple[int, bool]] = {
+    "tuning": (SPLITS["tuning"][0], False),
+    "held-out": (SPLITS["held-out"][0], False),
+    "held-out-wide": (SPLITS["held-out-wide"][0], True),
 }
+
+
+def family_ranges(split: str, physics: dict | None = None) -> dict[str, tuple[float, float]]:
+    """The ranges a split draws from (``config/task_physics.yaml``'s ``family``)."""
+    if split not in FAMILY_SPLITS:
+        raise ValueError(f"split must be one of {sorted(FAMILY_SPLITS)}, got {split!r}")
+    family = (physics or load_physics())["family"]
+    ranges = {**family["ranges"], **(family["wide"] if FAMILY_SPLITS[split][1] else {})}
+    return {k: (float(lo), float(hi)) for k, (lo, hi) in ranges.items()}
 
 
 @dataclass(eq=False)
@@ -89,13 +69,13 @@ class Variant:
     Attributes
     ----------
     task, split, seed
-        What was drawn.
+        The task, and the split and seed it was drawn for.
     cfg
-        The scenes configuration with the drawn values.
+        A copy of the scenes configuration holding the drawn values.
     variation
         The variation's name in ``cfg`` (as the task's ``build`` parses it).
     params
-        The drawn values.
+        The drawn values, by name.
     """
 
     task: str
@@ -123,23 +103,19 @@ class Variant:
         return make_task(self.task, self.variation, cfg=self.cfg, physics=physics)
 
 
-def _u(rng: np.random.Generator, interval: tuple[float, float]) -> float:
-    return float(rng.uniform(*interval))
-
-
 def _colour(rng: np.random.Generator, names, avoid: tuple[str, ...] = ()) -> tuple[str, list]:
     name = str(rng.choice([c for c in names if c not in avoid]))
     return name, list(_jitter_albedo(rng, COLOURS[name][0]))
 
 
-def _door(rng, cfg: dict, r: FamilyRanges) -> tuple[str, dict]:
+def _door(rng, cfg: dict, r: dict) -> tuple[str, dict]:
     task = cfg["door"]
     hinge = str(rng.choice(["right", "left", "bottom", "top"]))
-    yaw = _u(rng, r.door_yaw_deg)
-    place = [_u(rng, r.door_x_m), _u(rng, r.door_y_m)]
+    yaw = _u(rng, r["door_yaw_deg"])
+    place = [_u(rng, r["door_x_m"]), _u(rng, r["door_y_m"])]
     if hinge == "bottom":
-        place.append(_u(rng, r.plinth_m))
-    width, height = _u(rng, r.cabinet_size_m), _u(rng, r.cabinet_size_m)
+        place.append(_u(rng, r["plinth_m"]))
+    width, height = _u(rng, r["cabinet_size_m"]), _u(rng, r["cabinet_size_m"])
     tape, tape_albedo = _colour(rng, FEATURE_COLOURS["door"])
     task["orientations"] = {"randomised": yaw}
     task["placements"] = {"randomised": {hinge: place}}
@@ -148,46 +124,46 @@ def _door(rng, cfg: dict, r: FamilyRanges) -> tuple[str, dict]:
     task["door"]["albedo"] = list(_jitter_albedo(rng, SURFACE_ALBEDOS[
         rng.integers(len(SURFACE_ALBEDOS))]))
     task["seam"]["albedo"] = tape_albedo
-    task["handle"]["length"] = _u(rng, r.handle_length_m)
+    task["handle"]["length"] = _u(rng, r["handle_length_m"])
     params = {"hinge": hinge, "yaw_deg": yaw, "place": place, "cabinet": [width, height],
               "tape": tape, "handle_length_m": task["handle"]["length"]}
     return f"hinge_{hinge}-randomised", params
 
 
-def _peg(rng, cfg: dict, r: FamilyRanges) -> tuple[str, dict]:
+def _peg(rng, cfg: dict, r: dict) -> tuple[str, dict]:
     task = cfg["peg"]
     obj = str(rng.choice(sorted(task["objects"])))
     spec = dict(task["objects"][obj])
-    scale = _u(rng, r.object_scale)
+    scale = _u(rng, r["object_scale"])
     for key in ("size", "radius", "height", "tube"):
         if key in spec:
             spec[key] = float(spec[key]) * scale
     rod, rod_albedo = _colour(rng, FEATURE_COLOURS["peg"])
     # The object keeps the colour its name says ("red cube"), its albedo jittered.
-    spec.update(xy=[_u(rng, r.object_x_m), _u(rng, r.object_y_m)],
+    spec.update(xy=[_u(rng, r["object_x_m"]), _u(rng, r["object_y_m"])],
                 albedo=list(_jitter_albedo(rng, spec["albedo"])))
-    rod_spec = {"xy": [_u(rng, r.rod_x_m), _u(rng, r.rod_y_m)],
-                "height": _u(rng, r.rod_height_m), "albedo": rod_albedo}
+    rod_spec = {"xy": [_u(rng, r["rod_x_m"]), _u(rng, r["rod_y_m"])],
+                "height": _u(rng, r["rod_height_m"]), "albedo": rod_albedo}
     task["objects"] = {obj: spec}
     task["rods"] = {rod: rod_spec}
-    task["rod"]["radius"] = _u(rng, r.rod_radius_m)
+    task["rod"]["radius"] = _u(rng, r["rod_radius_m"])
     params = {"object": obj, "scale": scale, "rod": rod,
               "rod_xy": rod_spec["xy"], "rod_height_m": rod_spec["height"],
               "rod_radius_m": task["rod"]["radius"], "object_xy": spec["xy"]}
     return f"{obj}-{rod}_rod", params
 
 
-def _wiping(rng, cfg: dict, r: FamilyRanges) -> tuple[str, dict]:
+def _wiping(rng, cfg: dict, r: dict) -> tuple[str, dict]:
     task = cfg["wiping"]
-    tilt = int(round(_u(rng, r.tilt_deg)))
+    tilt = int(round(_u(rng, r["tilt_deg"])))
     known = sorted((int(k), v["xy"]) for k, v in task["tilts"].items())
     x = float(np.interp(tilt, [k for k, _ in known], [xy[0] for _, xy in known]))
-    xy = [x + _u(rng, (-r.board_x_jitter_m, r.board_x_jitter_m)), _u(rng, r.board_y_m)]
+    xy = [x + _u(rng, r["board_x_jitter_m"]), _u(rng, r["board_y_m"])]
     colour, albedo = _colour(rng, FEATURE_COLOURS["wiping"])
     task["tilts"] = {tilt: {"xy": xy}}
     task["stains"] = {colour: {"albedo": albedo, "description": f"{colour} marker stain"}}
-    task["stain"].update(radius=_u(rng, r.stain_radius_m), along=_u(rng, r.stain_along),
-                         across=_u(rng, r.stain_across_m))
+    task["stain"].update(radius=_u(rng, r["stain_radius_m"]), along=_u(rng, r["stain_along"]),
+                         across=_u(rng, r["stain_across_m"]))
     params = {"tilt_deg": tilt, "board_xy": xy, "stain": colour, **task["stain"]}
     return f"{colour}_stain-tilt_{tilt}", params
 
@@ -200,11 +176,10 @@ def randomised_variant(task: str, seed: int, split: str = "tuning",
     """Draw one variant (deterministic given ``task``, ``seed`` and ``split``)."""
     if task not in _DRAW:
         raise ValueError(f"task must be one of {sorted(_DRAW)}, got {task!r}")
-    if split not in FAMILY_SPLITS:
-        raise ValueError(f"split must be one of {sorted(FAMILY_SPLITS)}, got {split!r}")
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    stream, ranges = FAMILY_SPLITS[split]
+    ranges = family_ranges(split)
+    stream = FAMILY_SPLITS[split][0]
     rng = np.random.default_rng([int(seed), stream, TASK_ORDER.index(task), 15])
     drawn = copy.deepcopy(cfg if cfg is not None else load_config())
     variation, params = _DRAW[task](rng, drawn, ranges)
