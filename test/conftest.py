@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from tref6_ros.sim.scenes.mujoco_render import gl_backend
 from tref6_ros.system.processes import claim_domain_id
 
 GROUPS = {
@@ -26,6 +27,9 @@ if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain_id())
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# MuJoCo reads MUJOCO_GL once, when it is first imported: choose the backend (osmesa without a
+# display or a GPU) before any test module imports mujoco.
+gl_backend()
 
 
 def pytest_configure(config: pytest.Config) -> None:
