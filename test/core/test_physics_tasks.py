@@ -179,6 +179,15 @@ def test_the_hinge_resists_a_push_below_its_friction_and_yields_to_a_firm_one():
     assert _push_door(5.0) > 20.0
 
 
+@pytest.mark.parametrize("hinge", ["bottom", "top"])
+def test_a_flap_door_left_half_open_stays_there(hinge):
+    t = make_task("door", f"hinge_{hinge}-frontal")
+    model, data = world(t)
+    data.joint("door_hinge").qpos[0] = np.deg2rad(45.0)
+    angle = np.rad2deg(run(t, model, data, 1.0)[-1].joints["door_hinge"])
+    assert angle == pytest.approx(45.0, abs=0.5)  # its stay carries it, its friction holds it
+
+
 # --- peg --------------------------------------------------------------------------------------
 
 def _drop(variation, offset):
@@ -202,6 +211,19 @@ def test_a_peg_object_released_above_the_rod_lands_on_it(variation):
     base = CFG["peg"]["rod"]["base_height"]
     assert z == pytest.approx(base + t.truth.object_rest[2], abs=2 * MM)  # on the rod's base
     assert outcome.measures["speed_mps"] < 0.01
+
+
+def test_distractor_rods_stand_where_the_open3d_scene_has_them():
+    t = make_task("peg", "blue_cap-green_rod", seed=2, jitter=0.03, distractors=True)
+    parts, _ = __import__("tref6_ros.sim.scenes.tasks.peg", fromlist=["build"]).build(
+        CFG, "blue_cap-green_rod", np.random.default_rng([2, 0]), jitter=0.03, distractors=True)
+    model, data = world(t)
+    rods = [p for p in parts if p.name.startswith("rod_") and not p.name.endswith("_base")]
+    assert len(rods) == 4
+    for part in rods:
+        centre = part.mesh.get_axis_aligned_bounding_box().get_center()
+        assert np.allclose(data.geom(f"peg_{part.name}").xpos, centre, atol=MM)
+    assert len(t.truth.fixed_geoms) == 10  # five rods, five bases
 
 
 def test_a_peg_object_released_beside_the_rod_misses_it():
