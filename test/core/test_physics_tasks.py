@@ -190,27 +190,32 @@ def test_a_flap_door_left_half_open_stays_there(hinge):
 
 # --- peg --------------------------------------------------------------------------------------
 
-def _drop(variation, offset):
-    """Release the object 3 cm above the rod's top, ``offset`` (m) beside its axis."""
+def _drop(variation, offset, tilt_deg=0.0):
+    """Release the object 3 cm above the rod's top, ``offset`` (m) beside its axis and tilted
+    by ``tilt_deg`` about x.
+    """
     t = make_task("peg", variation)
     model, data = world(t)
     top, rest = t.truth.rod_top, t.truth.object_rest
-    data.qpos[:3] = [top[0] + offset, top[1], top[2] + rest[2] + 0.03]
-    data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+    data.qpos[:3] = [top[0] + offset, top[1] - offset, top[2] + rest[2] + 0.03]
+    q = Rotation.from_euler("x", tilt_deg, degrees=True).as_quat()
+    data.qpos[3:7] = [q[3], q[0], q[1], q[2]]
     mujoco.mj_forward(model, data)
     return t, run(t, model, data, 2.5, every=10)
 
 
 @pytest.mark.parametrize("variation", ["red_cube-blue_rod", "blue_cap-yellow_rod",
                                        "green_ring-purple_rod"])
-def test_a_peg_object_released_above_the_rod_lands_on_it(variation):
-    t, states = _drop(variation, 0.0)
+@pytest.mark.parametrize(("offset", "tilt"), [(0.0, 0.0), (0.003, 10.0)])
+def test_a_peg_object_released_above_the_rod_lands_on_it(variation, offset, tilt):
+    t, states = _drop(variation, offset, tilt)
     outcome = judge_peg(t.truth, states, released_at=0.0)
     assert outcome.success, outcome.reason
     z = states[-1].poses["peg_object"][0][2]
     base = CFG["peg"]["rod"]["base_height"]
     assert z == pytest.approx(base + t.truth.object_rest[2], abs=2 * MM)  # on the rod's base
     assert outcome.measures["speed_mps"] < 0.01
+    assert outcome.measures["off_axis_m"] <= t.truth.hole_radius - t.truth.rod_radius + MM
 
 
 def test_distractor_rods_stand_where_the_open3d_scene_has_them():
