@@ -123,7 +123,11 @@ def test_physics_geometry_is_the_open3d_scenes(task):
             n = t.truth.board_axes[2]
             surface = stain.xpos - n * model.geom("wiping_stain").size[1]
             assert np.linalg.norm(surface - scene.constraint.point) < MM
-            assert scene.constraint.distance(surface[None])[0] < MM
+            rim = t.truth.stain_points()
+            assert np.allclose(scene.constraint.distance(rim), 0.0, atol=1e-9)  # on the board
+            radius = scene.params["stain_radius"]
+            assert np.allclose(np.linalg.norm(rim - surface, axis=1), radius, atol=1e-9)
+            assert t.truth.stain_area == pytest.approx(np.pi * radius**2, rel=0.002)
 
 
 # --- door -------------------------------------------------------------------------------------

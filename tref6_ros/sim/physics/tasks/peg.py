@@ -44,6 +44,11 @@ class PegTruth(TaskTruth):
     hole_radius: float
     object_rest: np.ndarray
 
+    @property
+    def rod_axis(self) -> np.ndarray:
+        """The rod's axis direction (up)."""
+        return UP.copy()
+
 
 def object_geoms(spec: dict, phys: dict, segments: int
                  ) -> tuple[list[tuple[str, tuple, np.ndarray]], float, float]:

@@ -55,6 +55,11 @@ class WipingTruth(TaskTruth):
     stain_area: float
     felt_size: tuple[float, float, float]
 
+    def stain_points(self) -> np.ndarray:
+        """The stain polygon's vertices in base_link (K, 3), on the writing surface."""
+        u, w, _ = self.board_axes
+        return self.stain_centre + self.stain_polygon[:, :1] * u + self.stain_polygon[:, 1:] * w
+
 
 def _polygon_area(xy: np.ndarray) -> float:
     x, y = xy[:, 0], xy[:, 1]
