@@ -32,13 +32,18 @@ peg:
   segments: 12                  # boxes (cap) or capsules (ring) around the hole
 
 wiping:
-  brush_mass: 0.08              # kg
-  board_friction: [0.4, 0.005, 0.0001]
-  # The felt pad's contact: a spring of this stiffness (N/m) and damping (N s/m), MuJoCo's
-  # direct solref (negative numbers): 20 N press the 8 mm felt about 4 mm.
+  brush_mass: 0.08              # kg, the block
+  # The felt pad is a body of its own on a slide joint along the brush's axis: a spring of
+  # this stiffness (N/m) and damping (N s/m), so 20 N compress the 8 mm felt 4 mm; it gives
+  # way by at most `felt_travel` (m). (MuJoCo's soft contacts scale with the held mass: a
+  # spring is the same whether the brush lies free or the arm holds it.)
+  felt_mass: 0.01               # kg
+  felt_armature: 0.01           # kg: keeps the spring's period well above the 2 ms step
   felt_stiffness: 5000.0
-  felt_damping: 40.0
+  felt_damping: 20.0
+  felt_travel: 0.006
   felt_friction: [0.5, 0.005, 0.0001]
+  board_friction: [0.4, 0.005, 0.0001]
 
 judges:
   door: {min_angle_deg: 60.0}

@@ -15,6 +15,7 @@ from tref6_ros.sim.physics.judges import (
     judge_wiping,
 )
 from tref6_ros.sim.physics.tasks import TASKS, make_task
+from tref6_ros.sim.physics.tasks.base import load_physics
 from tref6_ros.sim.physics.tasks.family import randomised_variant, randomised_variants
 from tref6_ros.sim.scenes import list_variations
 from tref6_ros.sim.scenes.layout import load_config, rotation_about
@@ -246,8 +247,8 @@ def test_a_peg_object_released_beside_the_rod_misses_it():
 # --- wiping -----------------------------------------------------------------------------------
 
 def _stroke(variation, across, press=0.004, seconds=2.0):
-    """Press the brush on the stain by a mocap hand (a 2000 N/m weld) and stroke it up the
-    slope through the stain, ``across`` (m) beside its centre.
+    """Press the brush ``press`` (m) past the board's surface by a mocap hand (a soft weld)
+    and stroke it up the slope through the stain, ``across`` (m) beside its centre.
     """
     t = make_task("wiping", variation)
     u, w, n = t.truth.board_axes
@@ -282,6 +283,11 @@ def test_a_brush_pressed_on_a_tilted_board_senses_its_force_and_sweeps_the_stain
     touch = np.array([s.forces["wiping_touch"][0] for s in pressed])
     assert np.all((force > 1.0) & (force < 20.0)), (force.min(), force.max())
     assert np.allclose(touch, force, rtol=0.05, atol=0.2)  # the touch sensor agrees
+    compression = np.array([s.joints["wiping_felt_press"] for s in pressed])
+    stiffness = load_physics()["wiping"]["felt_stiffness"]
+    # The felt's spring carries the press: compression = force / stiffness, within the felt's
+    # own weight and the spring's damping while the force changes.
+    assert np.median(np.abs(compression * stiffness - force)) < 0.5
     outcome = judge_wiping(t.truth, states)
     # The 5 cm wide felt drawn through the middle of a 5.6 cm stain covers the band
     # |w| <= 2.5 cm of the disc: (2 / pi R^2) (a sqrt(R^2 - a^2) + R^2 asin(a / R)).

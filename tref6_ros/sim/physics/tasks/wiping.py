@@ -6,16 +6,17 @@ Built from the open3d scene's truth (:func:`tref6_ros.sim.scenes.tasks.wiping.bu
 - ``wiping_board`` (fixed): the board ``wiping_board_box`` and the stain ``wiping_stain``, a
   visual disc on its writing surface (no collisions: the felt touches the board under it);
 - ``wiping_brush`` (a free body; the gripper holds it, or the robot side welds it): its
-  block ``wiping_brush_block`` and its felt pad ``wiping_brush_felt``, whose contact is a
-  spring (``felt_stiffness``, ``felt_damping`` in ``config/task_physics.yaml``, MuJoCo's
-  direct ``solref``). The body's origin is the felt's bottom centre, its z the felt's
-  inward normal. A touch sensor ``wiping_touch`` on the site ``wiping_felt_site`` senses the
-  felt's normal force.
+  block ``wiping_brush_block`` and, on the slide joint ``wiping_felt_press`` along the brush's
+  axis, the felt pad ``wiping_brush_felt`` (body ``wiping_felt``): a spring
+  (``felt_stiffness``, ``felt_damping``, at most ``felt_travel``; ``config/task_physics.yaml``)
+  that the board compresses, the sponge's give. The brush body's origin is the uncompressed
+  felt's bottom centre, its z the axis up through the brush. A touch sensor ``wiping_touch``
+  on the site ``wiping_felt_site`` senses the felt's normal force.
 
 :meth:`WipingTask.state` reports ``forces["wiping_contact"]``, the board's force on the brush
 (N, base_link, summed over their contacts), and ``forces["wiping_touch"]``, the touch
-sensor's reading (a 1-vector; the site covers the felt and as much again below it, so a
-pressed felt's contact points stay inside).
+sensor's reading (a 1-vector; the site covers the felt and as much again below it), and
+``joints["wiping_felt_press"]``, the felt's compression (m).
 """
 
 from __future__ import annotations
@@ -106,20 +107,25 @@ class WipingTask(PhysicsTask):
         yaw = np.deg2rad(float(br.get("yaw", 0.0)))
         heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         frame = frame_from_axes(np.array([*p["brush_xy"], 0.0]), heading, z=UP)
-        felt_solref = f'solref="-{phys["felt_stiffness"]} -{phys["felt_damping"]}"'
         felt_friction = f'friction="{_numbers(phys["felt_friction"])}"'
-        mass = float(phys["brush_mass"])
-        block_mass, felt_mass = mass * lz / (lz + felt), mass * felt / (lz + felt)
         gap = float(physics["judges"]["wiping"]["contact_gap"])
+        felt_body = "\n".join([  # the felt gives way along the brush's z, on a spring
+            '<body name="wiping_felt">',
+            f'<joint name="wiping_felt_press" type="slide" axis="0 0 1" '
+            f'range="0 {float(phys["felt_travel"]):.9g}" stiffness="{phys["felt_stiffness"]}" '
+            f'damping="{phys["felt_damping"]}" armature="{phys["felt_armature"]}"/>',
+            geom_xml("wiping_brush_felt", "box", (lx / 2, ly / 2, felt / 2),
+                     translation((0.0, 0.0, felt / 2)), br["felt_albedo"],
+                     extra=f'{felt_friction} mass="{float(phys["felt_mass"]):.9g}"'),
+            f'<site name="wiping_felt_site" type="box" '
+            f'size="{_numbers([lx / 2 + gap, ly / 2 + gap, felt])}" pos="0 0 0"/>',
+            "</body>",
+        ])
         brush = [  # in the body's frame: the felt's bottom centre, z up through the brush
             geom_xml("wiping_brush_block", "box", (lx / 2, ly / 2, lz / 2),
                      translation((0.0, 0.0, felt + lz / 2)), br["albedo"],
-                     extra=f'mass="{block_mass:.9g}"'),
-            geom_xml("wiping_brush_felt", "box", (lx / 2, ly / 2, felt / 2),
-                     translation((0.0, 0.0, felt / 2)), br["felt_albedo"],
-                     extra=f'{felt_solref} {felt_friction} mass="{felt_mass:.9g}"'),
-            f'<site name="wiping_felt_site" type="box" '
-            f'size="{_numbers([lx / 2 + gap, ly / 2 + gap, felt])}" pos="0 0 0"/>',
+                     extra=f'mass="{float(phys["brush_mass"]):.9g}"'),
+            felt_body,
         ]
         worldbody = "\n".join([
             '<body name="wiping_board">', *board, "</body>",
@@ -136,7 +142,8 @@ class WipingTask(PhysicsTask):
         fragment = MjcfFragment(
             "wiping", worldbody=worldbody,
             sensor='<touch name="wiping_touch" site="wiping_felt_site"/>')
-        super().__init__(fragment, truth, bodies=("wiping_brush",))
+        super().__init__(fragment, truth, bodies=("wiping_brush",),
+                         joints=("wiping_felt_press",))
 
     def forces(self, model, data) -> dict[str, np.ndarray]:
         """The board's force on the brush (base_link, N) and the felt's touch reading."""
