@@ -313,6 +313,105 @@ def test_pressing_too_hard_is_out_of_the_force_range():
     assert outcome.measures["max_force_n"] > 20.0 and outcome.measures["force_fraction"] < 0.9
 
 
+# --- a two-finger hand: grasps held by friction ---------------------------------------------
+
+def wxyz(R):
+    q = Rotation.from_matrix(R).as_quat()
+    return np.array([q[3], q[0], q[1], q[2]])
+
+
+def hand_fragment(pos, R, opening):
+    """A two-finger hand at ``pos`` with axes ``R`` (fingers closing along its x, ``opening``
+    (m) between the pads), a free body welded to the mocap body ``rig_target``: it moves
+    through its own degrees of freedom, so its pads' friction acts (a mocap body is moved
+    by placing it, which contact friction does not resist). ``ctrl`` squeezes (N per finger).
+    """
+    q, p = " ".join(map(str, wxyz(R))), " ".join(map(str, pos))
+    fingers = "".join(
+        f'<body name="rig_finger{k}" pos="{s * (opening / 2 + 0.004)} 0 0">'
+        f'<joint name="rig_slide{k}" type="slide" axis="{s} 0 0" range="-0.03 0.02" '
+        f'damping="30"/><geom name="rig_pad{k}" type="box" size="0.004 0.01 0.01" mass="0.05" '
+        'friction="1 0.01 0.0001" condim="4"/></body>' for k, s in enumerate((-1, 1)))
+    return MjcfFragment(
+        "rig",
+        worldbody=(f'<body name="rig_target" mocap="true" pos="{p}" quat="{q}"/>'
+                   f'<body name="rig_hand" pos="{p}" quat="{q}"><freejoint/>'
+                   '<geom name="rig_palm" type="sphere" size="0.005" mass="0.5" contype="0" '
+                   f'conaffinity="0"/>{fingers}</body>'),
+        actuator="".join(f'<motor name="rig_squeeze{k}" joint="rig_slide{k}" gear="-1"/>'
+                         for k in range(2)),
+        equality='<weld name="rig_hold" body1="rig_target" body2="rig_hand"/>')
+
+
+def _pinch_door(squeeze, degrees=70.0, seconds=2.0):
+    """Pinch the handle's bar across its width and draw the hand along the hinge's arc."""
+    t = make_task("door", "hinge_right-frontal")
+    tr = t.truth
+    bar = tr.handle_point - tr.normal * CFG["door"]["handle"]["bar"] / 2
+    R0 = np.column_stack([np.cross(tr.normal, tr.axis_dir), -tr.axis_dir, tr.normal])
+    model, data = world(t, hand_fragment(bar, R0, CFG["door"]["handle"]["bar"] + 0.001))
+
+    def control(time):
+        data.ctrl[:] = squeeze
+        s = np.clip((time - 0.3) / seconds, 0.0, 1.0)
+        T = rotation_about(tr.axis_point, tr.axis_dir, np.deg2rad(degrees) * s * s * (3 - 2 * s))
+        data.mocap_pos[0] = T[:3, :3] @ bar + T[:3, 3]
+        data.mocap_quat[0] = wxyz(T[:3, :3] @ R0)
+
+    return t, run(t, model, data, seconds + 0.8, control)
+
+
+def test_a_handle_pinched_by_two_fingers_opens_the_door_by_friction():
+    t, states = _pinch_door(2.0)
+    outcome = judge(t.truth, states, released_at=states[-1].time + 1.0)
+    assert outcome.success, outcome.reason
+    assert outcome.measures["max_angle_deg"] > 65.0
+
+
+def test_a_pinch_too_weak_for_the_hinge_slips_off_the_handle():
+    t, states = _pinch_door(0.3)  # 0.6 N of friction against the hinge's 1 N at the handle
+    outcome = judge(t.truth, states, released_at=states[-1].time + 1.0)
+    assert not outcome.success and outcome.failure == "slip", outcome.reason
+    assert outcome.measures["max_angle_deg"] < 5.0
+
+
+def _pick_and_place(variation, squeeze, beside=0.0, release=2.6):
+    """Pinch the object, lift it, carry it 2 cm over the rod's top (or ``beside`` it), open."""
+    t = make_task("peg", variation)
+    tr = t.truth
+    start = tr.object_rest.copy()
+    spec = CFG["peg"]["objects"][tr.scene.params["object"]]
+    width = float(spec["size"]) if "size" in spec else 2 * float(spec["radius"])
+    model, data = world(t, hand_fragment(start, np.eye(3), width + 0.002))
+    above = tr.rod_top + np.array([beside, 0.0, start[2] + 0.02])
+    lift = np.array([*start[:2], above[2]])
+
+    def control(time):
+        data.ctrl[:] = squeeze if time < release else -5.0
+        path = start + (lift - start) * np.clip((time - 0.3) / 0.7, 0.0, 1.0)
+        data.mocap_pos[0] = path + (above - lift) * np.clip(time - 1.0, 0.0, 1.0)
+
+    return t, run(t, model, data, release + 0.9, control)
+
+
+@pytest.mark.parametrize("variation", ["red_cube-red_rod", "blue_cap-blue_rod",
+                                       "green_ring-yellow_rod"])
+def test_a_peg_object_picked_up_carried_and_released_over_the_rod_lands_on_it(variation):
+    t, states = _pick_and_place(variation, 10.0)
+    carried = max(s.poses["peg_object"][0][2] for s in states)
+    assert carried > t.truth.rod_top[2]  # it was lifted above the rod
+    outcome = judge_peg(t.truth, states, released_at=2.6)
+    assert outcome.success, outcome.reason
+    _, beside = _pick_and_place(variation, 10.0, beside=0.06)
+    assert judge_peg(t.truth, beside, released_at=2.6).failure == "not_achieved"
+
+
+def test_an_object_that_slips_from_the_fingers_before_the_release_is_a_slip():
+    t, states = _pick_and_place("red_cube-red_rod", 0.1)  # 0.2 N of friction, 0.3 N of cube
+    outcome = judge_peg(t.truth, states, released_at=2.6)
+    assert outcome.failure == "slip", outcome.reason
+
+
 # --- failure reasons --------------------------------------------------------------------------
 
 def test_a_foreign_body_on_the_cabinet_is_a_collision():
