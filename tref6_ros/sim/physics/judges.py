@@ -9,8 +9,10 @@
   its last contact with the board), and ``swept_fraction`` (80 %) of the stain's area under
   the felt while it pressed with at least the range's lower force (:func:`swept_fraction`).
 
-Thresholds are ``config/task_physics.yaml``'s ``judges``. Each judge returns an
-:class:`Outcome`; a failed run names one of :data:`FAILURES`. From the task's side
+Every judge takes the run's task states in time order, ``released_at`` (s: when the gripper
+let go; the slip check needs it) and ``thresholds`` (entries that replace
+``config/task_physics.yaml``'s ``judges``, e.g. ``{"door": {"min_angle_deg": 45}}``), and
+returns an :class:`Outcome`; a failed run names one of :data:`FAILURES`. From the task's side
 (:func:`classify_failure`) two are decidable: ``collision`` (anything but the task's own parts
 and the environment touches a fixed part: cabinet, rod, board) and ``slip`` (the held object
 loses its holder before the release). ``perception``, ``unreachable`` and ``controller`` are

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tref6_ros.sim.physics.tasks import make_task
 from tref6_ros.sim.physics.tasks.base import PhysicsTask, load_physics
 from tref6_ros.sim.scenes.layout import environment_parts, load_config
 from tref6_ros.sim.scenes.primitives import Part
@@ -98,8 +99,6 @@ class Variant:
 
     def physics_task(self, physics: dict | None = None) -> PhysicsTask:
         """The variant in the physical world."""
-        from tref6_ros.sim.physics.tasks import make_task
-
         return make_task(self.task, self.variation, cfg=self.cfg, physics=physics)
 
 
