@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.perception.mounting import fixed_camera
 from tref6_ros.sim.physics.environment import environment_fragment
 from tref6_ros.sim.physics.fragment import Contact, MjcfFragment, TaskState, compose
 from tref6_ros.sim.physics.judges import (
@@ -17,8 +18,9 @@ from tref6_ros.sim.physics.judges import (
 from tref6_ros.sim.physics.tasks import TASKS, make_task
 from tref6_ros.sim.physics.tasks.base import load_physics
 from tref6_ros.sim.physics.tasks.family import randomised_variant, randomised_variants
-from tref6_ros.sim.scenes import list_variations
+from tref6_ros.sim.scenes import list_variations, make_scene
 from tref6_ros.sim.scenes.layout import load_config, rotation_about
+from tref6_ros.sim.scenes.mujoco_render import _camera_xml
 
 CFG = load_config()
 MM = 1e-3
@@ -129,6 +131,33 @@ def test_physics_geometry_is_the_open3d_scenes(task):
             radius = scene.params["stain_radius"]
             assert np.allclose(np.linalg.norm(rim - surface, axis=1), radius, atol=1e-9)
             assert t.truth.stain_area == pytest.approx(np.pi * radius**2, rel=0.002)
+
+
+@pytest.mark.parametrize(("task", "variation"), [("door", "hinge_right-left_angled"),
+                                              ("door", "hinge_bottom-frontal"),
+                                              ("peg", "blue_cap-purple_rod"),
+                                              ("wiping", "black_stain-tilt_30")])
+def test_the_physical_world_has_the_open3d_scenes_depth(task, variation):
+    """MuJoCo's depth of the physics model from the fixed camera is the raycaster's."""
+    camera = fixed_camera().resized(320, 240)
+    scene = make_scene(task, variation, noise=False, camera=camera)
+    model, data = world(make_task(task, variation),
+                        MjcfFragment("camera", worldbody=_camera_xml(camera)))
+    renderer = mujoco.Renderer(model, camera.height, camera.width)
+    try:
+        renderer.enable_depth_rendering()
+        renderer.update_scene(data, camera="rgbd")
+        depth = renderer.render().copy()
+    finally:
+        renderer.close()
+    seen = np.isfinite(scene.exact_depth)
+    error = np.abs(depth - scene.exact_depth)
+    assert np.median(error[seen]) < 0.1 * MM
+    for name in set(scene.truth.labels.values()) - {"object", "brush_felt"}:
+        # the peg object has its hole here; the felt is a strip a pixel or two high
+        mask = scene.truth.mask(name) & seen
+        if mask.sum() >= 50:
+            assert np.percentile(error[mask], 95) < MM, name
 
 
 # --- door -------------------------------------------------------------------------------------
