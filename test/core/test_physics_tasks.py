@@ -3,7 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 from tref6_ros.perception.mounting import fixed_camera
 from tref6_ros.sim.physics.environment import environment_fragment
@@ -26,9 +26,16 @@ CFG = load_config()
 MM = 1e-3
 
 
-def world(task, *extra):
-    model = mujoco.MjModel.from_xml_string(compose([environment_fragment(CFG), task.fragment,
-                                                    *extra]))
+#: Elliptic friction cones with a high impedance ratio: MuJoCo's advice for grasping. With the
+#: default pyramidal cones a brush held by its pads creeps out of them under a steady press.
+GRASP_OPTION = ('<option timestep="0.002" integrator="implicitfast" cone="elliptic" '
+                'impratio="10"/>')
+
+
+def world(task, *extra, option=None):
+    parts = [environment_fragment(CFG), task.fragment, *extra]
+    model = mujoco.MjModel.from_xml_string(compose(parts) if option is None
+                                           else compose(parts, option=option))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     return model, data
@@ -439,6 +446,37 @@ def test_an_object_that_slips_from_the_fingers_before_the_release_is_a_slip():
     t, states = _pick_and_place("red_cube-red_rod", 0.1)  # 0.2 N of friction, 0.3 N of cube
     outcome = judge_peg(t.truth, states, released_at=2.6)
     assert outcome.failure == "slip", outcome.reason
+
+
+def test_a_brush_held_by_the_fingers_wipes_the_stain():
+    """Pick the brush up by its block, turn it onto the tilted board, press and stroke."""
+    t = make_task("wiping", "blue_stain-tilt_30")
+    u, w, n = t.truth.board_axes
+    (_, ly, lz), felt = CFG["wiping"]["brush"]["size"], CFG["wiping"]["brush"]["felt"]
+    start = np.array([*t.truth.scene.params["brush_xy"], felt + lz / 2])  # the block's middle
+    R_table = np.column_stack([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    R_board = np.column_stack([w, -u, n])  # the brush's x up the slope, its z the normal
+    turn = Slerp([0.0, 1.0], Rotation.from_matrix([R_table, R_board]))
+    lifted = start + np.array([0.0, 0.0, 0.15])
+    approach = t.truth.stain_centre - u * 0.08 + n * (felt + lz / 2 + 0.02)
+    pressed = approach - n * 0.024  # 4 mm past the board's surface
+    model, data = world(t, hand_fragment(start, R_table, ly + 0.002), option=GRASP_OPTION)
+
+    def control(time):
+        data.ctrl[:] = 20.0
+        if time < 1.0:
+            p, R = start + (lifted - start) * max(time - 0.4, 0.0) / 0.6, R_table
+        elif time < 2.0:
+            p, R = lifted + (approach - lifted) * (time - 1.0), turn(time - 1.0).as_matrix()
+        else:
+            p = approach + (pressed - approach) * min((time - 2.0) / 0.4, 1.0)
+            p, R = p + u * 0.16 * np.clip((time - 2.4) / 1.6, 0.0, 1.0), R_board
+        data.mocap_pos[0], data.mocap_quat[0] = p, wxyz(R)
+
+    states = run(t, model, data, 4.2, control)
+    outcome = judge_wiping(t.truth, states)
+    assert outcome.success, outcome.reason
+    assert outcome.measures["swept_fraction"] > 0.9
 
 
 # --- failure reasons --------------------------------------------------------------------------
