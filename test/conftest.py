@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from tref6_ros.sim.physics.gl import gl_backend
 from tref6_ros.system.processes import claim_domain_id
 
 GROUPS = {
@@ -26,6 +27,7 @@ if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain_id())
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")
+gl_backend()  # before any test module imports MuJoCo, which reads MUJOCO_GL on import
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -16,6 +16,7 @@ interpolates from its current state to the first point, so ``times[0]`` must be 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -133,14 +134,21 @@ class JointTrajectoryPlan:
         -------
         q, qd : ndarray (len(t), M)
         """
+        spline = self._spline
+        ts = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, spline.x[-1])
+        return spline(ts), spline(ts, 1)
+
+    @cached_property
+    def _spline(self) -> CubicHermiteSpline:
+        """The cubic interpolation of :meth:`sample`, built once (a controller samples it at
+        every tick).
+        """
         if self.velocities is None or self.start_positions is None:
             raise ValueError("sample() needs velocities and start_positions")
         knots = np.concatenate([[0.0], self.times])
         pos = np.vstack([self.start_positions, self.positions])
         vel = np.vstack([np.zeros_like(self.start_positions), self.velocities])
-        spline = CubicHermiteSpline(knots, pos, vel, axis=0)
-        ts = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, knots[-1])
-        return spline(ts), spline(ts, 1)
+        return CubicHermiteSpline(knots, pos, vel, axis=0)
 
 
 class ValidatedPlan:

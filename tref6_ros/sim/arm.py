@@ -133,13 +133,18 @@ class SimulatedController:
         """True while a motion is in progress (or scheduled by a future stamp)."""
         return self._motion is not None
 
-    def receive(self, plan: JointTrajectoryPlan, now: float) -> Verdict:
+    def receive(self, plan: JointTrajectoryPlan, now: float,
+                measured: np.ndarray | None = None) -> Verdict:
         """Check ``plan`` (as received, any joint order) at controller time ``now`` (s).
 
         On acceptance the motion starts from the state at ``now`` (``plan.start_positions``
-        is ignored and replaced by that state for the checks).
+        is ignored and replaced by that state for the checks): the commanded state, or
+        ``measured`` (rad, controller order) when given, as the JTC starts a new trajectory
+        from the hardware's state (a physics arm lags its command).
         """
         current = self.step(now).positions
+        if measured is not None:
+            current = self._measured(measured)
         checked = self._with_start(plan, current)
         violations = find_violations(checked, self.limits, now=now)
         blocking = self._blocking(violations)
@@ -150,13 +155,16 @@ class SimulatedController:
         self._motion, self._q = self._motion_from(plan, current, now)
         return Verdict(True, [], warnings, preempted)
 
-    def stop(self, now: float) -> bool:
+    def stop(self, now: float, measured: np.ndarray | None = None) -> bool:
         """Hold the state at ``now`` (the JTC's cancel or empty-trajectory stop); True if moving.
 
-        Mock hardware tracks perfectly, so the arm holds where the command was at ``now``.
+        Mock hardware tracks perfectly, so the arm holds where the command was at ``now``;
+        with ``measured`` (rad, controller order) it holds there instead.
         """
         moving = self.step(now).executing
         self._motion = None
+        if measured is not None:
+            self._q = self._measured(measured)
         return moving
 
     def step(self, now: float) -> ArmSample:
@@ -174,6 +182,12 @@ class SimulatedController:
         return ArmSample(q.copy(), np.zeros_like(q), False, done)
 
     # ------------------------------------------------------------------ internals
+    def _measured(self, measured: np.ndarray) -> np.ndarray:
+        q = np.array(measured, dtype=float)
+        if q.shape != (self.limits.n,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"measured state must be {self.limits.n} finite joint positions")
+        return q
+
     def _blocking(self, violations: list[Violation]) -> list[Violation]:
         if self.acceptance == "all":
             return list(violations)

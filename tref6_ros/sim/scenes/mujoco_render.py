@@ -20,19 +20,19 @@ explicit ``MUJOCO_GL`` is kept.
 
 from __future__ import annotations
 
-import glob
-import os
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.perception.camera import PinholeCamera
+from tref6_ros.sim.physics.gl import gl_backend
 from tref6_ros.sim.scenes.primitives import Part
 from tref6_ros.sim.scenes.render import Lighting, RenderResult
 from tref6_ros.sim.scenes.solids import Solid
 
-__all__ = ["MujocoRenderer", "gl_backend", "render_mujoco", "scene_mjcf"]
+__all__ = ["MujocoRenderer", "camera_xml", "gl_backend", "lights_xml", "render_mujoco",
+           "scene_mjcf"]
 
 #: Near and far clipping planes (m); the model's extent is 1 m so these are absolute.
 ZNEAR, ZFAR = 0.02, 30.0
@@ -41,20 +41,6 @@ _HALF = {"box": (0.5, 0.5, 0.5), "cylinder": (1.0, 0.5), "capsule": (1.0, 0.5),
          "ellipsoid": (1.0, 1.0, 1.0)}
 #: Optical frame (z forward, y down) -> MuJoCo camera frame (looks along -z, y up).
 _OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
-
-
-def gl_backend() -> str:
-    """Set and return ``MUJOCO_GL``: kept if set, else glfw with a display, egl with a GPU
-    render node, osmesa (CPU) otherwise.
-    """
-    if not os.environ.get("MUJOCO_GL"):
-        if os.environ.get("DISPLAY"):
-            os.environ["MUJOCO_GL"] = "glfw"
-        elif glob.glob("/dev/dri/renderD*") or os.path.exists("/dev/nvidia0"):
-            os.environ["MUJOCO_GL"] = "egl"
-        else:
-            os.environ["MUJOCO_GL"] = "osmesa"
-    return os.environ["MUJOCO_GL"]
 
 
 def _numbers(values) -> str:
@@ -66,7 +52,12 @@ def _pose(T: np.ndarray) -> str:
     return f'pos="{_numbers(T[:3, 3])}" quat="{_numbers([q[3], q[0], q[1], q[2]])}"'
 
 
-def _camera_xml(camera: PinholeCamera) -> str:
+def camera_xml(camera: PinholeCamera, name: str = "rgbd") -> str:
+    """An MJCF ``<camera>`` with ``camera``'s intrinsics exactly, at its optical frame's pose.
+
+    ``camera.T_base_camera`` is read as the pose in the enclosing body (``base_link`` for a
+    camera in the worldbody, the mounting body for a camera on the arm). Ideal pinhole only.
+    """
     if camera.has_distortion:
         raise ValueError("the MuJoCo renderer has no lens distortion: pass an ideal pinhole")
     T = np.eye(4)
@@ -79,8 +70,30 @@ def _camera_xml(camera: PinholeCamera) -> str:
     offset = ((w - 1) / 2.0 - camera.cx, (h - 1) / 2.0 - camera.cy)
     sensor = (w * 1e-5, h * 1e-5)  # any sensor size: focal and principal scale with it
     return (
-        f'<camera name="rgbd" {_pose(T)} resolution="{w} {h}" sensorsize="{_numbers(sensor)}" '
+        f'<camera name={quoteattr(name)} {_pose(T)} resolution="{w} {h}" '
+        f'sensorsize="{_numbers(sensor)}" '
         f'focalpixel="{_numbers([camera.fx, camera.fy])}" principalpixel="{_numbers(offset)}"/>'
+    )
+
+
+def lights_xml(lighting: Lighting | None = None, *, shadows: bool = True) -> str:
+    """The scene's two MJCF lights: the directional ``sun`` (``lighting``'s direction towards
+    the light, diffuse weight times its colour, casting shadows if ``shadows``) and a
+    shadowless ``sky`` carrying the ambient term; the defaults of :class:`Lighting` if None.
+    """
+    lighting = lighting or Lighting()
+    colour = np.asarray(lighting.colour, dtype=float)
+    towards = np.asarray(lighting.direction, dtype=float)
+    towards = towards / np.linalg.norm(towards)
+    return (
+        f'<light name="sun" directional="true" pos="{_numbers(3.0 * towards)}" '
+        f'dir="{_numbers(-towards)}" diffuse="{_numbers(lighting.diffuse * colour)}" '
+        'ambient="0 0 0" specular="0 0 0" '
+        f'castshadow="{"true" if shadows else "false"}"/>\n'
+        # MuJoCo's shadows take a light's ambient term too: the ambient comes from a second,
+        # shadowless light so that shadowed surfaces keep it, as in the raycaster.
+        f'    <light name="sky" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0 0 0" '
+        f'ambient="{_numbers(lighting.ambient * colour)}" specular="0 0 0" castshadow="false"/>'
     )
 
 
@@ -110,10 +123,6 @@ def scene_mjcf(
     """
     if not solids:
         raise ValueError("scene_mjcf needs at least one solid")
-    lighting = lighting or Lighting()
-    colour = np.asarray(lighting.colour, dtype=float)
-    towards = np.asarray(lighting.direction, dtype=float)
-    towards = towards / np.linalg.norm(towards)
     width = max(camera.width if camera else 640, 64)
     height = max(camera.height if camera else 480, 64)
     materials, geoms = [], []
@@ -136,16 +145,7 @@ def scene_mjcf(
             f'<geom name={name} type="{s.kind}" size="{_numbers(size)}" '
             f'{_pose(s.T)} material="m{i}"/>'
         )
-    light = (
-        f'<light name="sun" directional="true" pos="{_numbers(3.0 * towards)}" '
-        f'dir="{_numbers(-towards)}" diffuse="{_numbers(lighting.diffuse * colour)}" '
-        'ambient="0 0 0" specular="0 0 0" '
-        f'castshadow="{"true" if shadows else "false"}"/>\n'
-        # MuJoCo's shadows take a light's ambient term too: the ambient comes from a second,
-        # shadowless light so that shadowed surfaces keep it, as in the raycaster.
-        f'    <light name="sky" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0 0 0" '
-        f'ambient="{_numbers(lighting.ambient * colour)}" specular="0 0 0" castshadow="false"/>'
-    )
+    light = lights_xml(lighting, shadows=shadows)
     return "\n".join(
         [
             f'<mujoco model="{model_name}">',
@@ -163,7 +163,7 @@ def scene_mjcf(
             "  <worldbody>",
             "    " + light,
             *("    " + g for g in geoms),
-            *(["    " + _camera_xml(camera)] if camera is not None else []),
+            *(["    " + camera_xml(camera)] if camera is not None else []),
             "  </worldbody>",
             "</mujoco>",
         ]

@@ -1,0 +1,387 @@
+"""The physical world: the Gen3 behind its joint_trajectory_controller, cameras, table, tasks.
+
+:class:`PhysicsWorld` composes one MuJoCo model from fragments (:mod:`.fragment`): the Gen3
+with its gripper and wrist camera (:mod:`.gen3`), the room (the open3d scenes' table, top at
+z = 0, and wall, from ``config/scenes.yaml``; the lights; a fixed camera placed where a
+scene's :class:`~tref6_ros.perception.camera.PinholeCamera` is) and the caller's task objects
+(anything with a ``fragment`` and ``state(model, data) -> TaskState``), or MJCF files loaded
+with :func:`load_fragment`.
+
+The arm is driven the way the JTC drives the real one: a
+:class:`~tref6_ros.sim.arm.SimulatedController` checks each trajectory (the JTC's acceptance
+rules) and interpolates it (cubic with velocities, linear without); its command at each
+physics step is the joint servo's target (position and velocity), and a new trajectory
+starts from the *measured* joint state. The gripper's command is a
+:class:`~tref6_ros.sim.gripper.SimulatedGripper` ramp that the finger servos follow; the
+reported knuckle is the fingers' measured travel, so a grasped object stops it.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from tref6_ros.perception.camera import KINOVA_WRIST_COLOR, Intrinsics, PinholeCamera
+from tref6_ros.robot.limits import default_limits
+from tref6_ros.robot.model import ARM_JOINTS, NAMED_POSES
+from tref6_ros.robot.trajectory import JointTrajectoryPlan
+from tref6_ros.sim.arm import Finished, SimulatedController, Verdict
+from tref6_ros.sim.gripper import SimulatedGripper
+from tref6_ros.sim.physics.fragment import SECTIONS, Contact, MjcfFragment, TaskState, compose
+from tref6_ros.sim.physics.gen3 import (
+    FINGER_JOINTS,
+    WRIST_CAMERA,
+    ArmServo,
+    GripperSpec,
+    closure_to_knuckle,
+    gen3_fragment,
+    knuckle_to_closure,
+)
+from tref6_ros.sim.physics.gl import gl_backend
+from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, lights_xml
+from tref6_ros.sim.scenes.render import Lighting
+
+__all__ = ["FIXED_CAMERA", "PhysicsWorld", "RgbdFrame", "TaskObject", "load_fragment",
+           "room_fragment"]
+
+#: Name of the fixed camera in the model.
+FIXED_CAMERA = "fixed_camera"
+_OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])  # optical (z forward, y down) <-> MuJoCo camera
+
+
+class TaskObject(Protocol):
+    """What a task contributes: its MJCF and what it reports of its objects."""
+
+    fragment: MjcfFragment
+
+    def state(self, model: Any, data: Any) -> TaskState:
+        """The task's objects at the current instant."""
+
+
+@dataclass(frozen=True)
+class RgbdFrame:
+    """One rendered RGB-D frame: colour (h, w, 3 uint8), depth (h, w float32, optical z in m,
+    NaN for no reading), the camera at its pose when rendered, and the simulated time (s).
+    """
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    camera: PinholeCamera
+    time: float
+
+
+def room_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting | None = None,
+                  scenes_config: dict | None = None) -> MjcfFragment:
+    """The table and wall of the open3d scenes, the lights and the fixed camera (if any)."""
+    from tref6_ros.sim.scenes.layout import load_config, vec
+
+    env = (scenes_config or load_config())["environment"]
+    table, wall = env["table"], env["wall"]
+    cx, cy = vec(table["center"], 2, "table.center")
+    sx, sy = vec(table["size"], 2, "table.size")
+    th = float(table["thickness"])
+    wh, wt = float(wall["height"]), float(wall["thickness"])
+    rgba = lambda albedo: " ".join(f"{float(v):.6g}" for v in albedo) + " 1"  # noqa: E731
+    parts = [
+        lights_xml(lighting),
+        f'<geom name="table" type="box" size="{sx / 2:.6g} {sy / 2:.6g} {th / 2:.6g}" '
+        f'pos="{cx:.6g} {cy:.6g} {-th / 2:.6g}" rgba="{rgba(table["albedo"])}" '
+        'friction="0.8 0.01 0.001"/>',
+        f'<geom name="wall" type="box" size="{wt / 2:.6g} {sy / 2:.6g} {wh / 2:.6g}" '
+        f'pos="{float(wall["x"]) + wt / 2:.6g} {cy:.6g} {wh / 2:.6g}" '
+        f'rgba="{rgba(wall["albedo"])}"/>',
+    ]
+    if fixed_camera is not None:
+        parts.append(camera_xml(fixed_camera, FIXED_CAMERA))
+    return MjcfFragment("room", worldbody="\n".join(parts))
+
+
+def load_fragment(path: str | Path) -> MjcfFragment:
+    """The sections of an MJCF file as a fragment named after the file.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, when it cannot be read, is not XML or MuJoCo cannot compile it
+        (MuJoCo's message included).
+    """
+    import mujoco
+
+    path = Path(path)
+    try:
+        root = ET.fromstring(path.read_text())
+    except (OSError, ET.ParseError) as err:
+        raise ValueError(f"scene file {path} does not load: {err}") from err
+    try:
+        mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        raise ValueError(f"scene file {path} does not load: MuJoCo says: {err}") from err
+    sections = {}
+    for section in SECTIONS:
+        element = root.find(section)
+        if element is not None:
+            sections[section] = "\n".join(ET.tostring(c, encoding="unicode") for c in element)
+    return MjcfFragment(path.stem, **sections)
+
+
+class PhysicsWorld:
+    """The Gen3, its gripper and cameras, the table and the task objects in one MuJoCo model.
+
+    Parameters
+    ----------
+    tasks
+        Task objects (``.fragment`` and ``.state(model, data)``), e.g. a door or pegs.
+    fragments
+        More MJCF (e.g. :func:`load_fragment` of a scene file), without a state to report.
+    fixed_camera
+        A scene's external camera (pose in ``base_link`` and intrinsics), or ``None``.
+    wrist_intrinsics
+        The wrist camera's calibration (``None``: no wrist camera).
+    initial_positions
+        Joint state at start (rad, joint_1..joint_7); Kinova's ``home`` by default.
+    knuckle
+        Gripper knuckle at start (rad, 0.0 open .. 0.8 closed).
+    acceptance
+        The controller's acceptance rules (``"all"`` or ``"controller"``, see
+        :class:`~tref6_ros.sim.arm.SimulatedController`).
+    servo, gripper
+        Joint servo and gripper of :func:`~tref6_ros.sim.physics.gen3.gen3_fragment`.
+    gripper_speed
+        Knuckle speed of the gripper's command ramp (rad/s).
+    encoder_noise
+        Standard deviation of the reported joint positions (rad) and velocities (rad/s / 10).
+    lighting
+        The scene's light (:func:`~tref6_ros.sim.scenes.mujoco_render.lights_xml`).
+    timestep
+        Physics step (s).
+    seed
+        Seed of the encoder noise.
+
+    Raises
+    ------
+    ValueError
+        When the composed model does not compile (MuJoCo's message and the fragments named).
+    """
+
+    def __init__(
+        self,
+        tasks: Sequence[TaskObject] = (),
+        *,
+        fragments: Sequence[MjcfFragment] = (),
+        fixed_camera: PinholeCamera | None = None,
+        wrist_intrinsics: Intrinsics | None = KINOVA_WRIST_COLOR,
+        initial_positions: Sequence[float] | None = None,
+        knuckle: float = 0.0,
+        acceptance: str = "all",
+        servo: ArmServo | None = None,
+        gripper: GripperSpec | None = None,
+        gripper_speed: float = 1.0,
+        encoder_noise: float = 0.0,
+        lighting: Lighting | None = None,
+        timestep: float = 0.002,
+        seed: int = 0,
+    ) -> None:
+        gl_backend()  # before MuJoCo is imported: it picks its GL backend then
+        import mujoco
+
+        self._mujoco = mujoco
+        self.tasks = list(tasks)
+        parts = [gen3_fragment(servo=servo, gripper=gripper, wrist_intrinsics=wrist_intrinsics),
+                 room_fragment(fixed_camera, lighting),
+                 *(t.fragment for t in self.tasks), *fragments]
+        self.xml = compose(parts, option=f'<option timestep="{timestep:.6g}" '
+                           'integrator="implicitfast"/>')
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as err:
+            names = [p.name for p in parts]
+            raise ValueError(f"the world of fragments {names} does not compile: {err}") from err
+        self.data = mujoco.MjData(self.model)
+        self.limits = default_limits()
+        q0 = np.asarray(NAMED_POSES["home"] if initial_positions is None else initial_positions,
+                        dtype=float)
+        self.controller = SimulatedController(self.limits, q0, acceptance)
+        self.gripper = SimulatedGripper(knuckle, gripper_speed)
+        self._qadr = np.array([self.model.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self._dadr = np.array([self.model.joint(n).dofadr[0] for n in ARM_JOINTS])
+        self._fadr = np.array([self.model.joint(n).qposadr[0] for n in FINGER_JOINTS])
+        self._pos_act = np.array([self.model.actuator(f"{n}_position").id for n in ARM_JOINTS])
+        self._vel_act = np.array([self.model.actuator(f"{n}_velocity").id for n in ARM_JOINTS])
+        self._finger_act = np.array([self.model.actuator(f"{n}_position").id
+                                     for n in FINGER_JOINTS])
+        self.data.qpos[self._qadr] = q0
+        self.data.qpos[self._fadr] = knuckle_to_closure(knuckle)
+        self.data.ctrl[self._pos_act] = q0
+        self.data.ctrl[self._finger_act] = knuckle_to_closure(knuckle)
+        mujoco.mj_forward(self.model, self.data)
+        self.encoder_noise = float(encoder_noise)
+        self._rng = np.random.default_rng(seed)
+        self._direct: tuple[np.ndarray, np.ndarray] | None = None
+        self.finished: list[Finished] = []  # motions run to their end (measured final state)
+        self.intrinsics: dict[str, Intrinsics] = {}
+        if wrist_intrinsics is not None:
+            self.intrinsics[WRIST_CAMERA] = wrist_intrinsics
+        if fixed_camera is not None:
+            self.intrinsics[FIXED_CAMERA] = Intrinsics(
+                fixed_camera.fx, fixed_camera.fy, fixed_camera.cx, fixed_camera.cy,
+                fixed_camera.width, fixed_camera.height, frame_id=fixed_camera.frame_id)
+        self._renderers: dict[tuple[int, int], Any] = {}
+
+    # ------------------------------------------------------------------ time and state
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The arm's joints, in the order of every joint array."""
+        return ARM_JOINTS
+
+    def measured(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact joint positions (rad) and velocities (rad/s) of the arm."""
+        return self.data.qpos[self._qadr].copy(), self.data.qvel[self._dadr].copy()
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions and velocities as the encoders report them (with their noise)."""
+        q, qd = self.measured()
+        if self.encoder_noise > 0.0:
+            q = q + self._rng.normal(0.0, self.encoder_noise, q.shape)
+            qd = qd + self._rng.normal(0.0, 10.0 * self.encoder_noise, qd.shape)
+        return q, qd
+
+    def knuckle(self) -> float:
+        """The gripper's knuckle position (rad) from the fingers' measured travel."""
+        return float(np.clip(closure_to_knuckle(np.mean(self.data.qpos[self._fadr])), 0.0, 0.8))
+
+    def command_target(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint servo's current target: positions (rad) and velocities (rad/s)."""
+        return self.data.ctrl[self._pos_act].copy(), self.data.ctrl[self._vel_act].copy()
+
+    # ------------------------------------------------------------------ commands
+    def send_trajectory(self, plan: JointTrajectoryPlan) -> Verdict:
+        """Give ``plan`` to the controller now; it starts from the measured joint state."""
+        verdict = self.controller.receive(plan, self.time, measured=self.measured()[0])
+        if verdict.accepted:
+            self._direct = None
+        return verdict
+
+    def stop(self) -> bool:
+        """The JTC's stop: hold the measured state; True if a motion was running."""
+        self._direct = None
+        return self.controller.stop(self.time, measured=self.measured()[0])
+
+    def command(self, positions: Sequence[float], velocities: Sequence[float] | None = None
+                ) -> None:
+        """Set the servo's target directly (a scripted teacher), ending any trajectory."""
+        q = np.asarray(positions, dtype=float)
+        qd = np.zeros(len(ARM_JOINTS)) if velocities is None else np.asarray(velocities, float)
+        if q.shape != (len(ARM_JOINTS),) or qd.shape != q.shape or not np.all(np.isfinite(q)):
+            raise ValueError(f"command needs {len(ARM_JOINTS)} finite positions (and velocities)")
+        self.controller.stop(self.time, measured=q)
+        self._direct = (q, qd)
+
+    def command_gripper(self, knuckle: float) -> str:
+        """Move the gripper towards ``knuckle`` (rad); the refusal reason, '' when accepted."""
+        return self.gripper.command(knuckle, self.time)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, duration: float | None = None) -> None:
+        """Advance by ``duration`` s (one physics step if None), the servos following the
+        controller's command at every step.
+        """
+        mujoco, model, data = self._mujoco, self.model, self.data
+        steps = 1 if duration is None else max(int(round(duration / model.opt.timestep)), 0)
+        for _ in range(steps):
+            now = float(data.time)
+            if self._direct is not None:
+                q, qd = self._direct
+            else:
+                sample = self.controller.step(now)
+                q, qd = sample.positions, sample.velocities
+                if sample.finished is not None:
+                    self._record(sample.finished)
+            data.ctrl[self._pos_act] = q
+            data.ctrl[self._vel_act] = qd
+            data.ctrl[self._finger_act] = knuckle_to_closure(self.gripper.step(now))
+            mujoco.mj_step(model, data)
+
+    def _record(self, done: Finished) -> None:
+        q = self.measured()[0]
+        error = float(np.max(np.abs(self.limits.wrapped_delta(done.target, q))))
+        self.finished.append(replace(done, final=q, error=error))
+
+    # ------------------------------------------------------------------ sensing
+    def contacts(self) -> tuple[Contact, ...]:
+        """Every active contact: the two geoms' names and the normal force (N)."""
+        mujoco, model, data = self._mujoco, self.model, self.data
+        force = np.zeros(6)
+        found = []
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            mujoco.mj_contactForce(model, data, i, force)
+            names = [model.geom(int(g)).name or f"geom{int(g)}" for g in contact.geom]
+            found.append(Contact(names[0], names[1], float(abs(force[0]))))
+        return tuple(found)
+
+    def task_states(self) -> dict[str, TaskState]:
+        """What each task reports now, by its fragment's name."""
+        return {t.fragment.name: t.state(self.model, self.data) for t in self.tasks}
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        """The cameras that can be rendered."""
+        return tuple(self.intrinsics)
+
+    def camera_at(self, name: str) -> PinholeCamera:
+        """Camera ``name`` at its current pose (optical frame in ``base_link``)."""
+        if name not in self.intrinsics:
+            raise ValueError(f"no camera {name!r}; the world has {list(self.intrinsics)}")
+        cam = self.model.camera(name).id
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[cam].reshape(3, 3) @ _OPTICAL_TO_MJ
+        T[:3, 3] = self.data.cam_xpos[cam]
+        return self.intrinsics[name].at(T)
+
+    def render(self, name: str) -> RgbdFrame:
+        """Colour and depth of camera ``name`` now (MuJoCo's offscreen renderer)."""
+        camera = self.camera_at(name)
+        renderer = self._renderer(camera.width, camera.height)
+        renderer.update_scene(self.data, camera=name)
+        rgb = renderer.render().copy()
+        renderer.enable_depth_rendering()
+        renderer.update_scene(self.data, camera=name)
+        depth = renderer.render().astype(np.float32)
+        renderer.disable_depth_rendering()
+        depth = np.where((depth > 0) & (depth < 0.999 * ZFAR), depth, np.nan).astype(np.float32)
+        return RgbdFrame(rgb, depth, camera, self.time)
+
+    def _renderer(self, width: int, height: int) -> Any:
+        key = (width, height)
+        if key not in self._renderers:
+            vis = self.model.vis
+            vis.global_.offwidth = max(vis.global_.offwidth, width)
+            vis.global_.offheight = max(vis.global_.offheight, height)
+            self.model.stat.extent = 1.0  # near and far planes in metres
+            vis.map.znear, vis.map.zfar, vis.map.shadowclip = ZNEAR, ZFAR, 2.0
+            vis.quality.shadowsize, vis.quality.offsamples = 2048, 0
+            vis.headlight.active = 0
+            self._renderers[key] = self._mujoco.Renderer(self.model, height, width)
+        return self._renderers[key]
+
+    def close(self) -> None:
+        """Free the renderers' GL contexts (idempotent)."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+
+    def __enter__(self) -> PhysicsWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
