@@ -21,6 +21,7 @@ NODES = [
     "record_node",
     "frame_node",
     "arm_sim_node",
+    "mujoco_sim_node",
     "dmp_node",
     "ground_node",
 ]

@@ -89,24 +89,27 @@ actions (with control_msgs installed):
 
 
 class ArmSimNode(Node):
-    """Simulated Gen3 + joint_trajectory_controller (+ Robotiq gripper) on mock hardware."""
+    """Simulated Gen3 + joint_trajectory_controller (+ Robotiq gripper) on mock hardware.
 
-    def __init__(self) -> None:
-        super().__init__(NAME)
+    ``name`` is the node's (and its schema's) name: mujoco_sim_node subclasses this node and
+    replaces the arm and the gripper (:meth:`_make_arm`, :meth:`_make_gripper`) by the
+    physical world's, behind the same calls.
+    """
+
+    def __init__(self, name: str = NAME) -> None:
+        super().__init__(name)
         self._status = StatusReporter(self)
-        self.params = declare_parameters(self, NAME, on_change=self._on_parameters_set)
+        self.params = declare_parameters(self, name, on_change=self._on_parameters_set)
         pose = self.params["initial_pose"]
         q0 = self.params["initial_positions"] if pose == "custom" else NAMED_POSES[pose]
         limits = default_limits()
         try:
-            self._arm = SimulatedController(limits, np.asarray(q0, dtype=float),
-                                            self.params["acceptance"])
+            self._arm = self._make_arm(limits, np.asarray(q0, dtype=float))
         except ValueError as exc:
             from rclpy.exceptions import InvalidParameterValueException
 
             raise InvalidParameterValueException("initial_positions", list(q0), str(exc)) from None
-        self._gripper = SimulatedGripper(self.params["gripper_position"],
-                                         self.params["gripper_speed"])
+        self._gripper = self._make_gripper()
         self._lock = threading.Lock()  # the arm and gripper state (timer vs action threads)
         self._motion = 0  # id of the latest accepted motion (topic or action)
         self._done = 0  # id of the last motion that ran to its end
@@ -156,6 +159,14 @@ class ArmSimNode(Node):
         for server in self._servers:
             server.destroy()
         super().destroy_node()
+
+    def _make_arm(self, limits: Any, q0: np.ndarray) -> Any:
+        """The arm behind the controller: here the mock hardware's controller itself."""
+        return SimulatedController(limits, q0, self.params["acceptance"])
+
+    def _make_gripper(self) -> Any:
+        """The gripper: here the stand-in knuckle moving at constant speed."""
+        return SimulatedGripper(self.params["gripper_position"], self.params["gripper_speed"])
 
     # ------------------------------------------------------------------ helpers
     def _now(self) -> float:

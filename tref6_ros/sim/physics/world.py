@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
@@ -43,11 +44,12 @@ from tref6_ros.sim.physics.gen3 import (
     knuckle_to_closure,
 )
 from tref6_ros.sim.physics.gl import gl_backend
-from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, lights_xml
+from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, cos_incidence, lights_xml
+from tref6_ros.sim.scenes.noise import DepthNoise, apply_depth_noise, apply_rgb_noise
 from tref6_ros.sim.scenes.render import Lighting
 
 __all__ = ["FIXED_CAMERA", "PhysicsWorld", "RgbdFrame", "TaskObject", "load_fragment",
-           "room_fragment"]
+           "noisy_frame", "room_fragment", "view_fragment"]
 
 #: Name of the fixed camera in the model.
 FIXED_CAMERA = "fixed_camera"
@@ -75,9 +77,17 @@ class RgbdFrame:
     time: float
 
 
-def room_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting | None = None,
-                  scenes_config: dict | None = None) -> MjcfFragment:
-    """The table and wall of the open3d scenes, the lights and the fixed camera (if any)."""
+def noisy_frame(frame: RgbdFrame, noise: DepthNoise, rng: np.random.Generator) -> RgbdFrame:
+    """``frame`` with the active-stereo depth noise of :mod:`tref6_ros.sim.scenes.noise`
+    (incidence from the depth map's normals) and the colour's sensor noise.
+    """
+    depth = apply_depth_noise(frame.depth, cos_incidence(frame.depth, frame.camera), rng, noise)
+    rgb = apply_rgb_noise(frame.rgb, rng, noise.rgb_sigma)
+    return replace(frame, rgb=rgb, depth=depth)
+
+
+def room_fragment(scenes_config: dict | None = None) -> MjcfFragment:
+    """The table and wall of the open3d scenes (``config/scenes.yaml``'s ``environment``)."""
     from tref6_ros.sim.scenes.layout import load_config, vec
 
     env = (scenes_config or load_config())["environment"]
@@ -88,7 +98,6 @@ def room_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting 
     wh, wt = float(wall["height"]), float(wall["thickness"])
     rgba = lambda albedo: " ".join(f"{float(v):.6g}" for v in albedo) + " 1"  # noqa: E731
     parts = [
-        lights_xml(lighting),
         f'<geom name="table" type="box" size="{sx / 2:.6g} {sy / 2:.6g} {th / 2:.6g}" '
         f'pos="{cx:.6g} {cy:.6g} {-th / 2:.6g}" rgba="{rgba(table["albedo"])}" '
         'friction="0.8 0.01 0.001"/>',
@@ -96,9 +105,18 @@ def room_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting 
         f'pos="{float(wall["x"]) + wt / 2:.6g} {cy:.6g} {wh / 2:.6g}" '
         f'rgba="{rgba(wall["albedo"])}"/>',
     ]
+    return MjcfFragment("room", worldbody="\n".join(parts))
+
+
+def view_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting | None = None
+                  ) -> MjcfFragment:
+    """The lights (:func:`~tref6_ros.sim.scenes.mujoco_render.lights_xml`) and the fixed
+    camera, if any, named :data:`FIXED_CAMERA`.
+    """
+    parts = [lights_xml(lighting)]
     if fixed_camera is not None:
         parts.append(camera_xml(fixed_camera, FIXED_CAMERA))
-    return MjcfFragment("room", worldbody="\n".join(parts))
+    return MjcfFragment("view", worldbody="\n".join(parts))
 
 
 def load_fragment(path: str | Path) -> MjcfFragment:
@@ -138,6 +156,8 @@ class PhysicsWorld:
         Task objects (``.fragment`` and ``.state(model, data)``), e.g. a door or pegs.
     fragments
         More MJCF (e.g. :func:`load_fragment` of a scene file), without a state to report.
+    environment
+        The table and wall; :func:`room_fragment` (the open3d scenes') by default.
     fixed_camera
         A scene's external camera (pose in ``base_link`` and intrinsics), or ``None``.
     wrist_intrinsics
@@ -173,6 +193,7 @@ class PhysicsWorld:
         tasks: Sequence[TaskObject] = (),
         *,
         fragments: Sequence[MjcfFragment] = (),
+        environment: MjcfFragment | None = None,
         fixed_camera: PinholeCamera | None = None,
         wrist_intrinsics: Intrinsics | None = KINOVA_WRIST_COLOR,
         initial_positions: Sequence[float] | None = None,
@@ -192,7 +213,7 @@ class PhysicsWorld:
         self._mujoco = mujoco
         self.tasks = list(tasks)
         parts = [gen3_fragment(servo=servo, gripper=gripper, wrist_intrinsics=wrist_intrinsics),
-                 room_fragment(fixed_camera, lighting),
+                 environment or room_fragment(), view_fragment(fixed_camera, lighting),
                  *(t.fragment for t in self.tasks), *fragments]
         self.xml = compose(parts, option=f'<option timestep="{timestep:.6g}" '
                            'integrator="implicitfast"/>')
@@ -202,6 +223,7 @@ class PhysicsWorld:
             names = [p.name for p in parts]
             raise ValueError(f"the world of fragments {names} does not compile: {err}") from err
         self.data = mujoco.MjData(self.model)
+        self.epoch = 0.0  # controller clock at physics time 0 (s), e.g. the ROS time at start
         self.limits = default_limits()
         q0 = np.asarray(NAMED_POSES["home"] if initial_positions is None else initial_positions,
                         dtype=float)
@@ -210,6 +232,7 @@ class PhysicsWorld:
         self._qadr = np.array([self.model.joint(n).qposadr[0] for n in ARM_JOINTS])
         self._dadr = np.array([self.model.joint(n).dofadr[0] for n in ARM_JOINTS])
         self._fadr = np.array([self.model.joint(n).qposadr[0] for n in FINGER_JOINTS])
+        self.finger_dofs = np.array([self.model.joint(n).dofadr[0] for n in FINGER_JOINTS])
         self._pos_act = np.array([self.model.actuator(f"{n}_position").id for n in ARM_JOINTS])
         self._vel_act = np.array([self.model.actuator(f"{n}_velocity").id for n in ARM_JOINTS])
         self._finger_act = np.array([self.model.actuator(f"{n}_position").id
@@ -235,8 +258,8 @@ class PhysicsWorld:
     # ------------------------------------------------------------------ time and state
     @property
     def time(self) -> float:
-        """Simulated time (s)."""
-        return float(self.data.time)
+        """The controller's clock (s): :attr:`epoch` plus the simulated time."""
+        return self.epoch + float(self.data.time)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -298,7 +321,7 @@ class PhysicsWorld:
         mujoco, model, data = self._mujoco, self.model, self.data
         steps = 1 if duration is None else max(int(round(duration / model.opt.timestep)), 0)
         for _ in range(steps):
-            now = float(data.time)
+            now = self.epoch + float(data.time)
             if self._direct is not None:
                 q, qd = self._direct
             else:
@@ -348,18 +371,27 @@ class PhysicsWorld:
         T[:3, 3] = self.data.cam_xpos[cam]
         return self.intrinsics[name].at(T)
 
-    def render(self, name: str) -> RgbdFrame:
-        """Colour and depth of camera ``name`` now (MuJoCo's offscreen renderer)."""
-        camera = self.camera_at(name)
-        renderer = self._renderer(camera.width, camera.height)
-        renderer.update_scene(self.data, camera=name)
+    def render(self, name: str, noise: DepthNoise | None = None, *,
+               lock: AbstractContextManager | None = None) -> RgbdFrame:
+        """Colour and depth of camera ``name`` now (MuJoCo's offscreen renderer).
+
+        With ``noise``, the depth gets the active-stereo noise model of
+        :mod:`tref6_ros.sim.scenes.noise` (incidence from the depth map) and the colour its
+        sensor noise, drawn from the world's generator. ``lock`` (held by whoever steps the
+        world in another thread) is held only while the scene is read, not while it is drawn.
+        """
+        with lock or nullcontext():
+            camera = self.camera_at(name)
+            renderer = self._renderer(camera.width, camera.height)
+            renderer.update_scene(self.data, camera=name)
+            now = self.time
         rgb = renderer.render().copy()
         renderer.enable_depth_rendering()
-        renderer.update_scene(self.data, camera=name)
         depth = renderer.render().astype(np.float32)
         renderer.disable_depth_rendering()
         depth = np.where((depth > 0) & (depth < 0.999 * ZFAR), depth, np.nan).astype(np.float32)
-        return RgbdFrame(rgb, depth, camera, self.time)
+        frame = RgbdFrame(rgb, depth, camera, now)
+        return frame if noise is None else noisy_frame(frame, noise, self._rng)
 
     def _renderer(self, width: int, height: int) -> Any:
         key = (width, height)

@@ -31,8 +31,8 @@ from tref6_ros.sim.scenes.primitives import Part
 from tref6_ros.sim.scenes.render import Lighting, RenderResult
 from tref6_ros.sim.scenes.solids import Solid
 
-__all__ = ["MujocoRenderer", "camera_xml", "gl_backend", "lights_xml", "render_mujoco",
-           "scene_mjcf"]
+__all__ = ["MujocoRenderer", "camera_xml", "cos_incidence", "gl_backend", "lights_xml",
+           "render_mujoco", "scene_mjcf"]
 
 #: Near and far clipping planes (m); the model's extent is 1 m so these are absolute.
 ZNEAR, ZFAR = 0.02, 30.0
@@ -170,7 +170,7 @@ def scene_mjcf(
     )
 
 
-def _cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
+def cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
     """Cosine between the viewing ray and the surface normal estimated from the depth map."""
     h, w = depth.shape
     u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
@@ -243,7 +243,7 @@ class MujocoRenderer:
         depth = np.where((depth > 0) & (depth < 0.999 * ZFAR) & (ids > 0), depth, np.nan)
         depth = depth.astype(np.float32)
         return RenderResult(
-            rgb=rgb, depth=depth, ids=ids, cos_incidence=_cos_incidence(depth, self.camera)
+            rgb=rgb, depth=depth, ids=ids, cos_incidence=cos_incidence(depth, self.camera)
         )
 
     def close(self) -> None:
