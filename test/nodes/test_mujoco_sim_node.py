@@ -1,0 +1,110 @@
+"""mujoco_sim_node over real DDS: the physical arm follows a trajectory, the JTC's rejections,
+the gripper's refusal, the cameras' RGB-D and the evaluation topics.
+
+One node for the module (it is slow to start): its own action and camera names, so that no
+other module's node answers.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from ros_helpers import NodeProcess, status_of, wait_until
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from msg_adapters.image import depth_to_metres
+from msg_adapters.joint_state import GRIPPER_JOINT, joint_state_to_arrays
+from msg_adapters.trajectory import plan_to_joint_trajectory
+from tref6_ros.nodes.node_support import DEFAULT_QOS, SENSOR_QOS, STATUS_QOS
+from tref6_ros.perception.camera import KINOVA_WRIST_COLOR
+from tref6_ros.robot import time_parameterize
+from tref6_ros.robot.execution import INVALID_JOINTS
+
+TOPIC = "/joint_trajectory_controller/joint_trajectory"
+ACTION = "/mujoco_sim_test/follow_joint_trajectory"
+GRIPPER = "/mujoco_sim_test/gripper_cmd"
+WRIST = "/mujoco_sim_test/camera"
+
+
+@pytest.fixture(scope="module")
+def node():
+    proc = NodeProcess("mujoco_sim_node", {
+        "action_name": ACTION, "gripper_action_name": GRIPPER, "wrist_camera_ns": WRIST,
+        "fixed_camera_ns": "/mujoco_sim_test/fixed", "camera_rate": 2.0})
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def io(graph, node):
+    pub = graph.publisher(TOPIC, JointTrajectory, DEFAULT_QOS)
+    states = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
+    status = graph.subscribe("/mujoco_sim_node/status", String, STATUS_QOS)
+    assert graph.wait_for_subscriber(pub, timeout=120), node.output()
+    assert states.wait_count(5, timeout=120), node.output()
+    return pub, states, status
+
+
+def measured(states) -> np.ndarray:
+    return joint_state_to_arrays(states.snapshot()[-1]).positions
+
+
+def test_trajectory_executes_and_joint_states_follow_it(io, node):
+    pub, states, status = io
+    start = measured(states)
+    target = start + np.array([0.3, -0.2, 0.2, 0.2, 0.0, 0.2, 0.1])
+    plan = time_parameterize(np.vstack([(start + target) / 2, target]), start).validated()
+    pub.publish(plan_to_joint_trajectory(plan))
+    assert status.wait_for(lambda m: "executed" in status_of(m)["message"],
+                           timeout=plan.duration + 60), node.output()
+    assert wait_until(lambda: np.abs(measured(states) - target).max() < 3e-3, timeout=30)
+    msg = states.snapshot()[-1]
+    assert GRIPPER_JOINT in msg.name
+    assert status_of(status.snapshot()[-1])["final_error"] < 5e-3
+
+
+def test_jtc_rejection_is_reproduced_with_its_error_code(graph, io, node):
+    actions = pytest.importorskip("control_msgs.action", reason="control_msgs stand-in not built")
+    from msg_adapters.control import trajectory_goal
+
+    _, states, _ = io
+    start = measured(states)
+    plan = time_parameterize(np.vstack([start + 0.1]), start).validated()
+    goal = trajectory_goal(actions.FollowJointTrajectory, plan)
+    goal.trajectory.joint_names[0] = "joint_0"
+    handle, _ = graph.send_goal(actions.FollowJointTrajectory, ACTION, goal, timeout=60)
+    response = graph.goal_result(handle, timeout=60)
+    assert response.result.error_code == INVALID_JOINTS
+    assert "joint_0" in response.result.error_string
+    assert np.abs(measured(states) - start).max() < 2e-3  # never moved
+
+
+def test_gripper_out_of_range_is_refused(graph, io, node):
+    actions = pytest.importorskip("control_msgs.action", reason="control_msgs stand-in not built")
+    from msg_adapters.control import gripper_goal
+
+    _, _, status = io
+    pgc = actions.ParallelGripperCommand
+    handle, _ = graph.send_goal(pgc, GRIPPER, gripper_goal(pgc, 1.2, GRIPPER_JOINT), timeout=60)
+    assert handle is not None and not handle.accepted
+    assert status.wait_for(lambda m: "gripper goal refused" in status_of(m)["message"])
+    assert node.alive()
+
+
+def test_rgbd_and_evaluation_topics_arrive(graph, io, node):
+    colour = graph.subscribe(f"{WRIST}/color/image_raw", Image, SENSOR_QOS)
+    depth = graph.subscribe(f"{WRIST}/depth/image_raw", Image, SENSOR_QOS)
+    info = graph.subscribe(f"{WRIST}/color/camera_info", CameraInfo, SENSOR_QOS)
+    fixed = graph.subscribe("/mujoco_sim_test/fixed/depth/image_raw", Image, SENSOR_QOS)
+    contacts = graph.subscribe("/tref6/sim/contacts", String, DEFAULT_QOS)
+    for inbox in (colour, depth, info, fixed, contacts):
+        assert inbox.wait_count(1, timeout=120), node.output()
+    rgb, d, k = colour.snapshot()[-1], depth.snapshot()[-1], info.snapshot()[-1]
+    assert (rgb.encoding, rgb.width, rgb.height) == ("rgb8", 640, 480)
+    assert d.encoding == "16UC1" and d.header.frame_id == "camera_color_frame"
+    metres = depth_to_metres(d)
+    assert 0.3 < np.nanmedian(metres) < 3.0  # the wall and the table in view, in metres
+    assert np.allclose(np.reshape(k.k, (3, 3)), KINOVA_WRIST_COLOR.K)
+    assert "contacts" in json.loads(contacts.snapshot()[-1].data)
