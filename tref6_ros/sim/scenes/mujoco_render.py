@@ -173,15 +173,17 @@ def scene_mjcf(
 def cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
     """Cosine between the viewing ray and the surface normal estimated from the depth map."""
     h, w = depth.shape
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    rays = np.stack([(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, np.ones_like(u)], -1)
-    points = rays * depth[..., None]
-    du = np.gradient(points, axis=1)
-    dv = np.gradient(points, axis=0)
-    normal = np.cross(du, dv)
-    norm = np.linalg.norm(normal, axis=-1) * np.linalg.norm(rays, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cos = np.abs(np.einsum("hwk,hwk->hw", normal, rays)) / norm
+    d = np.asarray(depth, dtype=np.float32)
+    rx = ((np.arange(w, dtype=np.float32) - camera.cx) / camera.fx)[None, :]
+    ry = ((np.arange(h, dtype=np.float32) - camera.cy) / camera.fy)[:, None]
+    # the 3-D points x, y, z per pixel, one channel at a time (float32: 4x less work than
+    # stacked float64 arrays, ample for a cosine)
+    x, y = rx * d, ry * d
+    (xv, xu), (yv, yu), (zv, zu) = (np.gradient(c) for c in (x, y, d))
+    nx, ny, nz = yu * zv - zu * yv, zu * xv - xu * zv, xu * yv - yu * xv  # du x dv
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz) * np.sqrt(rx * rx + ry * ry + 1.0)
+        cos = np.abs(nx * rx + ny * ry + nz) / norm
     return np.where(np.isfinite(depth), np.nan_to_num(cos, nan=1.0), np.nan).astype(np.float32)
 
 
