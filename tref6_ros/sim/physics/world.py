@@ -283,7 +283,9 @@ class PhysicsWorld:
         return float(np.clip(closure_to_knuckle(np.mean(self.data.qpos[self._fadr])), 0.0, 0.8))
 
     def command_target(self) -> tuple[np.ndarray, np.ndarray]:
-        """The joint servo's current target: positions (rad) and velocities (rad/s)."""
+        """The joint servo's target for the current instant: positions (rad) and velocities
+        (rad/s); each step aims at the command of its end.
+        """
         return self.data.ctrl[self._pos_act].copy(), self.data.ctrl[self._vel_act].copy()
 
     # ------------------------------------------------------------------ commands
@@ -319,9 +321,10 @@ class PhysicsWorld:
         controller's command at every step.
         """
         mujoco, model, data = self._mujoco, self.model, self.data
-        steps = 1 if duration is None else max(int(round(duration / model.opt.timestep)), 0)
+        dt = model.opt.timestep
+        steps = 1 if duration is None else max(int(round(duration / dt)), 0)
         for _ in range(steps):
-            now = self.epoch + float(data.time)
+            now = self.epoch + float(data.time) + dt  # the target for the step's end
             if self._direct is not None:
                 q, qd = self._direct
             else:
