@@ -29,6 +29,7 @@ NODES = {
     "record_node": "RecordNode",
     "replay_node": "ReplayNode",
     "arm_sim_node": "ArmSimNode",
+    "mujoco_sim_node": "MujocoSimNode",
 }
 ROS_OWN = {"use_sim_time", "start_type_description_service"}
 """Parameters rclpy declares on every node."""
