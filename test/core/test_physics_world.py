@@ -90,7 +90,7 @@ def test_gripper_grasps_a_box_and_refuses_out_of_range():
     assert world.command_gripper(0.8) == ""
     world.step(1.5)
     width = 0.04
-    assert world.knuckle() == pytest.approx(closure_to_knuckle((STROKE - width) / 2), abs=0.02)
+    assert world.knuckle() == pytest.approx(closure_to_knuckle((STROKE - width) / 2), abs=0.01)
     world.model.opt.gravity[:] = (0.0, 0.0, -9.81)
     start = world.task_states()["box"].poses["box"][0]
     world.step(1.0)
