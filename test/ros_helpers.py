@@ -431,3 +431,23 @@ def make_demo_bag(
         "duration": float(t[-1]),
         "joint_count": len(t),
     }
+
+
+def stand_in_arm_io(graph: GraphClient, node: NodeProcess, timeout: float = TIMEOUT
+                    ) -> tuple[Any, Inbox, Inbox]:
+    """A stand-in arm's (arm_sim_node, mujoco_sim_node) trajectory publisher, /joint_states and
+    ~/status inboxes, once the node listens and publishes.
+    """
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from trajectory_msgs.msg import JointTrajectory
+
+    from tref6_ros.nodes.node_support import DEFAULT_QOS, STATUS_QOS
+
+    pub = graph.publisher("/joint_trajectory_controller/joint_trajectory", JointTrajectory,
+                          DEFAULT_QOS)
+    states = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
+    status = graph.subscribe(f"/{node.name}/status", String, STATUS_QOS)
+    assert graph.wait_for_subscriber(pub, timeout=timeout), node.output()
+    assert states.wait_count(5, timeout=timeout), node.output()
+    return pub, states, status

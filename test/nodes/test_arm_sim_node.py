@@ -3,15 +3,12 @@
 
 import numpy as np
 import pytest
-from ros_helpers import NodeProcess, node_help, status_of, wait_until
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from ros_helpers import NodeProcess, node_help, stand_in_arm_io, status_of, wait_until
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_to_arrays
 from msg_adapters.time import duration_msg
 from msg_adapters.trajectory import plan_to_joint_trajectory
-from tref6_ros.nodes.node_support import DEFAULT_QOS, STATUS_QOS
 from tref6_ros.robot import NAMED_POSES, time_parameterize
 
 TOPIC = "/joint_trajectory_controller/joint_trajectory"
@@ -28,12 +25,7 @@ def node():
 
 @pytest.fixture(scope="module")
 def io(graph, node):
-    pub = graph.publisher(TOPIC, JointTrajectory, DEFAULT_QOS)
-    states = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
-    status = graph.subscribe("/arm_sim_node/status", String, STATUS_QOS)
-    assert graph.wait_for_subscriber(pub), node.output()
-    assert states.wait_count(5), node.output()
-    return pub, states, status
+    return stand_in_arm_io(graph, node)
 
 
 def measured(states) -> np.ndarray:

@@ -9,15 +9,14 @@ import json
 
 import numpy as np
 import pytest
-from ros_helpers import NodeProcess, status_of, wait_until
-from sensor_msgs.msg import CameraInfo, Image, JointState
+from ros_helpers import NodeProcess, stand_in_arm_io, status_of, wait_until
+from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.image import depth_to_metres
 from msg_adapters.joint_state import GRIPPER_JOINT, joint_state_to_arrays
 from msg_adapters.trajectory import plan_to_joint_trajectory
-from tref6_ros.nodes.node_support import DEFAULT_QOS, SENSOR_QOS, STATUS_QOS
+from tref6_ros.nodes.node_support import DEFAULT_QOS, SENSOR_QOS
 from tref6_ros.perception.camera import KINOVA_WRIST_COLOR
 from tref6_ros.robot import time_parameterize
 from tref6_ros.robot.execution import INVALID_JOINTS
@@ -39,12 +38,7 @@ def node():
 
 @pytest.fixture(scope="module")
 def io(graph, node):
-    pub = graph.publisher(TOPIC, JointTrajectory, DEFAULT_QOS)
-    states = graph.subscribe("/joint_states", JointState, DEFAULT_QOS)
-    status = graph.subscribe("/mujoco_sim_node/status", String, STATUS_QOS)
-    assert graph.wait_for_subscriber(pub, timeout=120), node.output()
-    assert states.wait_count(5, timeout=120), node.output()
-    return pub, states, status
+    return stand_in_arm_io(graph, node, timeout=120)  # MuJoCo and the renderer start slowly
 
 
 def measured(states) -> np.ndarray:
