@@ -134,3 +134,25 @@ def test_scene_file_that_does_not_load_names_the_file_and_mujocos_message(tmp_pa
     good.write_text('<mujoco><worldbody><geom name="crate" type="box" size="0.1 0.1 0.1" '
                     'pos="1 1 0.1"/></worldbody></mujoco>')
     assert "crate" in PhysicsWorld(fragments=[load_fragment(good)]).xml
+
+
+def test_stand_in_arm_follows_the_clock_and_drops_what_it_cannot_catch_up():
+    from tref6_ros.sim.physics.stand_in import PhysicsArm, PhysicsGripper
+
+    world = PhysicsWorld()
+    arm, gripper = PhysicsArm(world, start=100.0, max_lag=0.25), PhysicsGripper(world)
+    assert world.time == pytest.approx(100.0)
+    q1 = HOME + np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert arm.receive(min_jerk(HOME, q1, 0.5), 100.0).accepted
+    assert arm.step(100.2).executing and world.time == pytest.approx(100.2)
+    done = [arm.step(100.2 + 0.01 * k).finished for k in range(1, 60)]
+    assert sum(f is not None for f in done) == 1  # reported once, with the measured error
+    assert arm.dropped == 0.0
+    behind = 102.0 - world.time
+    arm.step(102.0)  # over a second behind: 0.25 s simulated, the rest dropped
+    assert arm.dropped == pytest.approx(behind - 0.25, abs=1e-6)
+    assert world.time == pytest.approx(102.0)
+    assert gripper.command(0.5, world.time) == "" and not gripper.reached
+    arm.step(103.5)
+    arm.step(104.0)
+    assert gripper.reached and gripper.step(104.0) == pytest.approx(0.5, abs=1e-3)

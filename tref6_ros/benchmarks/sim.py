@@ -75,7 +75,7 @@ def track(plan: JointTrajectoryPlan, servo=None, settle: float = 0.5) -> dict:
     verdict = world.send_trajectory(plan)
     if not verdict.accepted:
         raise ValueError(f"the controller rejected the plan: {verdict.rejections[0]}")
-    robot, ee = Gen3(), world.model.body("end_effector_link").id
+    robot = Gen3()
     times, joint, cartesian = [], [], []
     for k in range(int((plan.duration + settle) / 0.01)):
         world.step(0.01)
@@ -84,7 +84,7 @@ def track(plan: JointTrajectoryPlan, servo=None, settle: float = 0.5) -> dict:
         times.append(world.time)
         joint.append(np.abs(q - command).max())
         if k % 5 == 0:
-            cartesian.append(np.linalg.norm(world.data.xpos[ee] - robot.fk(command)[:3, 3]))
+            cartesian.append(np.linalg.norm(robot.fk(q)[:3, 3] - robot.fk(command)[:3, 3]))
     joint = np.asarray(joint)
     return {"times": np.asarray(times), "joint": joint, "max": float(joint.max()),
             "rms": float(np.sqrt(np.mean(joint**2))), "ee_max_mm": 1e3 * float(max(cartesian)),
@@ -219,8 +219,9 @@ def write_markdown(out: Path, command: str, rtf: dict, fps: dict, results: dict,
         f"Servo: kp {servo.kp} N m/rad, kv {servo.kv} N m s/rad (velocity fed forward), "
         f"damping {servo.damping} N m s/rad, armature {servo.armature} kg m^2, gravity "
         "compensated through the actuators, effort-limited as the URDF. Error = "
-        "|measured - commanded| joint position, max over joints and time; end effector = "
-        "distance between end_effector_link and where the command puts it.", "",
+        "|measured - commanded| joint position at the same instant, max over joints and time; "
+        "end effector = distance between end_effector_link at the measured and at the "
+        "commanded joints (the URDF's kinematics).", "",
         "| set | trajectory | duration (s) | max (mrad) | RMS (mrad) | end effector max (mm) "
         "| final error (mrad) |",
         "|---|---|---|---|---|---|---|",

@@ -283,10 +283,20 @@ class PhysicsWorld:
         return float(np.clip(closure_to_knuckle(np.mean(self.data.qpos[self._fadr])), 0.0, 0.8))
 
     def command_target(self) -> tuple[np.ndarray, np.ndarray]:
-        """The joint servo's target for the current instant: positions (rad) and velocities
-        (rad/s); each step aims at the command of its end.
+        """The command at the current instant: positions (rad) and velocities (rad/s), what
+        the servo's target is during the next step (compare with :meth:`measured`).
         """
-        return self.data.ctrl[self._pos_act].copy(), self.data.ctrl[self._vel_act].copy()
+        q, qd = self._command(self.time)
+        return np.array(q, dtype=float), np.array(qd, dtype=float)
+
+    def _command(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """The direct command, or the controller's at ``now`` (recording a finished motion)."""
+        if self._direct is not None:
+            return self._direct
+        sample = self.controller.step(now)
+        if sample.finished is not None:
+            self._record(sample.finished)
+        return sample.positions, sample.velocities
 
     # ------------------------------------------------------------------ commands
     def send_trajectory(self, plan: JointTrajectoryPlan) -> Verdict:
@@ -321,17 +331,10 @@ class PhysicsWorld:
         controller's command at every step.
         """
         mujoco, model, data = self._mujoco, self.model, self.data
-        dt = model.opt.timestep
-        steps = 1 if duration is None else max(int(round(duration / dt)), 0)
+        steps = 1 if duration is None else max(int(round(duration / model.opt.timestep)), 0)
         for _ in range(steps):
-            now = self.epoch + float(data.time) + dt  # the target for the step's end
-            if self._direct is not None:
-                q, qd = self._direct
-            else:
-                sample = self.controller.step(now)
-                q, qd = sample.positions, sample.velocities
-                if sample.finished is not None:
-                    self._record(sample.finished)
+            now = self.epoch + float(data.time)
+            q, qd = self._command(now)
             data.ctrl[self._pos_act] = q
             data.ctrl[self._vel_act] = qd
             data.ctrl[self._finger_act] = knuckle_to_closure(self.gripper.step(now))
