@@ -33,6 +33,9 @@ ARGUMENTS: dict[str, tuple[str, str]] = {
     "mode": ("live", f"what to run: {', '.join(MODES)}"),
     "bag": ("", "bag to replay (demo, scene): a shipped bag's name (door_demo_fixed) or a path"),
     "sim_arm": ("", "start arm_sim_node, the stand-in arm ('' = the mode's default: scene only)"),
+    "world": ("kinematic", "the stand-in arm of mode scene: kinematic (arm_sim_node) or mujoco "
+                           "(mujoco_sim_node: the arm in physics; its cameras off, the bag's "
+                           "camera is the scene)"),
     "dry_run": ("", "dmp_node never sends the trajectory ('' = the mode's default: live true, "
                     "demo false)"),
     "rate": ("1.0", "replay speed factor (1 real time, 0 fastest)"),
@@ -44,6 +47,8 @@ ARGUMENTS: dict[str, tuple[str, str]] = {
 }
 """Launch argument -> (default, description); the launch file declares exactly these."""
 ARM_POSES = ("home", "retract", "zero")
+WORLDS = {"kinematic": "arm_sim_node", "mujoco": "mujoco_sim_node"}
+"""The ``world`` launch argument -> the stand-in arm's executable (mode scene)."""
 SCENE_REPLAY_DELAY = 4.0
 """s from the scene replay's start to its first frame: every node of the demo launch must have
 matched the stand-in arm first (Fast DDS re-announces every 3 s), or dmp_node plans from no
@@ -225,6 +230,7 @@ def _pipeline(args: Mapping[str, str], sim_time: bool, dry_run: bool,
 
 def _plan_demo(args: Mapping[str, str], bag_dirs: Sequence[Path]) -> LaunchPlan:
     sim_time = _sim_time(args, "demo")
+    _world(args, "demo")
     if parse_flag(args, "sim_arm"):
         raise LaunchRefused("sim_arm:=true with mode:=demo: the bag publishes /joint_states and "
                             "so would the stand-in arm (two publishers, a mixed-up recording); "
@@ -298,13 +304,17 @@ def _plan_scene(args: Mapping[str, str], bag_dirs: Sequence[Path]) -> LaunchPlan
     if "/joint_states" in bag.topics:
         notes.append(f"{bag.path.name}'s /joint_states is left out: the stand-in arm publishes "
                      "/joint_states")
+    arm_node = WORLDS[_world(args, "scene")]
+    if arm_node == "mujoco_sim_node":  # the bag's camera is the scene: no rendered images
+        arm = {**arm, "wrist_camera_ns": "", "fixed_camera_ns": ""}
     nodes = (NodeSpec("replay_node", "replay_scene", replay),
-             NodeSpec("arm_sim_node", "arm_sim_node", arm))
+             NodeSpec(arm_node, arm_node, arm))
     return LaunchPlan("scene", nodes, tuple(notes))
 
 
 def _plan_live(args: Mapping[str, str], bag_dirs: Sequence[Path]) -> LaunchPlan:
     _sim_time(args, "live")
+    _world(args, "live")
     if str(args.get("bag", "")).strip():
         raise LaunchRefused("bag with mode:=live: live runs on the real driver and camera; a "
                             "bag is replayed with mode:=demo or mode:=scene")
@@ -321,6 +331,17 @@ def _plan_live(args: Mapping[str, str], bag_dirs: Sequence[Path]) -> LaunchPlan:
              "demonstration with ros2 service call /record_node/start std_srvs/srv/Trigger "
              f"(and /record_node/stop); {sending}"]
     return LaunchPlan("live", tuple(nodes), tuple(notes))
+
+
+def _world(args: Mapping[str, str], mode: str) -> str:
+    """The ``world`` argument, checked: any of :data:`WORLDS` in mode scene, kinematic else."""
+    world = str(args.get("world", "kinematic")).strip() or "kinematic"
+    if world not in WORLDS:
+        raise LaunchRefused(f"world:={world}: choose one of {sorted(WORLDS)}")
+    if mode != "scene" and world != "kinematic":
+        raise LaunchRefused(f"world:={world} with mode:={mode}: only mode:=scene starts a "
+                            "stand-in arm")
+    return world
 
 
 def _arm_parameters(start: Mapping[str, Any] | None, pose: str) -> dict[str, Any]:

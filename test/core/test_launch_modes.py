@@ -94,6 +94,15 @@ def test_scene_replays_only_the_camera_and_starts_the_arm_at_the_scene_start(dir
     assert arm["gripper_position"] == pytest.approx(start["position"][7])
 
 
+def test_scene_in_the_physical_world_starts_mujoco_sim_node_without_its_cameras(dirs):
+    p = plan(dirs, mode="scene", bag=SCENE, world="mujoco")
+    assert names(p) == ["replay_scene", "mujoco_sim_node"]
+    arm = p.node("mujoco_sim_node")
+    assert arm.executable == "mujoco_sim_node"
+    assert arm.parameters["initial_pose"] == "custom"
+    assert arm.parameters["wrist_camera_ns"] == "" and arm.parameters["fixed_camera_ns"] == ""
+
+
 def test_scene_without_scene_json_starts_the_arm_at_the_named_pose(dirs, tmp_path):
     bag = tmp_path / "my_scene"
     shutil.copytree(dirs[0] / SCENE, bag, ignore=shutil.ignore_patterns("scene.json"))
@@ -135,6 +144,8 @@ REFUSED = [
     ({"mode": "scene", "bag": SCENE, "arm_pose": "up"}, "arm_pose:=up"),
     ({"mode": "live", "bag": DEMO}, "real driver and camera"),
     ({"mode": "live", "sim_arm": "true"}, "nothing is simulated"),
+    ({"mode": "scene", "bag": SCENE, "world": "gazebo"}, "world:=gazebo"),
+    ({"mode": "demo", "bag": DEMO, "world": "mujoco"}, "only mode:=scene"),
     ({"mode": "live", "use_sim_time": "true"}, "nothing publishes /clock"),
     ({"mode": "sim"}, "unknown mode 'sim'"),
     ({"mode": "demo", "bags": DEMO}, "unknown launch argument(s) ['bags']"),
