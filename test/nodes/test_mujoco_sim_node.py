@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 from ros_helpers import NodeProcess, stand_in_arm_io, status_of, wait_until
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
 from msg_adapters.image import depth_to_metres
@@ -102,3 +102,21 @@ def test_rgbd_and_evaluation_topics_arrive(graph, io, node):
     assert 0.3 < np.nanmedian(metres) < 3.0  # the wall and the table in view, in metres
     assert np.allclose(np.reshape(k.k, (3, 3)), KINOVA_WRIST_COLOR.K)
     assert "contacts" in json.loads(contacts.snapshot()[-1].data)
+
+
+def test_a_lost_camera_leaves_the_arm_running_and_says_so(graph):
+    # glfw without a display: the renderer cannot start, as on a machine without GL
+    lost = NodeProcess("mujoco_sim_node", {
+        "joint_states_topic": "/mujoco_lost_test/joint_states",
+        "trajectory_topic": "/mujoco_lost_test/joint_trajectory",
+        "action_name": "/mujoco_lost_test/follow_joint_trajectory",
+        "gripper_action_name": "/mujoco_lost_test/gripper_cmd",
+        "wrist_camera_ns": "/mujoco_lost_test/camera", "fixed_camera_ns": ""},
+        ros_args=["-r", "__node:=mujoco_lost_test"], env={"MUJOCO_GL": "glfw", "DISPLAY": ""})
+    try:
+        assert lost.wait_for_output("camera lost", timeout=120), lost.output()
+        states = graph.subscribe("/mujoco_lost_test/joint_states", JointState, DEFAULT_QOS)
+        assert states.wait_count(20, timeout=60), lost.output()
+        assert lost.alive()
+    finally:
+        lost.stop()
