@@ -27,7 +27,7 @@ from tref6_ros.parameters import write_params_files
 
 LAUNCH_FILE = REPO / "launch" / "tref6.launch.py"
 PIPELINE = {"record_node", "infer_node", "ground_node", "frame_node", "dmp_node"}
-OPTIONAL = {"replay_node", "arm_sim_node"}
+OPTIONAL = {"replay_node", "arm_sim_node", "mujoco_sim_node"}
 SHARED_BAG = "demo_in_share"
 """A demonstration bag only the stand-in share directory holds (bags/<SHARED_BAG>)."""
 UNINSTALLED = "frame_node"
@@ -184,6 +184,8 @@ def test_arguments_are_declared_with_their_defaults_and_nothing_else_starts(desc
 MODES = {
     "demo": {"mode": "demo", "bag": SHARED_BAG},
     "scene": {"mode": "scene", "bag": "door_hinge_right-left_angled_fixed"},
+    "scene_mujoco": {"mode": "scene", "bag": "door_hinge_right-left_angled_fixed",
+                     "world": "mujoco"},
     "live": {"mode": "live"},
 }
 
