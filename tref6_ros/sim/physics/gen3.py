@@ -90,7 +90,9 @@ class ArmServo:
     ``kp`` (N m/rad) acts on the position error, ``kv`` (N m s/rad) on the velocity error
     (the command's velocity is fed forward), ``damping`` (N m s/rad) is the joint's viscous
     friction and ``armature`` (kg m^2) the reflected rotor inertia of the harmonic drives.
-    Tuned on a min-jerk move and a DMP trajectory (bench/results/sim.md).
+    Set by hand: ``kv`` near critical damping of ``kp`` with the armature and the links'
+    inertia, ``kp`` as stiff as a 2 ms step integrates steadily. ``tref6-bench sim`` measures
+    the tracking they give and sweeps the gains (bench/results/sim.md).
     """
 
     kp: tuple[float, ...] = (3000.0, 3000.0, 3000.0, 3000.0, 1000.0, 1000.0, 1000.0)
