@@ -463,3 +463,25 @@ def test_point_cloud_with_other_fields_big_endian_doubles_and_rows_is_read():
     msg.fields = [field(name=n, offset=4 + 8 * i, datatype=2, count=1) for i, n in enumerate("xyz")]
     with pytest.raises(ValueError, match="datatype"):
         cloud_to_points(msg)
+
+
+def test_task_state_becomes_joint_state_poses_wrenches_and_contacts():
+    import json
+
+    from msg_adapters.task_state import task_state_messages
+    from tref6_ros.sim.physics.fragment import Contact, TaskState
+
+    state = TaskState(12.5, joints={"door_hinge": 1.1, "door_latch": 0.02},
+                      poses={"peg_cube": (np.array([0.4, -0.2, 0.05]),
+                                          np.array([0.0, 0.0, 0.3826834, 0.9238795]))},
+                      forces={"wiping_sponge": np.array([0.1, -0.2, 7.5])},
+                      contacts=(Contact("wiping_sponge_geom", "wiping_board", 7.5),))
+    msgs = task_state_messages(state, stamp_ns=12_500_000_000)
+    assert list(msgs.joints.name) == ["door_hinge", "door_latch"]
+    assert list(msgs.joints.position) == pytest.approx([1.1, 0.02])
+    pose = msgs.poses["peg_cube"]
+    assert pose.header.frame_id == "base_link" and pose.header.stamp.sec == 12
+    assert (pose.pose.position.x, pose.pose.orientation.w) == pytest.approx((0.4, 0.9238795))
+    assert msgs.forces["wiping_sponge"].wrench.force.z == pytest.approx(7.5)
+    assert json.loads(msgs.contacts.data)["contacts"] == [
+        {"geom1": "wiping_sponge_geom", "geom2": "wiping_board", "force": 7.5}]
