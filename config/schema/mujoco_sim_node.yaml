@@ -98,8 +98,8 @@ mujoco_sim_node:
     type: double
     default_value: 0.0001
     description: >-
-      standard deviation of the joint positions on /joint_states (rad; velocities get ten
-      times it in rad/s): the encoders' noise
+      standard deviation of the joint positions on /joint_states, the knuckle's too (rad;
+      velocities get ten times it in rad/s): the encoders' noise
     read_only: true
     validation:
       bounds<>: [0.0, 0.01]

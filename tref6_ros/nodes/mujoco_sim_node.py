@@ -11,8 +11,8 @@ world's, :mod:`tref6_ros.sim.physics.stand_in`):
   :class:`~tref6_ros.sim.physics.world.PhysicsWorld`;
 - the gripper action (ParallelGripperCommand or GripperCommand): the fingers follow the
   knuckle's command ramp and stop on what they grasp; out of 0.0 .. 0.8 rad is refused;
-- ``/joint_states`` at ``rate`` Hz: the measured joints with encoder noise and the knuckle
-  from the fingers' measured travel;
+- ``/joint_states`` at ``rate`` Hz: the measured joints and the knuckle (from the fingers'
+  measured travel), with encoder noise;
 - RGB-D of the wrist camera (``wrist_camera_ns``, kinova_vision's topics) and the fixed
   camera of config/cameras.yaml (``fixed_camera_ns``): colour rgb8, depth 16UC1 in mm
   registered to the colour camera, CameraInfo for both, at ``camera_rate`` Hz, with the depth

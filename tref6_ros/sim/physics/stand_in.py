@@ -132,8 +132,10 @@ class PhysicsGripper:
         self.world.gripper.set(self.world.knuckle())
 
     def step(self, now: float) -> float:
-        """The measured knuckle position (rad); the arm's :meth:`PhysicsArm.step` steps."""
-        return self.world.knuckle()
+        """The knuckle position (rad) as its encoder reports it; :meth:`PhysicsArm.step`
+        steps the world.
+        """
+        return self.world.knuckle(noisy=True)
 
     @property
     def reached(self) -> bool:

@@ -278,9 +278,14 @@ class PhysicsWorld:
             qd = qd + self._rng.normal(0.0, 10.0 * self.encoder_noise, qd.shape)
         return q, qd
 
-    def knuckle(self) -> float:
-        """The gripper's knuckle position (rad) from the fingers' measured travel."""
-        return float(np.clip(closure_to_knuckle(np.mean(self.data.qpos[self._fadr])), 0.0, 0.8))
+    def knuckle(self, noisy: bool = False) -> float:
+        """The gripper's knuckle position (rad) from the fingers' measured travel; with
+        ``noisy``, as its encoder reports it (``encoder_noise``), inside 0.0 .. 0.8.
+        """
+        k = float(closure_to_knuckle(np.mean(self.data.qpos[self._fadr])))
+        if noisy and self.encoder_noise > 0.0:
+            k += float(self._rng.normal(0.0, self.encoder_noise))
+        return float(np.clip(k, 0.0, 0.8))
 
     def command_target(self) -> tuple[np.ndarray, np.ndarray]:
         """The command at the current instant: positions (rad) and velocities (rad/s), what
