@@ -174,6 +174,8 @@ def plot(results: dict, sweep: dict, out: Path) -> Path:
     axes[2].axvline(1.0, color="k", ls="--", label="default servo")
     axes[2].set(xscale="log", title="Gain sweep (tuning set): kp x scale, kv x sqrt(scale)",
                 xlabel="gain scale (-)", ylabel="tracking error (mrad)")
+    axes[2].set_xticks(scales, [f"{s:g}" for s in scales])
+    axes[2].minorticks_off()
     axes[2].legend(fontsize=8)
     axes[2].grid(True, alpha=0.3)
     fig.tight_layout()
