@@ -20,7 +20,7 @@ from tref6_ros.sim.physics.tasks.base import load_physics
 from tref6_ros.sim.physics.tasks.family import randomised_variant, randomised_variants
 from tref6_ros.sim.scenes import list_variations, make_scene
 from tref6_ros.sim.scenes.layout import load_config, rotation_about
-from tref6_ros.sim.scenes.mujoco_render import _camera_xml
+from tref6_ros.sim.scenes.mujoco_render import camera_xml
 
 CFG = load_config()
 MM = 1e-3
@@ -149,7 +149,7 @@ def test_the_physical_world_has_the_open3d_scenes_depth(task, variation):
     camera = fixed_camera().resized(320, 240)
     scene = make_scene(task, variation, noise=False, camera=camera)
     model, data = world(make_task(task, variation),
-                        MjcfFragment("camera", worldbody=_camera_xml(camera)))
+                        MjcfFragment("camera", worldbody=camera_xml(camera)))
     renderer = mujoco.Renderer(model, camera.height, camera.width)
     try:
         renderer.enable_depth_rendering()

@@ -20,19 +20,19 @@ explicit ``MUJOCO_GL`` is kept.
 
 from __future__ import annotations
 
-import glob
-import os
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tref6_ros.perception.camera import PinholeCamera
+from tref6_ros.sim.physics.gl import gl_backend
 from tref6_ros.sim.scenes.primitives import Part
 from tref6_ros.sim.scenes.render import Lighting, RenderResult
 from tref6_ros.sim.scenes.solids import Solid
 
-__all__ = ["MujocoRenderer", "gl_backend", "render_mujoco", "scene_mjcf"]
+__all__ = ["MujocoRenderer", "camera_xml", "cos_incidence", "gl_backend", "lights_xml",
+           "render_mujoco", "scene_mjcf"]
 
 #: Near and far clipping planes (m); the model's extent is 1 m so these are absolute.
 ZNEAR, ZFAR = 0.02, 30.0
@@ -43,30 +43,23 @@ _HALF = {"box": (0.5, 0.5, 0.5), "cylinder": (1.0, 0.5), "capsule": (1.0, 0.5),
 _OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
 
 
-def gl_backend() -> str:
-    """Set and return ``MUJOCO_GL``: kept if set, else glfw with a display, egl with a GPU
-    render node, osmesa (CPU) otherwise.
-    """
-    if not os.environ.get("MUJOCO_GL"):
-        if os.environ.get("DISPLAY"):
-            os.environ["MUJOCO_GL"] = "glfw"
-        elif glob.glob("/dev/dri/renderD*") or os.path.exists("/dev/nvidia0"):
-            os.environ["MUJOCO_GL"] = "egl"
-        else:
-            os.environ["MUJOCO_GL"] = "osmesa"
-    return os.environ["MUJOCO_GL"]
-
-
-def _numbers(values) -> str:
+def mjcf_numbers(values) -> str:
+    """Numbers as an MJCF attribute value (9 significant digits, space separated)."""
     return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
 
 
-def _pose(T: np.ndarray) -> str:
+def mjcf_pose(T: np.ndarray) -> str:
+    """A 4x4 pose as MJCF `pos` and `quat` (w, x, y, z: MuJoCo order) attributes."""
     q = Rotation.from_matrix(T[:3, :3]).as_quat()  # x, y, z, w
-    return f'pos="{_numbers(T[:3, 3])}" quat="{_numbers([q[3], q[0], q[1], q[2]])}"'
+    return f'pos="{mjcf_numbers(T[:3, 3])}" quat="{mjcf_numbers([q[3], q[0], q[1], q[2]])}"'
 
 
-def _camera_xml(camera: PinholeCamera) -> str:
+def camera_xml(camera: PinholeCamera, name: str = "rgbd") -> str:
+    """An MJCF ``<camera>`` with ``camera``'s intrinsics exactly, at its optical frame's pose.
+
+    ``camera.T_base_camera`` is read as the pose in the enclosing body (``base_link`` for a
+    camera in the worldbody, the mounting body for a camera on the arm). Ideal pinhole only.
+    """
     if camera.has_distortion:
         raise ValueError("the MuJoCo renderer has no lens distortion: pass an ideal pinhole")
     T = np.eye(4)
@@ -79,8 +72,31 @@ def _camera_xml(camera: PinholeCamera) -> str:
     offset = ((w - 1) / 2.0 - camera.cx, (h - 1) / 2.0 - camera.cy)
     sensor = (w * 1e-5, h * 1e-5)  # any sensor size: focal and principal scale with it
     return (
-        f'<camera name="rgbd" {_pose(T)} resolution="{w} {h}" sensorsize="{_numbers(sensor)}" '
-        f'focalpixel="{_numbers([camera.fx, camera.fy])}" principalpixel="{_numbers(offset)}"/>'
+        f'<camera name={quoteattr(name)} {mjcf_pose(T)} resolution="{w} {h}" '
+        f'sensorsize="{mjcf_numbers(sensor)}" '
+        f'focalpixel="{mjcf_numbers([camera.fx, camera.fy])}" '
+        f'principalpixel="{mjcf_numbers(offset)}"/>'
+    )
+
+
+def lights_xml(lighting: Lighting | None = None, *, shadows: bool = True) -> str:
+    """The scene's two MJCF lights: the directional ``sun`` (``lighting``'s direction towards
+    the light, diffuse weight times its colour, casting shadows if ``shadows``) and a
+    shadowless ``sky`` carrying the ambient term; the defaults of :class:`Lighting` if None.
+    """
+    lighting = lighting or Lighting()
+    colour = np.asarray(lighting.colour, dtype=float)
+    towards = np.asarray(lighting.direction, dtype=float)
+    towards = towards / np.linalg.norm(towards)
+    return (
+        f'<light name="sun" directional="true" pos="{mjcf_numbers(3.0 * towards)}" '
+        f'dir="{mjcf_numbers(-towards)}" diffuse="{mjcf_numbers(lighting.diffuse * colour)}" '
+        'ambient="0 0 0" specular="0 0 0" '
+        f'castshadow="{"true" if shadows else "false"}"/>\n'
+        # MuJoCo's shadows take a light's ambient term too: the ambient comes from a second,
+        # shadowless light so that shadowed surfaces keep it, as in the raycaster.
+        f'    <light name="sky" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0 0 0" '
+        f'ambient="{mjcf_numbers(lighting.ambient * colour)}" specular="0 0 0" castshadow="false"/>'
     )
 
 
@@ -110,42 +126,29 @@ def scene_mjcf(
     """
     if not solids:
         raise ValueError("scene_mjcf needs at least one solid")
-    lighting = lighting or Lighting()
-    colour = np.asarray(lighting.colour, dtype=float)
-    towards = np.asarray(lighting.direction, dtype=float)
-    towards = towards / np.linalg.norm(towards)
     width = max(camera.width if camera else 640, 64)
     height = max(camera.height if camera else 480, 64)
     materials, geoms = [], []
     for i, s in enumerate(solids):
         materials.append(
-            f'<material name="m{i}" rgba="{_numbers(s.albedo)} 1" specular="0" shininess="0" '
+            f'<material name="m{i}" rgba="{mjcf_numbers(s.albedo)} 1" specular="0" shininess="0" '
             'reflectance="0"/>'
         )
         name = quoteattr(f"{s.name}_{i}")
         if isinstance(s, Part):  # a triangle mesh already placed in base_link
             faces = " ".join(str(int(k)) for k in np.asarray(s.mesh.triangles).ravel())
             materials.append(
-                f'<mesh name="mesh{i}" vertex="{_numbers(np.asarray(s.mesh.vertices))}" '
+                f'<mesh name="mesh{i}" vertex="{mjcf_numbers(np.asarray(s.mesh.vertices))}" '
                 f'face="{faces}" inertia="shell"/>'
             )
             geoms.append(f'<geom name={name} type="mesh" mesh="mesh{i}" material="m{i}"/>')
             continue
         size = np.asarray(s.size) * np.asarray(_HALF[s.kind])
         geoms.append(
-            f'<geom name={name} type="{s.kind}" size="{_numbers(size)}" '
-            f'{_pose(s.T)} material="m{i}"/>'
+            f'<geom name={name} type="{s.kind}" size="{mjcf_numbers(size)}" '
+            f'{mjcf_pose(s.T)} material="m{i}"/>'
         )
-    light = (
-        f'<light name="sun" directional="true" pos="{_numbers(3.0 * towards)}" '
-        f'dir="{_numbers(-towards)}" diffuse="{_numbers(lighting.diffuse * colour)}" '
-        'ambient="0 0 0" specular="0 0 0" '
-        f'castshadow="{"true" if shadows else "false"}"/>\n'
-        # MuJoCo's shadows take a light's ambient term too: the ambient comes from a second,
-        # shadowless light so that shadowed surfaces keep it, as in the raycaster.
-        f'    <light name="sky" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0 0 0" '
-        f'ambient="{_numbers(lighting.ambient * colour)}" specular="0 0 0" castshadow="false"/>'
-    )
+    light = lights_xml(lighting, shadows=shadows)
     return "\n".join(
         [
             f'<mujoco model="{model_name}">',
@@ -163,25 +166,27 @@ def scene_mjcf(
             "  <worldbody>",
             "    " + light,
             *("    " + g for g in geoms),
-            *(["    " + _camera_xml(camera)] if camera is not None else []),
+            *(["    " + camera_xml(camera)] if camera is not None else []),
             "  </worldbody>",
             "</mujoco>",
         ]
     )
 
 
-def _cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
+def cos_incidence(depth: np.ndarray, camera: PinholeCamera) -> np.ndarray:
     """Cosine between the viewing ray and the surface normal estimated from the depth map."""
     h, w = depth.shape
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-    rays = np.stack([(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, np.ones_like(u)], -1)
-    points = rays * depth[..., None]
-    du = np.gradient(points, axis=1)
-    dv = np.gradient(points, axis=0)
-    normal = np.cross(du, dv)
-    norm = np.linalg.norm(normal, axis=-1) * np.linalg.norm(rays, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cos = np.abs(np.einsum("hwk,hwk->hw", normal, rays)) / norm
+    d = np.asarray(depth, dtype=np.float32)
+    rx = ((np.arange(w, dtype=np.float32) - camera.cx) / camera.fx)[None, :]
+    ry = ((np.arange(h, dtype=np.float32) - camera.cy) / camera.fy)[:, None]
+    # the 3-D points x, y, z per pixel, one channel at a time (float32: 4x less work than
+    # stacked float64 arrays, ample for a cosine)
+    x, y = rx * d, ry * d
+    (xv, xu), (yv, yu), (zv, zu) = (np.gradient(c) for c in (x, y, d))
+    nx, ny, nz = yu * zv - zu * yv, zu * xv - xu * zv, xu * yv - yu * xv  # du x dv
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz) * np.sqrt(rx * rx + ry * ry + 1.0)
+        cos = np.abs(nx * rx + ny * ry + nz) / norm
     return np.where(np.isfinite(depth), np.nan_to_num(cos, nan=1.0), np.nan).astype(np.float32)
 
 
@@ -243,7 +248,7 @@ class MujocoRenderer:
         depth = np.where((depth > 0) & (depth < 0.999 * ZFAR) & (ids > 0), depth, np.nan)
         depth = depth.astype(np.float32)
         return RenderResult(
-            rgb=rgb, depth=depth, ids=ids, cos_incidence=_cos_incidence(depth, self.camera)
+            rgb=rgb, depth=depth, ids=ids, cos_incidence=cos_incidence(depth, self.camera)
         )
 
     def close(self) -> None:

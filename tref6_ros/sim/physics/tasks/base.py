@@ -14,7 +14,7 @@ import numpy as np
 
 from tref6_ros.config import load_yaml
 from tref6_ros.sim.physics.fragment import Contact, MjcfFragment, TaskState
-from tref6_ros.sim.scenes.mujoco_render import _numbers, _pose
+from tref6_ros.sim.scenes.mujoco_render import mjcf_numbers, mjcf_pose
 from tref6_ros.sim.scenes.scene import SceneTruth
 
 __all__ = ["PhysicsTask", "TaskTruth", "geom_xml", "load_physics", "pose_xyzw", "task_contacts"]
@@ -57,7 +57,7 @@ class TaskTruth:
 
 def rgba(albedo, alpha: float = 1.0) -> str:
     """An MJCF ``rgba`` attribute value from an albedo."""
-    return _numbers([*np.asarray(albedo, dtype=float).reshape(3), alpha])
+    return mjcf_numbers([*np.asarray(albedo, dtype=float).reshape(3), alpha])
 
 
 def geom_xml(name: str, kind: str, half_size, T: np.ndarray, albedo, *, collide: bool = True,
@@ -69,7 +69,7 @@ def geom_xml(name: str, kind: str, half_size, T: np.ndarray, albedo, *, collide:
     if origin is not None:
         T[:3, 3] -= np.asarray(origin, dtype=float)
     flags = "" if collide else ' contype="0" conaffinity="0" group="1"'
-    return (f'<geom name="{name}" type="{kind}" size="{_numbers(half_size)}" {_pose(T)} '
+    return (f'<geom name="{name}" type="{kind}" size="{mjcf_numbers(half_size)}" {mjcf_pose(T)} '
             f'rgba="{rgba(albedo)}"{flags}{(" " + extra) if extra else ""}/>')
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from tref6_ros.sim.physics.fragment import MjcfFragment
 from tref6_ros.sim.physics.tasks.base import PhysicsTask, TaskTruth, geom_xml, load_physics
-from tref6_ros.sim.scenes.mujoco_render import _numbers
+from tref6_ros.sim.scenes.mujoco_render import mjcf_numbers
 from tref6_ros.sim.scenes.primitives import frame_from_axes
 from tref6_ros.sim.scenes.tasks import door as scene_door
 
@@ -96,7 +96,7 @@ class DoorTask(PhysicsTask):
             fixed_names.append("door_plinth")
 
         at = axis_point
-        friction = f'friction="{_numbers(phys["handle_friction"])}" condim="4"'
+        friction = f'friction="{mjcf_numbers(phys["handle_friction"])}" condim="4"'
         on_face = edge_centre + to_handle * (span - inset)
         bar_centre = on_face + n * (standoff + bar / 2)
         panel_size = np.array([thick, W - 2 * margin, H - 2 * margin])
@@ -122,8 +122,8 @@ class DoorTask(PhysicsTask):
         stay = ' gravcomp="1"' if phys.get("stay", True) else ""
         worldbody = "\n".join([
             '<body name="door_cabinet">', *fixed, "</body>",
-            f'<body name="door_door" pos="{_numbers(at)}"{stay}>',
-            f'<joint name="door_hinge" type="hinge" pos="0 0 0" axis="{_numbers(axis_dir)}" '
+            f'<body name="door_door" pos="{mjcf_numbers(at)}"{stay}>',
+            f'<joint name="door_hinge" type="hinge" pos="0 0 0" axis="{mjcf_numbers(axis_dir)}" '
             f'range="0 {upper:.9g}" damping="{hinge["damping"]}" '
             f'frictionloss="{hinge["frictionloss"]}" armature="{hinge["armature"]}"/>',
             *door_geoms,
@@ -149,5 +149,5 @@ def _plate_inertial(mass: float, size: np.ndarray, T: np.ndarray, origin: np.nda
     inertia = T[:3, :3] @ local @ T[:3, :3].T
     full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
             inertia[1, 2]]
-    return (f'<inertial pos="{_numbers(T[:3, 3] - origin)}" mass="{mass:.9g}" '
-            f'fullinertia="{_numbers(full)}"/>')
+    return (f'<inertial pos="{mjcf_numbers(T[:3, 3] - origin)}" mass="{mass:.9g}" '
+            f'fullinertia="{mjcf_numbers(full)}"/>')

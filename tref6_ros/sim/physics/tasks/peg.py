@@ -21,7 +21,7 @@ import numpy as np
 
 from tref6_ros.sim.physics.fragment import MjcfFragment
 from tref6_ros.sim.physics.tasks.base import PhysicsTask, TaskTruth, geom_xml, load_physics
-from tref6_ros.sim.scenes.mujoco_render import _numbers
+from tref6_ros.sim.scenes.mujoco_render import mjcf_numbers
 from tref6_ros.sim.scenes.primitives import frame_from_axes, translation
 from tref6_ros.sim.scenes.tasks import peg as scene_peg
 
@@ -117,8 +117,8 @@ class PegTask(PhysicsTask):
         parts, scene = scene_peg.build(cfg, variation, rng, layout=layout, jitter=jitter,
                                        distractors=distractors)
         p = scene.params
-        solref = f'solref="{_numbers(phys["solref"])}"'
-        rod_friction = f'friction="{_numbers(phys["rod_friction"])}" {solref}'
+        solref = f'solref="{mjcf_numbers(phys["solref"])}"'
+        rod_friction = f'friction="{mjcf_numbers(phys["rod_friction"])}" {solref}'
         rods = [_rod_xml(cfg, p["rod"], np.asarray(p["rod_xy"]), "peg_rod", rod_friction)]
         fixed = ["peg_rod", "peg_rod_base"]
         for colour in p["distractors"]:
@@ -129,7 +129,7 @@ class PegTask(PhysicsTask):
 
         spec = cfg["peg"]["objects"][p["object"]]
         obj_phys = phys["objects"][p["object"]]
-        friction = f'friction="{_numbers(phys["friction"])}" condim="4" {solref}'
+        friction = f'friction="{mjcf_numbers(phys["friction"])}" condim="4" {solref}'
         pieces, hole, centre_z = object_geoms(spec, obj_phys, int(phys["segments"]))
         mass = float(obj_phys["mass"]) / len(pieces)
         centre = np.array([*p["object_xy"], centre_z])
@@ -138,7 +138,7 @@ class PegTask(PhysicsTask):
                  for k, (kind, size, T) in enumerate(pieces)]
         worldbody = "\n".join([
             '<body name="peg_rods">', *rods, "</body>",
-            f'<body name="peg_object" pos="{_numbers(centre)}">', "<freejoint/>", *geoms,
+            f'<body name="peg_object" pos="{mjcf_numbers(centre)}">', "<freejoint/>", *geoms,
             "</body>",
         ])
         truth = PegTruth(

@@ -28,7 +28,7 @@ import numpy as np
 from tref6_ros.sim.physics.fragment import MjcfFragment
 from tref6_ros.sim.physics.tasks.base import PhysicsTask, TaskTruth, geom_xml, load_physics
 from tref6_ros.sim.scenes.layout import vec
-from tref6_ros.sim.scenes.mujoco_render import _numbers, _pose
+from tref6_ros.sim.scenes.mujoco_render import mjcf_numbers, mjcf_pose
 from tref6_ros.sim.scenes.primitives import frame_from_axes, translation
 from tref6_ros.sim.scenes.tasks import wiping as scene_wiping
 
@@ -93,7 +93,7 @@ class WipingTask(PhysicsTask):
         bottom = np.array([*p["board_xy"], 0.0])
         s_thick, radius = float(st["thickness"]), float(st["radius"])
         on_board = scene.constraint.point  # the stain's centre on the writing surface
-        board_friction = f'friction="{_numbers(phys["board_friction"])}"'
+        board_friction = f'friction="{mjcf_numbers(phys["board_friction"])}"'
         board = [
             geom_xml("wiping_board_box", "box", (L / 2, W / 2, T / 2),
                      frame_from_axes(bottom + u * L / 2 - n * T / 2, u, y=w), bd["albedo"],
@@ -107,7 +107,7 @@ class WipingTask(PhysicsTask):
         yaw = np.deg2rad(float(br.get("yaw", 0.0)))
         heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         frame = frame_from_axes(np.array([*p["brush_xy"], 0.0]), heading, z=UP)
-        felt_friction = f'friction="{_numbers(phys["felt_friction"])}"'
+        felt_friction = f'friction="{mjcf_numbers(phys["felt_friction"])}"'
         gap = float(physics["judges"]["wiping"]["contact_gap"])
         felt_body = "\n".join([  # the felt gives way along the brush's z, on a spring
             '<body name="wiping_felt">',
@@ -118,7 +118,7 @@ class WipingTask(PhysicsTask):
                      translation((0.0, 0.0, felt / 2)), br["felt_albedo"],
                      extra=f'{felt_friction} mass="{float(phys["felt_mass"]):.9g}"'),
             f'<site name="wiping_felt_site" type="box" '
-            f'size="{_numbers([lx / 2 + gap, ly / 2 + gap, felt])}" pos="0 0 0"/>',
+            f'size="{mjcf_numbers([lx / 2 + gap, ly / 2 + gap, felt])}" pos="0 0 0"/>',
             "</body>",
         ])
         brush = [  # in the body's frame: the felt's bottom centre, z up through the brush
@@ -129,7 +129,7 @@ class WipingTask(PhysicsTask):
         ]
         worldbody = "\n".join([
             '<body name="wiping_board">', *board, "</body>",
-            f'<body name="wiping_brush" {_pose(frame)}>', "<freejoint/>", *brush, "</body>",
+            f'<body name="wiping_brush" {mjcf_pose(frame)}>', "<freejoint/>", *brush, "</body>",
         ])
         angles = np.linspace(0.0, 2 * np.pi, STAIN_VERTICES, endpoint=False)
         polygon = radius * np.column_stack([np.cos(angles), np.sin(angles)])
