@@ -29,6 +29,7 @@ NODES = [
 TOOLS = {
     "tref6-bench": "tref6_ros.benchmarks.__main__:main",
     "tref6-make-bags": "tref6_ros.tools.make_bags:main",
+    "tref6-make-physics-bags": "tref6_ros.tools.physics_bags:main",
     "tref6-demo": "tref6_ros.system.demo:main",
 }
 
