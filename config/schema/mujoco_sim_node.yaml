@@ -118,6 +118,31 @@ mujoco_sim_node:
       tendon, actuator and sensor sections; '' = none); a file that does not load stops the
       node naming it and MuJoCo's message
     read_only: true
+  task:
+    type: string
+    default_value: ''
+    description: >-
+      the task whose objects are in the world (tref6_ros.sim.physics.tasks.make_task: the
+      cabinet door, the peg objects and rods, the board and brush; '' = none), reported on
+      the evaluation topics (e.g. the door's hinge angle on /tref6/sim/object_states)
+    read_only: true
+    validation:
+      one_of<>: [['', door, peg, wiping]]
+  variation:
+    type: string
+    default_value: demo
+    description: >-
+      the task's variation, as tref6_ros.sim.scenes.list_variations names them, or 'demo'
+      (its demonstration scene); one the task does not have stops the node naming the valid
+      ones
+    read_only: true
+  seed:
+    type: int
+    default_value: 0
+    description: seed of the task objects' placement jitter, as make_scene's
+    read_only: true
+    validation:
+      bounds<>: [0, 1000000]
   render:
     type: bool
     default_value: true

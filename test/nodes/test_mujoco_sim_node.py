@@ -31,7 +31,7 @@ WRIST = "/mujoco_sim_test/camera"
 def node():
     proc = NodeProcess("mujoco_sim_node", {
         "action_name": ACTION, "gripper_action_name": GRIPPER, "wrist_camera_ns": WRIST,
-        "fixed_camera_ns": "/mujoco_sim_test/fixed", "camera_rate": 2.0})
+        "fixed_camera_ns": "/mujoco_sim_test/fixed", "camera_rate": 2.0, "task": "door"})
     yield proc
     proc.stop()
 
@@ -93,7 +93,8 @@ def test_rgbd_and_evaluation_topics_arrive(graph, io, node):
     info = graph.subscribe(f"{WRIST}/color/camera_info", CameraInfo, SENSOR_QOS)
     fixed = graph.subscribe("/mujoco_sim_test/fixed/depth/image_raw", Image, SENSOR_QOS)
     contacts = graph.subscribe("/tref6/sim/contacts", String, DEFAULT_QOS)
-    for inbox in (colour, depth, info, fixed, contacts):
+    objects = graph.subscribe("/tref6/sim/object_states", JointState, DEFAULT_QOS)
+    for inbox in (colour, depth, info, fixed, contacts, objects):
         assert inbox.wait_count(1, timeout=120), node.output()
     rgb, d, k = colour.snapshot()[-1], depth.snapshot()[-1], info.snapshot()[-1]
     assert (rgb.encoding, rgb.width, rgb.height) == ("rgb8", 640, 480)
@@ -102,6 +103,22 @@ def test_rgbd_and_evaluation_topics_arrive(graph, io, node):
     assert 0.3 < np.nanmedian(metres) < 3.0  # the wall and the table in view, in metres
     assert np.allclose(np.reshape(k.k, (3, 3)), KINOVA_WRIST_COLOR.K)
     assert "contacts" in json.loads(contacts.snapshot()[-1].data)
+    hinge = objects.snapshot()[-1]
+    assert "door_hinge" in hinge.name  # task:=door: the door's hinge angle, closed
+    assert abs(hinge.position[list(hinge.name).index("door_hinge")]) < 0.02
+
+
+def test_a_variation_the_task_does_not_have_stops_the_node_naming_the_valid_ones():
+    bad = NodeProcess("mujoco_sim_node", {"task": "door", "variation": "hinge_sideways",
+                                          "render": False},
+                      ros_args=["-r", "__node:=mujoco_bad_variation_test"])
+    try:
+        assert wait_until(lambda: not bad.alive(), timeout=120), bad.output()
+        assert bad.proc.returncode == 2, bad.output()
+        assert "unknown door variation 'hinge_sideways'" in bad.output()
+        assert "hinge_top-frontal" in bad.output()
+    finally:
+        bad.stop()
 
 
 def test_a_lost_camera_leaves_the_arm_running_and_says_so(graph):

@@ -18,6 +18,10 @@ world's, :mod:`tref6_ros.sim.physics.stand_in`):
   registered to the colour camera, CameraInfo for both, at ``camera_rate`` Hz, with the depth
   noise of config/scenes.yaml (``depth_noise``). Rendering runs in its own thread; rendering
   off, or a renderer that fails (no GL), leaves the arm running and says so on ``~/status``;
+- the task objects of ``task`` (door, peg, wiping; '' none) in ``variation`` and ``seed``
+  (:func:`tref6_ros.sim.physics.tasks.make_task`: the open3d scene's geometry, so the
+  fixed camera, the scene's own ``config/cameras.yaml`` camera, sees what the shipped bags
+  show); a variation the task does not have stops the node naming the valid ones;
 - evaluation topics under ``/tref6/sim``: ``object_states`` (sensor_msgs/JointState: the task
   objects' joints, e.g. the hinge angle), ``poses/<body>`` (geometry_msgs/PoseStamped),
   ``forces/<sensor>`` (geometry_msgs/WrenchStamped) and ``contacts`` (std_msgs/String, JSON:
@@ -131,6 +135,7 @@ class MujocoSimNode(ArmSimNode):
             fragments = [load_fragment(path)] if path else []
         except ValueError as exc:
             raise InvalidParameterValueException("scene_file", path, str(exc)) from None
+        tasks = self._task_objects()
         camera = None
         if self.params["fixed_camera_ns"]:
             try:
@@ -141,7 +146,7 @@ class MujocoSimNode(ArmSimNode):
                                                      str(exc)) from None
         wrist = KINOVA_WRIST_COLOR if self.params["wrist_camera_ns"] else None
         self._world = PhysicsWorld(
-            fragments=fragments, fixed_camera=camera, wrist_intrinsics=wrist,
+            tasks, fragments=fragments, fixed_camera=camera, wrist_intrinsics=wrist,
             initial_positions=q0, knuckle=self.params["gripper_position"],
             acceptance=self.params["acceptance"], gripper_speed=self.params["gripper_speed"],
             encoder_noise=self.params["encoder_noise"], timestep=self.params["timestep"])
@@ -151,6 +156,27 @@ class MujocoSimNode(ArmSimNode):
         else:
             start = self._now()
         return PhysicsArm(self._world, start=start)
+
+    def _task_objects(self) -> list[Any]:
+        """The task's objects (``task``, ``variation``, ``seed``), none for ``task`` ''.
+
+        Raises
+        ------
+        InvalidParameterValueException
+            For a variation the task does not have (the reason names the valid ones).
+        """
+        from rclpy.exceptions import InvalidParameterValueException
+
+        from tref6_ros.sim.physics.tasks import make_task
+
+        task = self.params["task"]
+        if not task:
+            return []
+        variation = self.params["variation"]
+        try:
+            return [make_task(task, variation, int(self.params["seed"]))]
+        except ValueError as exc:
+            raise InvalidParameterValueException("variation", variation, str(exc)) from None
 
     def _make_gripper(self) -> Any:
         from tref6_ros.sim.physics.stand_in import PhysicsGripper
