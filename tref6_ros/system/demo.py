@@ -17,6 +17,11 @@ ground_node (offline backends), frame_node, dmp_node and two replay_nodes. The s
 8. ``plan``: dmp_node's validated JointTrajectory (and rollout).
 9. ``execute``: arm_sim_node executes it.
 
+With ``--world mujoco`` the arm is mujoco_sim_node (under arm_sim_node's name) holding the
+new scene's task objects: the summary gets the physics judge's verdict (``physics``: the
+hinge angle the evaluation topic carried) and ``demo.gif`` shows the execution, rendered by
+MuJoCo from the scene's fixed camera after the run (:mod:`tref6_ros.system.physical`).
+
 The runner observes everything with an rclpy node of its own and writes under ``--out``:
 ``demo_bag/`` (a rosbag2 MCAP bag of the pipeline's topics, ``/joint_states`` from the arm's
 start on), ``demo.png`` (3D figure) and ``summary.json`` (errors against the scenes' ground
@@ -45,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 from tref6_ros.system.options import CAMERAS, PROG, TASKS, DemoOptions
+from tref6_ros.system.physical import WORLDS
 from tref6_ros.system.report import write_outputs
 from tref6_ros.system.stages import STAGES, DemoRun, StageFailed
 
@@ -122,7 +128,7 @@ def _prepare_out(out: Path) -> None:
             raise ValueError(f"{old} exists and is not a bag of an earlier run: not "
                              "overwriting it")
         shutil.rmtree(old)
-    for name in ("demo.png", "summary.json"):
+    for name in ("demo.png", "summary.json", "demo.gif"):
         (out / name).unlink(missing_ok=True)
     (out / "logs").mkdir(exist_ok=True)
 
@@ -174,6 +180,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--bags", type=Path, default=None, help="folder of the shipped bags")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: "
                         "a free one)")
+    parser.add_argument("--world", choices=WORLDS, default="kinematic", help="the stand-in "
+                        "arm: kinematic (arm_sim_node, default) or mujoco (mujoco_sim_node "
+                        "with the new scene's task objects: the execution judged by physics, "
+                        "and OUT/demo.gif rendered by MuJoCo)")
     return parser
 
 
@@ -182,7 +192,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(sys.argv[1:] if argv is None else list(argv))
     try:
         options = DemoOptions(args.task, args.camera, args.scene, args.out, args.timeout,
-                              args.rate, args.bags, args.domain_id)
+                              args.rate, args.bags, args.domain_id, args.world)
     except ValueError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return 2

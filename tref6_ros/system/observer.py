@@ -36,6 +36,7 @@ PIPELINE_TOPICS = (
     ("/tref6/rollout", "nav_msgs/msg/Path", "latched"),
     (TRAJECTORY_TOPIC, "trajectory_msgs/msg/JointTrajectory", "default"),
     ("/joint_states", "sensor_msgs/msg/JointState", "default"),
+    ("/tref6/sim/object_states", "sensor_msgs/msg/JointState", "default"),  # mujoco world
 )
 CAMERA_TOPICS = (  # counted, not recorded (they are in the input bags)
     ("/camera/color/image_raw/compressed", "sensor_msgs/msg/CompressedImage", "sensor"),

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tref6_ros.system.physical import WORLDS
 from tref6_ros.system.processes import REPO
 
 PROG = "tref6-demo"
@@ -58,6 +59,9 @@ class DemoOptions:
         Folder of the shipped bags; None = the configured / default one.
     domain_id
         ROS_DOMAIN_ID of the run; None = a free one.
+    world
+        ``kinematic`` (arm_sim_node) or ``mujoco`` (mujoco_sim_node with the new scene's
+        task objects: the execution judged by physics, and a video of it).
     """
 
     task: str = "door"
@@ -68,8 +72,11 @@ class DemoOptions:
     demo_rate: float | None = None
     bags: Path | None = None
     domain_id: int | None = None
+    world: str = "kinematic"
 
     def __post_init__(self) -> None:
+        if self.world not in WORLDS:
+            raise ValueError(f"world must be one of {', '.join(WORLDS)}, got {self.world!r}")
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {', '.join(TASKS)}, got {self.task!r}")
         if self.camera not in CAMERAS:

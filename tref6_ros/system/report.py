@@ -21,6 +21,7 @@ from tref6_ros.pipeline.evaluation import task_report, task_window
 from tref6_ros.pipeline.success import frame_errors, report_line
 from tref6_ros.system.figure import write_figure
 from tref6_ros.system.options import PROG
+from tref6_ros.system.physical import physics_section, write_video
 from tref6_ros.system.processes import read_memory_kb
 from tref6_ros.system.stages import (
     StageFailed,
@@ -44,6 +45,11 @@ def write_outputs(run: DemoRun, failed: StageFailed | None) -> dict:
     except Exception as exc:  # noqa: BLE001 - the summary must still be written
         figure_note = f"figure failed: {type(exc).__name__}: {exc}"
     summary["figure"] = figure_note
+    if run.options.world == "mujoco":
+        try:
+            summary["video"] = write_video(run, run.out / "demo.gif")
+        except Exception as exc:  # noqa: BLE001 - the summary must still be written
+            summary["video"] = f"video failed: {type(exc).__name__}: {exc}"
     (run.out / "summary.json").write_text(json.dumps(jsonable(summary, finite=True), indent=2)
                                           + "\n")
     print_summary(run, summary)
@@ -64,6 +70,7 @@ def summarise(run: DemoRun, failed: StageFailed | None) -> dict:
         "failure": str(failed) if failed else None,
         "task": run.options.task,
         "camera": run.options.camera,
+        "world": run.options.world,
         "demo_bag": str(run.demo_bag),
         "scene_bag": str(run.scene_bag),
         "ros_domain_id": run.domain_id,
@@ -73,7 +80,9 @@ def summarise(run: DemoRun, failed: StageFailed | None) -> dict:
     }
     for section, build in (("errors", errors), ("trajectory", trajectory),
                            ("execution", execution), ("constraint", constraint),
-                           ("memory_mb", memory), ("dds", dds)):
+                           ("memory_mb", memory), ("dds", dds),
+                           *((("physics", physics_section),) if run.options.world == "mujoco"
+                             else ())):
         try:
             summary[section] = build(run)
         except Exception as exc:  # noqa: BLE001 - a missing stage output leaves a note
@@ -297,6 +306,10 @@ def print_summary(run: DemoRun, s: dict) -> None:
     if "ok" in c:
         lines.append(f"  constraint        {'met' if c['ok'] else 'NOT met'}: "
                      f"{report_line(run.options.task, c)}")
+    p = s.get("physics", {})
+    if "success" in p:
+        lines.append(f"  physics judge     {'success' if p['success'] else 'FAILED'}: "
+                     f"{p['reason']}")
     m = s.get("memory_mb", {})
     if "peak_rss_per_process" in m:
         worst = m["largest_node"]
@@ -304,7 +317,8 @@ def print_summary(run: DemoRun, s: dict) -> None:
                      f"{m['peak_rss_per_process'][worst]:.0f} MB resident "
                      f"({m['peak_private_per_process'][worst]:.0f} MB private), all nodes "
                      f"+ runner at once {m['peak_simultaneous_total']:.0f} MB")
+    video = f", {run.out / 'demo.gif'}" if (run.out / "demo.gif").is_file() else ""
     lines.append(f"  files             {run.out / 'demo_bag'}, {run.out / 'demo.png'}, "
-                 f"{run.out / 'summary.json'}")
+                 f"{run.out / 'summary.json'}{video}")
     for line in lines:
         run.log(line)

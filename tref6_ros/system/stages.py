@@ -23,6 +23,7 @@ from tref6_ros.config import task_label
 from tref6_ros.pipeline.success import frame_errors, load_criteria
 from tref6_ros.system.observer import TRAJECTORY_TOPIC, Observer
 from tref6_ros.system.options import DemoOptions, load_demo_config, resolve_bags
+from tref6_ros.system.physical import PHYSICAL_START_GAP, arm_module, arm_parameters
 from tref6_ros.system.processes import MemoryMonitor, NodeProcess, claim_domain_id, node_environment
 
 NODE_MODULES = {  # process name -> module of tref6_ros.nodes
@@ -180,9 +181,10 @@ class DemoRun:
         """One progress line, stamped with the seconds since the start."""
         self.log(f"[{time.monotonic() - self.t0:6.1f} s] {text}")
 
-    def start_child(self, name: str, params: dict[str, Any]) -> NodeProcess:
-        """Start the node process ``name`` (see :data:`NODE_MODULES`)."""
-        child = NodeProcess(name, NODE_MODULES[name], params, self.out / "logs",
+    def start_child(self, name: str, params: dict[str, Any], module: str | None = None
+                    ) -> NodeProcess:
+        """Start the node process ``name`` (module: :data:`NODE_MODULES`' unless given)."""
+        child = NodeProcess(name, module or NODE_MODULES[name], params, self.out / "logs",
                             node_environment(self.domain_id))
         self.children[name] = child
         return child
@@ -391,7 +393,11 @@ class DemoRun:
         return status.get("message", "")
 
     def stage_arm(self) -> str:
-        """arm_sim_node at the new scene's start joint state; replay_scene up (not playing)."""
+        """arm_sim_node at the new scene's start joint state; replay_scene up (not playing).
+
+        With ``world`` mujoco the arm is mujoco_sim_node under arm_sim_node's name, with the
+        new scene's task objects.
+        """
         from msg_adapters.joint_state import ARM_JOINTS, GRIPPER_JOINT, joint_state_to_arrays
 
         start = self.scene_json["start_joint_state"]
@@ -401,8 +407,11 @@ class DemoRun:
         since = time.time_ns()
         self.observer.keep_joint_states = True
         self.observer.record_joint_states = True
+        world = self.options.world
         self.start_child("arm_sim_node", {"initial_pose": "custom", "initial_positions": q0,
-                                          "gripper_position": gripper})
+                                          "gripper_position": gripper,
+                                          **arm_parameters(world, self.scene_json)},
+                         arm_module(world))
         # The scene's camera frames meet the stand-in arm's live joint states: restamped.
         self.start_child("replay_scene", {**_replay_params(self.scene_bag,
                                                            self.state.scene_topics, 1.0,
@@ -417,7 +426,7 @@ class DemoRun:
                            self.stage_timeout("arm"))
         q = joint_state_to_arrays(states[-1][1], ARM_JOINTS).positions
         gap = float(np.max(np.abs(wrap(q - np.asarray(q0)))))
-        if gap > 1e-6:
+        if gap > (PHYSICAL_START_GAP if world == "mujoco" else 1e-6):
             raise StageFailed("arm", "arm_sim_node", f"/joint_states is {gap:.3g} rad off the "
                               "start state: another node publishes /joint_states")
         self.state.q0 = np.asarray(q0)
