@@ -214,8 +214,30 @@ def test_ctrl_c_stops_every_node(tmp_path):
 def test_bad_options_are_refused_before_anything_starts(tmp_path):
     with pytest.raises(ValueError, match="task must be one of"):
         DemoOptions(task="drawer")
+    with pytest.raises(ValueError, match="world must be one of kinematic, mujoco"):
+        DemoOptions(task="door", world="gazebo")
     with pytest.raises(ValueError, match="not found"):
         run_demo(DemoOptions(task="door", scene="no_such_scene", out=tmp_path))
     with pytest.raises(ValueError, match="is a peg scene"):
         run_demo(DemoOptions(task="door", scene="peg_red_cube-purple_rod_fixed", out=tmp_path))
     assert bags_dir().is_dir()
+
+
+def test_the_door_demo_in_the_physical_world_is_judged_by_physics_and_filmed(tmp_path):
+    # tref6-demo --world mujoco: mujoco_sim_node with the new scene's door is the arm.
+    lines: list[str] = []
+    result = run_demo(DemoOptions(task="door", out=tmp_path, demo_rate=DEMO_RATE,
+                                  timeout=300.0, world="mujoco"), log=lines.append)
+    print("\n".join(lines))
+    assert result.exit_code == 0, f"stage {result.failed_stage}: {result.message}"
+    physics = result.summary["physics"]
+    angle = physics["measures"]["max_angle_deg"]
+    assert angle > 5.0  # the executed skill moved the physical door on its hinge
+    assert physics["success"] == (angle >= 60.0) and "deg" in physics["reason"]
+    with BagReader(result.bag) as reader:
+        assert reader.topics["/tref6/sim/object_states"].count == physics["states"]
+    from PIL import Image
+
+    with Image.open(tmp_path / "demo.gif") as gif:
+        assert gif.n_frames >= 10 and gif.size == (320, 240)
+
