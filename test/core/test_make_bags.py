@@ -22,7 +22,7 @@ from tref6_ros.sim.demos import load_demo_config, make_demo, start_joint_state
 from tref6_ros.sim.demos.truth_io import truth_from_dict
 from tref6_ros.sim.scenes import make_scene
 from tref6_ros.tools import make_bags as mb
-from tref6_ros.tools.physics_bags import TASK_JOINTS, bag_name
+from tref6_ros.tools.physics_bags import SHIPPED, bag_name
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 CFG = load_demo_config()
@@ -53,7 +53,7 @@ def expected_frames() -> int:
 
 def test_the_shipped_set_is_complete_and_small():
     names = {s.name for s in SPECS}
-    physical = {bag_name(task) for task in TASK_JOINTS}  # tref6-make-physics-bags' own
+    physical = {bag_name(task) for task in SHIPPED}  # tref6-make-physics-bags' own
     on_disk = {p.name for p in BAGS.iterdir() if p.is_dir()}
     assert names | physical == on_disk
     kinds = {(s.task, s.kind) for s in SPECS}

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from msg_adapters.joint_state import joint_states_to_arrays
@@ -16,7 +17,7 @@ from tref6_ros.sim.physics.tasks import make_task
 from tref6_ros.sim.physics.teacher import physical_demo
 from tref6_ros.skill import Demonstration
 from tref6_ros.tools import make_bags as mb
-from tref6_ros.tools.physics_bags import bag_name
+from tref6_ros.tools.physics_bags import SHIPPED, bag_name
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 
@@ -39,16 +40,25 @@ def test_the_teacher_opens_the_physical_door_holding_its_handle_and_lets_go():
     knuckle = demo.positions[:, -1]
     held = knuckle[demo.phases["pull"]]
     assert np.all((held > 0.4) & (held < 0.78))  # the fingers stop on the 12 mm bar
-    assert knuckle[-1] < 0.1  # released
+    assert knuckle[-1] < 0.1  # let go
+    assert demo.phases["let_go"].stop == demo.times.size
     assert np.all(np.abs(demo.positions[:, :7][:, Gen3().continuous]) <= np.pi)
 
 
-def test_the_physical_door_bag_has_the_recorded_form_and_its_influence_point_is_the_hinge():
-    path = BAGS / bag_name("door")
-    assert _topics(path) == _topics(BAGS / "door_demo_fixed")
+@pytest.mark.parametrize("task", SHIPPED)
+def test_a_physical_bag_has_the_recorded_form_and_the_physics_judge_passed_it(task):
+    path = BAGS / bag_name(task)
+    assert _topics(path) == _topics(BAGS / f"{task}_demo_fixed")
     doc = json.loads((path / mb.TRUTH_FILE).read_text())
-    assert doc["bag"]["world"] == "mujoco" and doc["demonstration"]["task_joint"][
-        "final_deg"] >= 60.0
+    assert doc["bag"]["world"] == "mujoco" and doc["bag"]["task"] == task
+    assert doc["demonstration"]["judge"]["success"], doc["demonstration"]["judge"]
+    assert (path / "metadata.yaml").is_file() and doc["truth"]["influence_point"]
+
+
+def test_the_physical_door_bag_opened_the_door_and_its_influence_point_is_the_hinge():
+    path = BAGS / bag_name("door")
+    doc = json.loads((path / mb.TRUTH_FILE).read_text())
+    assert doc["demonstration"]["task_joint"]["final_deg"] >= 60.0
     with BagReader(path) as reader:
         msgs = [m.msg for m in reader.messages() if m.topic == mb.JOINT_STATES]
     js = joint_states_to_arrays(msgs)

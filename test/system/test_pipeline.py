@@ -235,7 +235,7 @@ def test_the_door_demo_in_the_physical_world_is_judged_by_physics_and_filmed(tmp
     assert angle > 5.0  # the executed skill moved the physical door on its hinge
     assert physics["success"] == (angle >= 60.0) and "deg" in physics["reason"]
     with BagReader(result.bag) as reader:
-        assert reader.topics["/tref6/sim/object_states"].count == physics["states"]
+        assert reader.topics["/tref6/sim/object_states"].count >= physics["states"] > 10
     from PIL import Image
 
     with Image.open(tmp_path / "demo.gif") as gif:

@@ -31,24 +31,17 @@ from tref6_ros.bags import BagWriter
 from tref6_ros.jsonable import jsonable
 from tref6_ros.sim.demos import load_demo_config
 from tref6_ros.sim.demos.config import number
+from tref6_ros.sim.physics.judges import judge
+from tref6_ros.sim.physics.tasks import make_task
 from tref6_ros.sim.physics.teacher import PhysicalDemo, physical_demo
-from tref6_ros.tools.make_bags import (
-    JOINT_STATES,
-    TF_STATIC,
-    TOPICS,
-    TRUTH,
-    TRUTH_FILE,
-    BagSpec,
-    _Motion,
-    _transform_msg,
-    _write_frame,
-    mounting_transforms,
-    truth_document,
-)
+from tref6_ros.tools import make_bags as mb
 
-__all__ = ["TASK_JOINTS", "bag_name", "main", "physical_facts", "write_physical_bag"]
+__all__ = ["SHIPPED", "TASK_JOINTS", "bag_name", "main", "physical_facts", "write_physical_bag"]
 
 PROG = "tref6-make-physics-bags"
+#: The tasks whose physical demonstration is shipped (wiping: the brush does not yet press
+#: within 1-20 N over 90 % of the stroke, and a finger touches the board).
+SHIPPED = ("door", "peg")
 #: The task joint whose final value a physical demonstration reports, per task.
 TASK_JOINTS = {"door": "door_hinge"}
 
@@ -58,8 +51,18 @@ def bag_name(task: str) -> str:
     return f"{task}_physics_fixed"
 
 
+def released_at(demo: PhysicalDemo) -> float:
+    """When the gripper let go of the task's object (s): the plan's ``release``, else the
+    teacher's ``let_go``.
+    """
+    phase = demo.phases.get("release", demo.phases["let_go"])
+    return float(demo.times[phase.start])
+
+
 def physical_facts(demo: PhysicalDemo) -> dict:
-    """JSON-ready facts of a physical demonstration: phases, what the task joint reached."""
+    """JSON-ready facts of a physical demonstration: phases, the physics judge's verdict,
+    what the task joint reached.
+    """
     t = demo.times
     facts = {
         "world": "mujoco",
@@ -71,6 +74,10 @@ def physical_facts(demo: PhysicalDemo) -> dict:
                           "stop_s": float(t[s.stop - 1])} for name, s in demo.phases.items()},
         "grasped_knuckle_rad": float(np.median(demo.positions[demo.phases["hold"], -1])),
     }
+    outcome = judge(make_task(demo.plan.task, demo.plan.variation, demo.plan.seed).truth,
+                    demo.states, released_at=released_at(demo))
+    facts["judge"] = {"success": outcome.success, "reason": outcome.reason,
+                      "failure": outcome.failure, "measures": outcome.measures}
     joint = TASK_JOINTS.get(demo.plan.task)
     if joint is not None:
         values = demo.joint(joint)
@@ -89,33 +96,33 @@ def write_physical_bag(path: Path, demo: PhysicalDemo, quality: int = 90,
     plan = demo.plan
     first = demo.frames[0][1]
     scene = SimpleNamespace(seed=plan.seed, camera=first.camera, truth=plan.truth)
-    spec = BagSpec(plan.task, plan.variation, "fixed")
-    motion = _Motion(demo.joint_names, demo.times, demo.positions, demo.velocities, plan)
-    doc = truth_document(spec, scene, motion, [])
+    spec = mb.BagSpec(plan.task, plan.variation, "fixed")
+    motion = mb._Motion(demo.joint_names, demo.times, demo.positions, demo.velocities, plan)
+    doc = mb.truth_document(spec, scene, motion, [])
     doc["bag"].update(generator=PROG, world="mujoco", noise=True)
     doc["demonstration"] = jsonable({**plan.summary(), **physical_facts(demo)})
     text = json.dumps(doc, indent=2, sort_keys=True)
     with BagWriter(path) as writer:
-        for topic, (msgtype, qos) in TOPICS.items():
+        for topic, (msgtype, qos) in mb.TOPICS.items():
             writer.add_topic(topic, msgtype, qos)
 
         def put(topic: str, stamp_ns: int, msg: Any) -> None:
             writer.write(topic, stamp_ns, msg)
 
-        transforms = [_transform_msg(p, c, T, t0, types)
-                      for p, c, T in mounting_transforms(scene, "fixed")]
-        put(TF_STATIC, t0, types.new("tf2_msgs/msg/TFMessage", transforms=transforms))
-        put(TRUTH, t0, types.new("std_msgs/msg/String", data=text))
+        transforms = [mb._transform_msg(p, c, T, t0, types)
+                      for p, c, T in mb.mounting_transforms(scene, "fixed")]
+        put(mb.TF_STATIC, t0, types.new("tf2_msgs/msg/TFMessage", transforms=transforms))
+        put(mb.TRUTH, t0, types.new("std_msgs/msg/String", data=text))
         frames = iter(demo.frames)
         pending = next(frames, None)
         for t, q, dq in zip(np.rint(demo.times * 1e9).astype(np.int64), demo.positions,
                             demo.velocities, strict=True):
             while pending is not None and int(round(pending[0] * 1e9)) <= t:
-                _write_frame(put, t0 + int(round(pending[0] * 1e9)), pending[1], quality, types)
+                mb._write_frame(put, t0 + int(round(pending[0] * 1e9)), pending[1], quality, types)
                 pending = next(frames, None)
-            put(JOINT_STATES, t0 + int(t),
+            put(mb.JOINT_STATES, t0 + int(t),
                 joint_state_msg(demo.joint_names, q, dq, stamp_ns=t0 + int(t), types=types))
-    (path / TRUTH_FILE).write_text(text + "\n")
+    (path / mb.TRUTH_FILE).write_text(text + "\n")
     return sum(f.stat().st_size for f in path.iterdir() if f.is_file())
 
 
@@ -124,8 +131,8 @@ def _parser() -> argparse.ArgumentParser:
         "Make the physical demonstration bags: a scripted teacher moves the MuJoCo Gen3 "
         "through each task; the bags hold the simulated sensors' /joint_states and RGB-D."))
     parser.add_argument("--output", default="bags", help="output directory (default: bags)")
-    parser.add_argument("--tasks", nargs="+", default=sorted(TASK_JOINTS),
-                        help=f"tasks to record (default: {sorted(TASK_JOINTS)})")
+    parser.add_argument("--tasks", nargs="+", choices=("door", "peg", "wiping"),
+                        default=list(SHIPPED), help=f"tasks to record (default: {SHIPPED})")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the task objects and tremor (default: bags.seed of "
                         "config/demos.yaml)")
@@ -158,10 +165,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                                   number(cfg["bags"], "start_time_s", "bags"))
         facts = physical_facts(demo)
         reached = facts.get("task_joint", {})
+        verdict = facts["judge"]["reason"]
         print(f"[{i}/{len(args.tasks)}] {path.name}: {demo.times.size} joint states, "
               f"{len(demo.frames)} RGB-D frames over {demo.times[-1]:.1f} s"
               + (f", {reached['name']} {reached['final_deg']:.1f} deg" if reached else "")
-              + f", {size / 1e6:.2f} MB, made in {time.perf_counter() - started:.1f} s",
+              + f", {size / 1e6:.2f} MB, made in {time.perf_counter() - started:.1f} s; "
+              f"physics judge: {verdict}",
               flush=True)
     return 0
 

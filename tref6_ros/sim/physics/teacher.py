@@ -9,7 +9,8 @@ damped least squares, the redundancy held near the start posture), and the servo
 gripper and the task objects answer with their physics: the fingers stop on the handle,
 the door resists with its damping and friction and the hand follows what the hinge allows.
 The gripper closes where the human path's gripper signal rises, opens where it falls, and
-the teacher lets go at the end (a ``release`` phase).
+the teacher lets go at the end (a ``let_go`` phase). On a surface (wiping) the hand presses
+the held tool ``PRESS_DEPTH`` into it, as a person leans on a brush.
 
 What is recorded is what the arm's encoders report (:meth:`PhysicsWorld.joint_state`, the
 knuckle from the fingers' travel) at the demonstration's rate, the fixed camera's RGB-D at
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from tref6_ros.perception.mounting import transform_from_xyz_rpy
 from tref6_ros.robot import TOOL_FRAME, Gen3
 from tref6_ros.sim.demos import DemoRecording, make_demo, wrap_joints
 from tref6_ros.sim.physics.fragment import TaskState
@@ -40,6 +42,9 @@ FINGER_TURN = Rotation.from_euler("z", 90.0, degrees=True)
 HOLD_DEPTH = GripperSpec().palm + GripperSpec().finger_length - 0.035
 #: Time (s) the teacher holds still after opening the gripper at the end.
 RELEASE_S = 0.8
+#: How far (m) the hand aims below a wiped surface while it presses and wipes: the felt's
+#: spring (config/task_physics.yaml) and the servos turn it into the contact force.
+PRESS_DEPTH = 0.004
 
 
 @dataclass
@@ -72,9 +77,8 @@ class Teacher:
 
 
 def _hold_offset() -> np.ndarray:
-    T = np.eye(4)
-    T[2, 3] = HOLD_DEPTH
-    return T
+    """The hold point in end_effector_link: HOLD_DEPTH along the tool axis."""
+    return transform_from_xyz_rpy((0.0, 0.0, HOLD_DEPTH), (0.0, 0.0, 0.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +101,7 @@ class PhysicalDemo:
     frames
         RGB-D frames of the fixed camera while the arm is still at the start, with their times.
     phases
-        The plan's phases (sample slices) and ``release``.
+        The plan's phases (sample slices) and ``let_go``.
     """
 
     plan: DemoRecording
@@ -129,6 +133,18 @@ def _targets(plan: DemoRecording, start: np.ndarray) -> tuple[np.ndarray, np.nda
     targets[:, :3, :3] = (Rotation.from_rotvec(turn * blend[:, None]) * start_rot).as_matrix()
     targets[:, :3, 3] = (1.0 - blend)[:, None] * start[:3, 3] + blend[:, None] * (
         plan.demonstration.positions)
+    normal = plan.geometry.get("plane_normal")
+    if normal is not None and "press" in plan.phases:
+        press, lean = plan.phases["press"], np.zeros(n)
+        lean[press] = minimum_jerk(np.linspace(0.0, 1.0, press.stop - press.start))
+        lean[press.stop:] = 1.0
+        for name in ("liftoff", "end"):
+            if name in plan.phases:
+                part = plan.phases[name]
+                lean[part] = 1.0 - minimum_jerk(np.linspace(0.0, 1.0, part.stop - part.start))
+                lean[part.stop:] = 0.0
+                break
+        targets[:, :3, 3] -= PRESS_DEPTH * lean[:, None] * np.asarray(normal, dtype=float)
     dt = np.gradient(plan.times)
     velocities = np.zeros((n, 6))
     velocities[:, :3] = np.gradient(targets[:, :3, 3], axis=0) / dt[:, None]
@@ -181,14 +197,14 @@ def teach(world, plan: DemoRecording, teacher: Teacher | None = None, *,
     positions, velocities_out = np.array(rows), np.array(vels)
     velocities_out[:, -1] = np.gradient(positions[:, -1], times)
     phases = dict(plan.phases)
-    phases["release"] = slice(n, n + extra)
+    phases["let_go"] = slice(n, n + extra)
     return PhysicalDemo(plan, times, (*model.joint_names, plan.gripper_joint), positions,
                         velocities_out, states, frames, phases)
 
 
 def _merged(states: dict[str, TaskState], time: float) -> TaskState:
-    """Every task's joints, poses and forces in one state."""
-    merged = TaskState(time)
+    """Every task's joints, poses, forces and contacts in one state."""
+    merged = TaskState(time, contacts=tuple(c for s in states.values() for c in s.contacts))
     for state in states.values():
         merged.joints.update(state.joints)
         merged.poses.update(state.poses)
