@@ -39,8 +39,8 @@ from tref6_ros.tools import make_bags as mb
 __all__ = ["SHIPPED", "TASK_JOINTS", "bag_name", "main", "physical_facts", "write_physical_bag"]
 
 PROG = "tref6-make-physics-bags"
-#: The tasks whose physical demonstration is shipped (wiping: the brush does not yet press
-#: within 1-20 N over 90 % of the stroke, and a finger touches the board).
+#: The tasks whose physical demonstration is shipped (wiping: the brush presses within
+#: 1-20 N over 63 % of the stroke, not the judge's 90 %).
 SHIPPED = ("door", "peg")
 #: The task joint whose final value a physical demonstration reports, per task.
 TASK_JOINTS = {"door": "door_hinge"}

@@ -40,11 +40,14 @@ FINGER_TURN = Rotation.from_euler("z", 90.0, degrees=True)
 #: Depth (m, from end_effector_link along the tool axis) the handle or object is held at:
 #: just inside the pads' outer end, so the 12 mm handle bar lies between the pads.
 HOLD_DEPTH = GripperSpec().palm + GripperSpec().finger_length - 0.035
+#: The wiping brush (38 mm tall, felt included) is held by its top 20 mm, so that its felt
+#: stands 18 mm past the fingers' ends and they stay clear of the board.
+HOLD_DEPTHS = {"wiping": GripperSpec().palm + GripperSpec().finger_length - 0.02}
 #: Time (s) the teacher holds still after opening the gripper at the end.
 RELEASE_S = 0.8
 #: How far (m) the hand aims below a wiped surface while it presses and wipes: the felt's
 #: spring (config/task_physics.yaml) and the servos turn it into the contact force.
-PRESS_DEPTH = 0.004
+PRESS_DEPTH = 0.005
 
 
 @dataclass
@@ -56,7 +59,7 @@ class Teacher:
     the redundant joint motion towards the start posture.
     """
 
-    model: Gen3 = field(default_factory=lambda: Gen3(tool_offset=_hold_offset()))
+    model: Gen3 = field(default_factory=lambda: Gen3(tool_offset=hold_offset()))
     stiffness: float = 5.0
     damping: float = 1e-4
     posture: float = 0.05
@@ -76,9 +79,9 @@ class Teacher:
         return q + J_inv @ error + null @ (self.posture * (rest - q)), qd
 
 
-def _hold_offset() -> np.ndarray:
-    """The hold point in end_effector_link: HOLD_DEPTH along the tool axis."""
-    return transform_from_xyz_rpy((0.0, 0.0, HOLD_DEPTH), (0.0, 0.0, 0.0))
+def hold_offset(depth: float = HOLD_DEPTH) -> np.ndarray:
+    """The hold point in end_effector_link: ``depth`` (m) along the tool axis."""
+    return transform_from_xyz_rpy((0.0, 0.0, depth), (0.0, 0.0, 0.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,5 +234,6 @@ def physical_demo(task: str, variation: str = "demo", seed: int = 0, *,
     with PhysicsWorld([objects], fixed_camera=fixed_camera() if camera else None,
                       initial_positions=plan.start_joints, encoder_noise=1e-4,
                       seed=seed) as world:
-        return teach(world, plan, camera="fixed_camera" if camera else None,
+        teacher = Teacher(Gen3(tool_offset=hold_offset(HOLD_DEPTHS.get(task, HOLD_DEPTH))))
+        return teach(world, plan, teacher, camera="fixed_camera" if camera else None,
                      noise=noise_model() if noise else None)
