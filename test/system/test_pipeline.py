@@ -236,6 +236,7 @@ def test_the_door_demo_in_the_physical_world_is_judged_by_physics_and_filmed(tmp
     assert physics["success"] == (angle >= 60.0) and "deg" in physics["reason"]
     with BagReader(result.bag) as reader:
         assert reader.topics["/tref6/sim/object_states"].count >= physics["states"] > 10
+        assert reader.topics["/tref6/sim/contacts"].count >= physics["with_contacts"] > 10
     from PIL import Image
 
     with Image.open(tmp_path / "demo.gif") as gif:

@@ -37,6 +37,7 @@ PIPELINE_TOPICS = (
     (TRAJECTORY_TOPIC, "trajectory_msgs/msg/JointTrajectory", "default"),
     ("/joint_states", "sensor_msgs/msg/JointState", "default"),
     ("/tref6/sim/object_states", "sensor_msgs/msg/JointState", "default"),  # mujoco world
+    ("/tref6/sim/contacts", "std_msgs/msg/String", "default"),  # mujoco world
 )
 CAMERA_TOPICS = (  # counted, not recorded (they are in the input bags)
     ("/camera/color/image_raw/compressed", "sensor_msgs/msg/CompressedImage", "sensor"),

@@ -4,12 +4,14 @@ With ``--world mujoco`` the stand-in arm is mujoco_sim_node (run under arm_sim_n
 so every stage talks to it as to the kinematic one) with the new scene's task objects
 (``task``, the new-scene bag's variation and seed). After the run, :func:`physics_section`
 judges the execution by physics (:func:`tref6_ros.sim.physics.judges.judge` on the hinge
-angle the evaluation topic carried) and :func:`write_video` renders it from the fixed camera
-again from the recorded ``/joint_states`` and hinge angles (``demo.gif``).
+angle and the contacts the evaluation topics carried) and :func:`write_video` renders it
+from the fixed camera again from the recorded ``/joint_states`` and hinge angles
+(``demo.gif``).
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -18,11 +20,12 @@ import numpy as np
 if TYPE_CHECKING:
     from tref6_ros.system.stages import DemoRun
 
-__all__ = ["OBJECT_STATES", "WORLDS", "arm_module", "arm_parameters", "physics_section",
+__all__ = ["CONTACTS", "OBJECT_STATES", "WORLDS", "arm_module", "arm_parameters", "physics_section",
            "write_video"]
 
 WORLDS = ("kinematic", "mujoco")
 OBJECT_STATES = "/tref6/sim/object_states"
+CONTACTS = "/tref6/sim/contacts"
 #: Largest start-state gap (rad) the physical arm may show: its encoders' noise (1e-4 rad).
 PHYSICAL_START_GAP = 2e-3
 
@@ -51,16 +54,24 @@ def _task(run: DemoRun) -> Any:
 
 
 def _object_states(run: DemoRun) -> list:
-    """The evaluation topic's task joints since the trajectory arrived, as TaskStates."""
+    """The evaluation topics' task joints and contacts since the trajectory arrived, as
+    TaskStates (a state's contacts are those published for the same simulated instant).
+    """
     from msg_adapters.time import to_nanoseconds
-    from tref6_ros.sim.physics.fragment import TaskState
+    from tref6_ros.sim.physics.fragment import Contact, TaskState
 
     since = run.state.trajectory_arrival
+    contacts = {}
+    for _, msg in run.observer.decoded(CONTACTS, since):
+        doc = json.loads(msg.data)
+        contacts[int(round(float(doc["time"]) * 1e3))] = tuple(  # by the ms
+            Contact(c["geom1"], c["geom2"], float(c["force"])) for c in doc["contacts"])
     states = []
     for _, msg in run.observer.decoded(OBJECT_STATES, since):
-        t = (to_nanoseconds(msg.header.stamp) - since) * 1e-9
-        states.append(TaskState(t, joints=dict(zip(msg.name, map(float, msg.position),
-                                                   strict=True))))
+        stamp = to_nanoseconds(msg.header.stamp)
+        states.append(TaskState((stamp - since) * 1e-9,
+                                joints=dict(zip(msg.name, map(float, msg.position), strict=True)),
+                                contacts=contacts.get(int(round(stamp * 1e-6)), ())))
     return states
 
 
@@ -74,7 +85,8 @@ def physics_section(run: DemoRun) -> dict:
     outcome = judge(_task(run).truth, states)
     return {"success": outcome.success, "reason": outcome.reason, "failure": outcome.failure,
             "measures": outcome.measures, "states": len(states),
-            "judged_on": f"{OBJECT_STATES} (contacts not judged)"}
+            "with_contacts": sum(1 for s in states if s.contacts),
+            "judged_on": f"{OBJECT_STATES} and {CONTACTS}"}
 
 
 def write_video(run: DemoRun, path: Path, fps: float = 5.0) -> str:
