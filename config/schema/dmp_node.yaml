@@ -150,6 +150,15 @@ dmp_node:
       the topic (or reports the gripper missing)
     validation:
       bounds<>: [0.0, 30.0]
+  goal_response_timeout:
+    type: double
+    default_value: 5.0
+    description: >-
+      how long (s) the controller or the gripper may take to accept or reject a goal; without an
+      answer the motion is abandoned (an error on status, the JTC's stop on the topic, nothing
+      more sent, a late acceptance cancelled)
+    validation:
+      bounds<>: [0.1, 60.0]
   collision_check:
     type: bool
     default_value: true

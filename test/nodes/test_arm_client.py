@@ -7,15 +7,17 @@ only went out on the topic.)
 """
 
 import threading
+import time
 
 import numpy as np
 import pytest
 from ros_helpers import NodeProcess, wait_until
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from msg_adapters.joint_state import GRIPPER_JOINT, joint_state_to_arrays
 from tref6_ros.nodes.node_support import DEFAULT_QOS
-from tref6_ros.robot import time_parameterize
+from tref6_ros.robot import NAMED_POSES, time_parameterize
 
 pytest.importorskip("control_msgs.action", reason="control_msgs stand-in not built "
                     "(make .venv/.tref6-control-msgs)")
@@ -27,6 +29,7 @@ PARAMS = {  # this module's own action names (another module's arm may still be 
     "gripper_action_name": "/arm_client_test/gripper_cmd",
     "gripper_action_type": "auto",
     "server_wait": 10.0,
+    "goal_response_timeout": 30.0,
 }
 
 
@@ -171,3 +174,85 @@ def test_auto_finds_a_gripper_command_server_and_uses_it(graph):
         assert reports.has("gripper to 0.600 rad succeeded at 0.600 rad (reached_goal True)")
     finally:
         assert proc.stop() == 0
+
+
+class SilentDriver:
+    """A FollowJointTrajectory server that holds every goal request unanswered until released.
+
+    A driver that hangs: its node, in a context of its own, takes the request and does not say
+    accepted or rejected; after ``release`` it accepts, and records a cancel.
+    """
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from control_msgs.action import FollowJointTrajectory
+        from rclpy.action import ActionServer, CancelResponse, GoalResponse
+        from rclpy.callback_groups import ReentrantCallbackGroup
+        from rclpy.context import Context
+        from rclpy.executors import MultiThreadedExecutor
+
+        self.asked, self.release, self.cancelled = (threading.Event(), threading.Event(),
+                                                    threading.Event())
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("silent_driver", context=self.context)
+
+        def on_goal(_request):
+            self.asked.set()
+            self.release.wait()
+            return GoalResponse.ACCEPT
+
+        def on_cancel(_handle):
+            self.cancelled.set()
+            return CancelResponse.ACCEPT
+
+        def execute(handle):
+            while not handle.is_cancel_requested and self.context.ok():
+                time.sleep(0.05)
+            handle.canceled()
+            return FollowJointTrajectory.Result()
+
+        self.server = ActionServer(self.node, FollowJointTrajectory, name, execute,
+                                   goal_callback=on_goal, cancel_callback=on_cancel,
+                                   callback_group=ReentrantCallbackGroup())
+        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.release.set()
+        self.executor.shutdown(timeout_sec=2.0)
+        self.server.destroy()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+        self.thread.join(5.0)
+
+
+def test_a_driver_that_never_answers_a_goal_abandons_the_motion(graph):
+    names = {**PARAMS, "action_name": "/silent_test/follow_joint_trajectory",
+             "trajectory_topic": "/silent_test/joint_trajectory",
+             "gripper_action_name": "/silent_test/gripper_cmd", "goal_response_timeout": 1.0}
+    driver = SilentDriver(names["action_name"])
+    try:
+        sent = graph.subscribe(names["trajectory_topic"], JointTrajectory, DEFAULT_QOS)
+        reports = Reports()
+        client = ArmClient(graph.node, reports, names)
+        plan = motion_from(np.array(NAMED_POSES["home"]))
+        assert "as a FollowJointTrajectory goal" in client.execute(plan, [(0.5, 0.8)])
+        assert driver.asked.wait(30)
+        assert wait_until(lambda: reports.has("no answer to the trajectory goal within "
+                                              "goal_response_timeout (1 s)"), timeout=30), \
+            reports.messages()
+        assert not client.busy()
+        # the JTC's stop went out on the topic, and nothing else: no trajectory, no gripper
+        assert wait_until(lambda: len(sent.snapshot()) >= 1, timeout=10)
+        assert [len(m.points) for m in sent.snapshot()] == [0]
+        assert not any("gripper" in m for m in reports.messages())
+        # the driver answers late: the acceptance is cancelled at once
+        driver.release.set()
+        assert driver.cancelled.wait(30)
+        assert not client.busy()
+        assert [line[0] for line in reports.lines] == ["error"]
+    finally:
+        driver.close()

@@ -15,7 +15,11 @@ The gripper is ``control_msgs/action/ParallelGripperCommand`` (the current Gen3 
 ``control_msgs/action/GripperCommand`` on ``gripper_action_name``: ``gripper_action_type``
 ``auto`` reads the server's type from the graph (its feedback topic's type). Acceptance,
 rejection, feedback (at most one line a second), the result's ``error_code`` /
-``error_string`` and every gripper result go to the ``report`` callback.
+``error_string`` and every gripper result go to the ``report`` callback. A goal that gets no
+answer (accepted or rejected) within ``goal_response_timeout`` s abandons the execution: an
+error on status, no further step is sent, the JTC's stop goes out on the topic, and a late
+acceptance is cancelled (a driver that hangs must not leave the client waiting, nor move the
+arm later).
 :meth:`ArmClient.busy` says whether a motion runs; :meth:`ArmClient.stop` cancels the arm goal
 and the gripper goal (topic path: the JTC's stop, an empty JointTrajectory). Where
 control_msgs is not installed, only the topic is used (said once).
@@ -89,7 +93,8 @@ class ArmClient:
         ``report(level, state, message, **fields)``, e.g. a StatusReporter's ``report``.
     params
         ``action_name``, ``trajectory_topic``, ``gripper_action_name``, ``gripper_action_type``
-        (auto, parallel, gripper_command) and ``server_wait`` (s).
+        (auto, parallel, gripper_command), ``server_wait`` (s) and ``goal_response_timeout``
+        (s).
     callback_group
         Group of the action clients' callbacks.
     """
@@ -220,19 +225,40 @@ class ArmClient:
         publish_unless_shut_down(self._node, self._topic, plan_to_joint_trajectory(plan))
         grippers = [s for s in steps if isinstance(s, GripperStep)]
         for step in grippers:
-            holder: list[Any] = []
-
-            def fire(step: GripperStep = step, holder: list[Any] = holder) -> None:
-                holder[0].cancel()  # one shot
-                if run == self._run:
-                    self._send_gripper(run, step, then_next=False)
-
-            holder.append(self._node.create_timer(max(step.time, 1e-3), fire,
-                                                  callback_group=self._group))
-            self._timers.append(holder[0])
+            self._after(step.time, lambda step=step: run == self._run
+                        and self._send_gripper(run, step, then_next=False))
         where = f"on {self._topic.topic_name} ({why})"
         return where + (f"; {len(grippers)} gripper events timed by the clock" if grippers
                         else "")
+
+    def _after(self, delay: float, action: Callable[[], Any]) -> None:
+        """Run ``action`` once, ``delay`` s from now, on the node's executor."""
+        holder: list[Any] = []
+
+        def fire() -> None:
+            holder[0].cancel()  # one shot
+            action()
+
+        holder.append(self._node.create_timer(max(delay, 1e-3), fire,
+                                              callback_group=self._group))
+        with self._lock:
+            self._timers.append(holder[0])
+
+    def _await_response(self, run: int, future: Any, what: str) -> None:
+        """Abandon execution ``run`` if ``future`` (a goal's response) is not done in time."""
+        timeout = float(self._params["goal_response_timeout"])
+
+        def check() -> None:
+            with self._lock:
+                if run != self._run or future.done():
+                    return
+            self.stop()  # a late acceptance of this run is cancelled (_on_goal)
+            self._report("error", "error", f"no answer to the {what} goal within "
+                         f"goal_response_timeout ({timeout:g} s): the driver does not respond; "
+                         "motion abandoned, nothing more sent",
+                         action={"goal": "no response"})
+
+        self._after(timeout, check)
 
     def _cancel_timers(self) -> None:
         for timer in self._timers:
@@ -259,6 +285,7 @@ class ArmClient:
         goal = trajectory_goal(self._actions.follow, step.plan)
         future = self._follow.send_goal_async(
             goal, feedback_callback=lambda fb, run=run: self._on_feedback(run, fb))
+        self._await_response(run, future, "trajectory")
         future.add_done_callback(lambda f, run=run, step=step: self._on_goal(run, f, step))
 
     def _on_goal(self, run: int, future: Any, step: ArmSegment) -> None:
@@ -367,12 +394,18 @@ class ArmClient:
             return
         goal = gripper_goal(self._actions.gripper(kind), step.position, GRIPPER_JOINT)
         future = client.send_goal_async(goal)
+        self._await_response(run, future, f"gripper ({kind})")
         future.add_done_callback(
             lambda f: self._on_gripper_goal(run, f, step, kind, then_next))
 
     def _on_gripper_goal(self, run: int, future: Any, step: GripperStep, kind: str,
                          then_next: bool) -> None:
         handle = future.result()
+        with self._lock:
+            late = run != self._run
+        if late and handle.accepted:  # stopped, replaced or timed out while on its way
+            handle.cancel_goal_async()
+            return
         if not handle.accepted:
             self._report("error", "rejected", f"the gripper ({kind}) rejected {step.position:.3f}"
                          " rad" + ("; motion stopped" if then_next else ""),
