@@ -133,6 +133,19 @@ def test_the_contact_region_near_the_tool_is_exempt_only_in_contact(model):
     assert far.check(q, UP, contact_start=2).contact is not None  # outside the radius
 
 
+def test_a_subset_of_pairs_has_the_distances_of_the_full_computation(model):
+    every = model.pair_distances(INTO_TABLE, 0.0)
+    ids = model.table_pair_ids
+    assert ids[0] == -1 and sorted(ids[1:]) == list(range(len(model.self_pairs), len(every)))
+    wanted = np.array([1, ids[6], ids[7]])  # a self pair, the wrist and the bracelet to table
+    subset = model.pair_distances(INTO_TABLE, 0.0, wanted)
+    assert [(a, b) for a, b, *_ in subset] == [every[k][:2] for k in wanted]
+    assert [b for _, b, *_ in subset[1:]] == [TABLE, TABLE]
+    # coal's GJK stops at its tolerance (1e-6 m): repeated calls differ below it
+    np.testing.assert_allclose([x[2] for x in subset], [every[k][2] for k in wanted], atol=1e-6)
+    assert subset[1][2] < 0  # the wrist is in the table
+
+
 def test_the_plan_check_finds_the_same_first_point_as_checking_every_point(model):
     s = np.linspace(0.0, 1.0, 400)[:, None]
     target = HOME + np.array([0.3, 1.2, 0.0, 0.4, 0.0, -0.5, 0.0])

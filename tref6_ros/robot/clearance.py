@@ -32,6 +32,7 @@ dt of 10 ms no link moves more than a few mm between them), dynamic obstacles, p
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -175,14 +176,18 @@ class ClearanceChecker:
         window = self._contact_window(q, contact_start)
         run_window = np.minimum.reduceat(window.astype(int), heads).astype(bool)
         s, e, tool = self.model.segments(q[heads])
-        pairs_ok, scene_ok = self._bounds(s, e, tool, moved, run_window, points, tree)
+        pairs_bad, scene_ok = self._bounds(s, e, tool, moved, run_window, points, tree)
         exact = 0
+        every: tuple[np.ndarray, ...] = ()  # every plan point's segments, once needed
         for n, (a, b) in enumerate(runs):
-            if pairs_ok[n] and scene_ok[n]:
+            pairs = np.flatnonzero(pairs_bad[n])
+            if not pairs.size and scene_ok[n]:
                 continue
             exact += int(b - a)
+            every = every or self.model.segments(q)
             contact = self._exact(q[a:b], a, window[a:b], points, tree,
-                                  pairs=not pairs_ok[n], scene=not scene_ok[n])
+                                  tuple(x[a:b] for x in every), pairs=pairs,
+                                  scene=not scene_ok[n])
             if contact is not None:
                 return ClearanceReport(contact, len(q), len(runs), exact, len(points))
         return ClearanceReport(None, len(q), len(runs), exact, len(points))
@@ -233,19 +238,24 @@ class ClearanceChecker:
     def _bounds(self, s: np.ndarray, e: np.ndarray, tool: np.ndarray, moved: np.ndarray,
                 in_window: np.ndarray, points: np.ndarray, tree: cKDTree | None
                 ) -> tuple[np.ndarray, np.ndarray]:
-        """Per run: (self pairs and table clear, scene clear) by the bounds of step 2.
+        """Per run: (the collision pairs not cleared, scene clear) by the bounds of step 2.
 
-        ``moved`` (runs, 7) is each joint's travel over the run (rad): a volume moves at most
+        The first is a (runs, collision pairs) mask over the model's pairs (self pairs, then
+        each volume with the table): only those need coal at the run's points. ``moved``
+        (runs, 7) is each joint's travel over the run (rad): a volume moves at most
         ``moved @ reach`` in it, a pair's relative pose changes only through the joints
         between them.
         """
         radii = self.model.radii
         sweep = moved @ self.model.joint_reach.T  # (runs, volumes) m
-        pairs_ok = np.ones(len(s), dtype=bool)
+        table_ids = self.model.table_pair_ids
+        pairs_bad = np.zeros((len(s), len(self._pairs) + int((table_ids >= 0).sum())),
+                             dtype=bool)
         if len(self._pairs):
             i, j = self._pairs[:, 0], self._pairs[:, 1]
             d = _segment_distances(s[:, i], e[:, i], s[:, j], e[:, j]) - radii[i] - radii[j]
-            pairs_ok &= (d - moved @ self.model.pair_reach.T >= self.self_clearance).all(axis=1)
+            pairs_bad[:, :len(self._pairs)] = (d - moved @ self.model.pair_reach.T
+                                               < self.self_clearance)
         height = self.obstacles.table_height
         if height is not None:
             lower = np.where((s[..., 2] <= e[..., 2])[..., None], s, e)  # (runs, volumes, 3)
@@ -255,14 +265,15 @@ class ClearanceChecker:
             foot = np.linalg.norm(lower[..., :2] - tool[:, None, :2], axis=-1)
             under = np.hypot(foot, tool[:, None, 2] - height) + radii + 2 * sweep
             exempt = in_window[:, None] & (under < self.contact_radius)
-            pairs_ok &= ((low >= self.clearance) | exempt)[:, self._moving].all(axis=1)
+            near = ~((low >= self.clearance) | exempt)
+            pairs_bad[:, table_ids[self._moving]] = near[:, self._moving]
         scene_ok = np.ones(len(s), dtype=bool)
         if tree is not None:
             tool_sweep = sweep[:, -1]
             d, _, _ = self._scene_nearest(s, e, tool, in_window, points, tree,
                                           self.margin, tool_sweep, sweep)
             scene_ok = np.isinf(d)
-        return pairs_ok, scene_ok
+        return pairs_bad, scene_ok
 
     def _scene_nearest(self, s: np.ndarray, e: np.ndarray, tool: np.ndarray,
                        in_window: np.ndarray, points: np.ndarray, tree: cKDTree,
@@ -282,21 +293,27 @@ class ClearanceChecker:
         centre = (s + e) / 2
         reach = np.linalg.norm(e - s, axis=-1) / 2 + radii + self.clearance + extra
         found = tree.query_ball_point(centre.reshape(-1, 3), reach.ravel(), return_sorted=False)
-        counts = np.fromiter((len(f) for f in found), dtype=int, count=len(found))
+        counts = np.fromiter(map(len, found), dtype=int, count=len(found))
         out = np.full(len(s), np.inf)
         vol = np.zeros(len(s), dtype=int)
         near = np.zeros((len(s), 3))
         if not counts.sum():
             return out, vol, near
         pair = np.repeat(np.arange(len(found)), counts)
-        idx = np.concatenate([np.asarray(f, dtype=int) for f in found if len(f)])
+        idx = np.fromiter(itertools.chain.from_iterable(found), dtype=int, count=int(counts.sum()))
         config, v = np.divmod(pair, len(moving))
         p = points[idx]
+        # the task object near the tool first (cheap): most pairs of a tool in contact
+        exempt = self.contact_radius - np.broadcast_to(tool_sweep, (len(s),))[config]
+        rel = p - tool[config]
+        keep = ~(in_window[config] & (exempt > 0)
+                 & (np.einsum("ij,ij->i", rel, rel) < np.maximum(exempt, 0.0) ** 2))
+        config, v, p = config[keep], v[keep], p[keep]
+        if not len(p):
+            return out, vol, near
         d = self.model.point_distances(s[config, v], e[config, v], p, moving[v])
         d = d - sweep[config, v]
-        exempt = self.contact_radius - np.broadcast_to(tool_sweep, (len(s),))[config]
-        exempt_here = in_window[config] & (np.linalg.norm(p - tool[config], axis=1) < exempt)
-        d = np.where(exempt_here | (d >= self.clearance), np.inf, d)
+        d = np.where(d >= self.clearance, np.inf, d)
         order = np.lexsort((d, config))
         first = order[np.r_[True, np.diff(config[order]) != 0]]
         out[config[first]] = d[first]
@@ -305,18 +322,23 @@ class ClearanceChecker:
         return out, vol, near
 
     def _exact(self, q: np.ndarray, offset: int, window: np.ndarray, points: np.ndarray,
-               tree: cKDTree | None, *, pairs: bool, scene: bool) -> Contact | None:
-        """The first plan point of a run closer than a limit, by coal and exact distances."""
+               tree: cKDTree | None, segments: tuple[np.ndarray, ...], *, pairs: np.ndarray,
+               scene: bool) -> Contact | None:
+        """The first plan point of a run closer than a limit, by coal and exact distances.
+
+        ``segments``: the run's :meth:`CollisionModel.segments`; ``pairs``: the collision
+        pairs to compute (those the bounds did not clear).
+        """
         scene_d = np.full(len(q), np.inf)
-        s, e, tool = self.model.segments(q)
+        s, e, tool = segments
         if scene and tree is not None:
             scene_d, vol, near = self._scene_nearest(s, e, tool, window, points, tree,
                                                      0.0, 0.0, 0.0)
         for k in range(len(q)):
             found = []
-            if pairs:
-                for a, b, dist, point in self.model.pair_distances(q[k],
-                                                                   self.obstacles.table_height):
+            if pairs.size:
+                for a, b, dist, point in self.model.pair_distances(
+                        q[k], self.obstacles.table_height, pairs):
                     limit = self.clearance if b == TABLE else self.self_clearance
                     if dist >= limit or (b == TABLE and window[k] and np.linalg.norm(
                             point - tool[k]) < self.contact_radius):

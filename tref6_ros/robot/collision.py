@@ -240,9 +240,20 @@ class CollisionModel:
         tool = flange[:, :3, :3] @ self._tool_local + flange[:, :3, 3]
         return start, end, tool
 
-    def pair_distances(self, q: np.ndarray, table_height: float | None
+    @property
+    def table_pair_ids(self) -> np.ndarray:
+        """Collision-pair index of each volume with the table (-1: the base, never checked)."""
+        ids = np.full(len(self.volumes), -1)
+        ids[list(self.table_pairs)] = len(self.self_pairs) + np.arange(len(self.table_pairs))
+        return ids
+
+    def pair_distances(self, q: np.ndarray, table_height: float | None,
+                       pairs: np.ndarray | None = None
                        ) -> list[tuple[str, str, float, np.ndarray]]:
-        """Coal distances of every self pair and (with a table height) every link to the table.
+        """Coal distances of the self pairs and (with a table height) the links to the table.
+
+        ``pairs``: the collision-pair indices to compute (the self pairs first, in
+        ``self_pairs`` order, then ``table_pair_ids``); None: every pair.
 
         Returns
         -------
@@ -251,11 +262,20 @@ class CollisionModel:
         if table_height is not None:
             self.geometry.geometryObjects[self._table].placement = pin.SE3(
                 np.eye(3), np.array([0.0, 0.0, float(table_height)]))
-        pin.computeDistances(self.robot.model, self.robot.data, self.geometry, self._data,
-                             self.robot.to_pinocchio(np.asarray(q, dtype=float)))
+        config = self.robot.to_pinocchio(np.asarray(q, dtype=float))
+        if pairs is None:
+            pin.computeDistances(self.robot.model, self.robot.data, self.geometry, self._data,
+                                 config)
+            results = list(enumerate(self._data.distanceResults))
+        else:
+            pin.updateGeometryPlacements(self.robot.model, self.robot.data, self.geometry,
+                                         self._data, config)
+            results = [(int(k), pin.computeDistance(self.geometry, self._data, int(k)))
+                       for k in pairs]
         out = []
         names = [*self.names, TABLE]
-        for (a, b), result in zip(self._pair_of, self._data.distanceResults, strict=True):
+        for k, result in results:
+            a, b = self._pair_of[k]
             if b == self._table and table_height is None:
                 continue
             out.append((names[a], names[b], float(result.min_distance),
