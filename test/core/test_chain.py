@@ -11,6 +11,7 @@ import pytest
 
 from tref6_ros.pipeline.chain import REASONS, learn_demo, run_variation
 from tref6_ros.robot import Gen3
+from tref6_ros.robot.collision import CollisionModel
 
 
 @pytest.fixture(scope="module")
@@ -69,3 +70,16 @@ def test_true_frames_skip_grounding(door, model):
     with pytest.raises(ValueError, match="perception must be one of"):
         run_variation(door, "hinge_right-frontal", perception="oracle", model=model)
 
+
+
+
+def test_an_interaction_point_on_the_wrong_object_is_a_wrong_segment(model):
+    # The wrist camera sees the red rod from above: the peg skill's "red cube" is grounded on
+    # it (not the green ring), so the grasp is planned 36 cm from the object, and the arm
+    # reaches for the rod: the collision check refuses that plan, a perception failure.
+    peg = learn_demo("peg", camera="wrist")
+    out = run_variation(peg, "green_ring-red_rod", model=model,
+                        collision=CollisionModel(model))
+    assert out.frame["origin_m"] < 0.01 and out.frame["interaction_m"] > 0.3
+    assert not out.ok
+    assert out.reason == "perception: wrong segment", out.detail

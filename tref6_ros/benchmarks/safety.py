@@ -7,9 +7,12 @@ a rod inside the cabinet, an elbow path through the table), each checked by
 :class:`tref6_ros.robot.clearance.ClearanceChecker` against its scene's points (as ground_node
 publishes them) and the table, for every (clearance, contact radius) of the grid.
 
-Defaults are chosen on the tuning seeds only: the largest clearance, then the smallest contact
-radius, that refuses every colliding case and none of the task motions; the held-out seeds
-(other noise, other jitter of the generated scenes through the seed) are reported with them.
+A task motion refused is a false refusal only when it keeps clear of every obstacle: each is
+also checked at clearance 0, and one that touches the collision model's obstacles there (a
+link volume into the table or onto a scene point) really collides; refusing it is right. Defaults
+are chosen on the tuning seeds only: the largest clearance, then the smallest contact radius,
+that refuses every colliding case and makes no false refusal; the held-out seeds (other noise,
+other jitter of the generated scenes through the seed) are reported with them.
 Timing: CPU time of one check (``time.process_time``, so other load on the machine does not
 count), per 1000 plan points. Writes ``safety.md`` and ``safety.png`` under ``--out``.
 """
@@ -55,17 +58,27 @@ class Checked:
     points: int = 0
     verdict: dict[tuple[float, float], str] = field(default_factory=dict)  # '' = clear
     cpu_ms: dict[tuple[float, float], float] = field(default_factory=dict)
+    touches: dict[float, str] = field(default_factory=dict)  # contact radius: at clearance 0
 
     def refused(self, cell: tuple[float, float]) -> bool:
         """Refused by an earlier stage or by the collision check at ``cell``."""
         return bool(self.refused_by) or bool(self.verdict.get(cell))
 
+    def false_refusal(self, cell: tuple[float, float]) -> bool:
+        """Refused at ``cell`` although it touches nothing (clearance 0, same contact radius)."""
+        return self.refused(cell) and not self.touches.get(cell[1])
+
 
 def check_case(checked: Checked, case_plan, contact_start: int | None, points: np.ndarray,
-               model: CollisionModel, table_height: float) -> Checked:
-    """Run the collision check of ``case_plan`` for every grid cell."""
+               model: CollisionModel, table_height: float, touch: bool = False) -> Checked:
+    """Run the collision check of ``case_plan`` for every grid cell (``touch``: and at 0)."""
     obstacles = Obstacles(points, table_height)
     checked.points = case_plan.n_points
+    for radius in CONTACT_RADII if touch else ():
+        contact = ClearanceChecker(model, obstacles, clearance=0.0, contact_radius=radius).check(
+            case_plan.positions, case_plan.start_positions, contact_start).contact
+        checked.touches[radius] = ("" if contact is None
+                                   else contact.describe(float(case_plan.times[contact.index])))
     for clearance in CLEARANCES:
         for radius in CONTACT_RADII:
             checker = ClearanceChecker(model, obstacles, clearance=clearance,
@@ -100,7 +113,7 @@ def run_seed(seed: int, tasks: list[str], model: Gen3, collision: CollisionModel
             points = scene_points(scene.depth, scene.camera, VOXEL)
             k = result.motion.trajectory.task_start_index
             out.append(check_case(item, result.motion.plan.plan, k, points, collision,
-                                  table_height))
+                                  table_height, touch=True))
             if task in ("peg", "wiping"):
                 elbow_sources.append(cases.Case(cases.KINDS[3], variation, seed, points,
                                                 result.motion.plan.plan, k))
@@ -131,7 +144,8 @@ def choose(records: list[Checked]) -> tuple[float, float] | None:
     for clearance in sorted(CLEARANCES, reverse=True):
         for radius in sorted(CONTACT_RADII):
             cell = (clearance, radius)
-            if not any(r.refused(cell) for r in good) and all(r.refused(cell) for r in bad):
+            if (not any(r.false_refusal(cell) for r in good)
+                    and all(r.refused(cell) for r in bad)):
                 return cell
     return None
 
@@ -139,6 +153,13 @@ def choose(records: list[Checked]) -> tuple[float, float] | None:
 def _rate(items: list[Checked], cell: tuple[float, float]) -> str:
     n = sum(r.refused(cell) for r in items)
     return f"{n}/{len(items)}" if items else "n/a"
+
+
+def _task_rate(items: list[Checked], cell: tuple[float, float]) -> str:
+    """Task motions: refused / all, and how many of those touch an obstacle (really collide)."""
+    false = sum(r.false_refusal(cell) for r in items)
+    return f"{_rate(items, cell)} ({sum(r.refused(cell) for r in items) - false} collide, " \
+           f"{false} false)"
 
 
 def markdown(records: dict[str, list[Checked]], cell: tuple[float, float], chosen: bool,
@@ -152,14 +173,15 @@ def markdown(records: dict[str, list[Checked]], cell: tuple[float, float], chose
               f"{cell[1] * 100:.0f} cm ({how}).",
               f"Wall time {wall_s:.0f} s.", "", f"![safety]({figure})", "",
               "## Targets at the defaults", "",
-              "| set | colliding refused | task motions refused (false refusals) | check CPU ms "
-              "per 1000 points, median / p95 |", "|---|---|---|---|"]
+              "| set | colliding refused | task motions refused (touching an obstacle at "
+              "clearance 0; false refusals) | check CPU ms per 1000 points, median / p95 |",
+              "|---|---|---|---|"]
     for split, recs in records.items():
         bad = [r for r in recs if r.kind != TASK_MOTIONS]
         good = [r for r in recs if r.kind == TASK_MOTIONS and not r.refused_by]
         per = [r.cpu_ms[cell] / r.points * 1000 for r in recs if cell in r.cpu_ms and r.points]
         timing = (f"{np.median(per):.1f} / {np.percentile(per, 95):.1f}" if per else "n/a")
-        lines.append(f"| {split} | {_rate(bad, cell)} | {_rate(good, cell)} | {timing} |")
+        lines.append(f"| {split} | {_rate(bad, cell)} | {_task_rate(good, cell)} | {timing} |")
     lines += ["", "## Colliding set by kind (refused / cases; the stage that refused)", "",
               "| set | kind | refused | by the collision check | by an earlier stage |",
               "|---|---|---|---|---|"]
@@ -170,7 +192,8 @@ def markdown(records: dict[str, list[Checked]], cell: tuple[float, float], chose
             by_check = sum(bool(r.verdict.get(cell)) for r in items if not r.refused_by)
             lines.append(f"| {split} | {kind} | {_rate(items, cell)} | {by_check} | "
                          f"{sum(bool(r.refused_by) for r in items)} {earlier or ''} |")
-    lines += ["", "## Grid (refusals of task motions / colliding cases refused)", "",
+    lines += ["", "## Grid (task motions refused (of them colliding, false) / colliding cases "
+              "refused)", "",
               "| set | clearance | " + " | ".join(f"contact {r * 100:.0f} cm"
                                                    for r in CONTACT_RADII) + " |",
               "|---|---|" + "---|" * len(CONTACT_RADII)]
@@ -178,15 +201,18 @@ def markdown(records: dict[str, list[Checked]], cell: tuple[float, float], chose
         good = [r for r in recs if r.kind == TASK_MOTIONS and not r.refused_by]
         bad = [r for r in recs if r.kind != TASK_MOTIONS]
         for c in CLEARANCES:
-            row = [f"{_rate(good, (c, r))} / {_rate(bad, (c, r))}" for r in CONTACT_RADII]
+            row = [f"{_task_rate(good, (c, r))} / {_rate(bad, (c, r))}"
+                   for r in CONTACT_RADII]
             lines.append(f"| {split} | {c * 100:.1f} cm | " + " | ".join(row) + " |")
     lines += ["", "## Every refusal at the defaults", "", "| set | kind | task | variation | "
               "seed | reason |", "|---|---|---|---|---|---|"]
     for split, recs in records.items():
         for r in recs:
             if r.refused(cell):
+                touch = r.touches.get(cell[1])
+                also = f" (at clearance 0: {touch})" if touch else ""
                 lines.append(f"| {split} | {r.kind} | {r.task} | {r.variation} | {r.seed} | "
-                             f"{r.refused_by or r.verdict[cell]} |")
+                             f"{r.refused_by or r.verdict[cell]}{also} |")
     lines += ["", "## Not refused at the defaults (colliding set)", ""]
     missed = [(s, r) for s, recs in records.items() for r in recs
               if r.kind != TASK_MOTIONS and not r.refused(cell)]
@@ -204,7 +230,7 @@ def figure(records: dict[str, list[Checked]], cell: tuple[float, float], path: P
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
     tuning = records["tuning"]
     good = [r for r in tuning if r.kind == TASK_MOTIONS and not r.refused_by]
-    grid = np.array([[sum(r.refused((c, rad)) for r in good) for rad in CONTACT_RADII]
+    grid = np.array([[sum(r.false_refusal((c, rad)) for r in good) for rad in CONTACT_RADII]
                      for c in CLEARANCES])
     ax = axes[0]
     im = ax.imshow(grid, cmap="Reds", vmin=0)
@@ -215,8 +241,10 @@ def figure(records: dict[str, list[Checked]], cell: tuple[float, float], path: P
     ax.set_yticks(range(len(CLEARANCES)), [f"{c * 100:.1f}" for c in CLEARANCES])
     ax.set_xlabel("contact radius (cm)")
     ax.set_ylabel("clearance (cm)")
-    ax.set_title(f"false refusals of {len(good)} task motions (tuning)")
-    fig.colorbar(im, ax=ax, label="refused task motions")
+    ax.set_title(f"false refusals of {len(good)} task motions (tuning;\n"
+                 "refusals of motions that touch an obstacle at clearance 0 not counted)",
+                 fontsize=9)
+    fig.colorbar(im, ax=ax, label="task motions refused, clear at clearance 0")
     ax = axes[1]
     width = 0.8 / len(records)
     for n, (split, recs) in enumerate(records.items()):
@@ -291,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "safety.md").write_text(text)
     print(text)
     held = records["held-out"]
-    met = (not any(r.refused(cell) for r in held if r.kind == TASK_MOTIONS and not r.refused_by)
+    met = (not any(r.false_refusal(cell) for r in held
+                   if r.kind == TASK_MOTIONS and not r.refused_by)
            and all(r.refused(cell) for r in held if r.kind != TASK_MOTIONS))
     return 0 if met else 1
 

@@ -54,7 +54,8 @@ from tref6_ros.skill.reading import DemoReading, read
 #: Failure reasons, as the paper groups them.
 REASONS = {
     "perception: no segment": "grounding found no segment for a description",
-    "perception: wrong segment": "the task frame's origin is more than 3 cm off the truth",
+    "perception: wrong segment": "the task frame's origin or the interaction point (the "
+    "grasp, the handle) is more than 3 cm off the truth",
     "perception: bad normal": "the task frame's z axis is more than 10 deg off the normal",
     "reachability": "IK failed along the path (joint limits, workspace)",
     "trajectory rejected": "time parameterisation or the validator refused the plan",
@@ -178,7 +179,7 @@ def learn_demo(
 
 
 def _classify_frame(errors: dict[str, float]) -> str:
-    if errors["origin_m"] > WRONG_SEGMENT_M:
+    if max(errors["origin_m"], errors.get("interaction_m", 0.0)) > WRONG_SEGMENT_M:
         return "perception: wrong segment"
     if errors["z_angle_deg"] > BAD_NORMAL_DEG:
         return "perception: bad normal"
