@@ -15,8 +15,9 @@ Method (exact at every plan point, without computing every point):
    the table, exact distances to the scene points near each volume (a k-d tree). A run is
    cleared when its checkpoint is farther than the clearance plus the margin the run's motion
    can use up (twice the margin for two moving links).
-3. Exact check of the other runs, point by point: coal (``pinocchio.computeDistances``) for
-   the self pairs and the table, exact point-to-volume distances for the scene.
+3. Exact check of the other runs, point by point: coal (``pinocchio.computeDistance``) for
+   the self pairs and link-table pairs whose bound did not clear the run (only those), exact
+   point-to-volume distances for the scene points that are not the task object's.
 
 The contact region: while the tool is in contact with the task object (from the plan point
 ``contact_start``, the task phase, and before it wherever the tool is within
