@@ -127,3 +127,43 @@ def test_a_stop_request_ends_a_far_frames_ik_between_waypoints(model):
                            velocity_fraction=0.8, max_duration=120.0, stop=stop)
     assert len(asked) == 26  # it stopped at the first True, after 25 waypoints
     assert not issubclass(PlanningStopped, ValueError)  # not a refusal
+
+
+def test_a_plan_refused_for_its_elbow_is_planned_on_another_ik_branch(model):
+    # An obstacle point where the elbow passes in the task phase: the 7-DoF arm can hold the
+    # same tool path with the elbow elsewhere, and plan_motion finds that posture.
+    from tref6_ros.robot import TOOL_FRAME
+    from tref6_ros.robot.clearance import ClearanceChecker, Obstacles
+    from tref6_ros.robot.collision import CollisionModel
+
+    skill = Skill.learn(door_demonstration(DEMO_SCENE), DEMO_SCENE.frame())
+    settings = dict(mode="tref6", goal_scaling="paper", task_start=None, dt=0.01,
+                    velocity_fraction=0.8, max_duration=120.0)
+    free = motion.plan_motion(skill, model, NEW_SCENE.frame(), np.asarray(HOME), **settings)
+    collision = CollisionModel(model)
+    start, _, tool = collision.segments(free.plan.positions)
+    k = free.trajectory.task_start_index
+    elbow = start[(k + len(tool)) // 2, 4]  # joint_4, mid-way through the task phase
+    checker = ClearanceChecker(collision, Obstacles(elbow[None], 0.0), clearance=0.015,
+                               contact_radius=0.08)
+    first = checker.check(free.plan.positions, HOME, k).contact
+    assert first is not None and first.link == "half_arm_2_link"
+
+    out = motion.plan_motion(skill, model, NEW_SCENE.frame(), np.asarray(HOME),
+                             clearance=checker, **settings)
+    assert out.reach == "joint"
+    assert checker.check(out.plan.positions, HOME, k).contact is None
+    moved, _, tool_now = collision.segments(out.plan.positions)
+    assert np.linalg.norm(moved[(k + len(tool)) // 2, 4] - elbow) > 0.05  # the elbow moved
+    np.testing.assert_allclose(tool_now[k:], tool[k:], atol=1e-4)  # the tool path did not
+    assert np.max(np.abs(out.plan.positions[0] - HOME)) < 1e-6
+    reach = np.asarray(model.fk(out.plan.positions[:k], TOOL_FRAME)).reshape(-1, 4, 4)
+    np.testing.assert_allclose(reach[:, :3, 3], out.trajectory.positions[:k], atol=1e-9)
+
+    # a point on the bracelet (its place is fixed by the tool's pose): no posture helps
+    bracelet = start[(k + len(tool)) // 2, 7]
+    fixed = ClearanceChecker(collision, Obstacles(bracelet[None], 0.0), clearance=0.015,
+                             contact_radius=0.0)
+    with pytest.raises(motion.MotionRefused, match="collision.* and on no other IK branch"):
+        motion.plan_motion(skill, model, NEW_SCENE.frame(), np.asarray(HOME), clearance=fixed,
+                           **settings)

@@ -5,7 +5,9 @@ generalise the skill (or the paper's baseline DMP), a cheap reachability check
 (:func:`~tref6_ros.robot.workspace.reachability_refusal`: milliseconds, where the IK of an
 unreachable path takes a minute), IK along the Cartesian path, time parameterisation from the
 arm's joint state, and the validator. A refusal names its stage. The motion carries the
-skill's gripper events on the plan's time axis. :func:`retime_from` re-times a planned motion
+skill's gripper events on the plan's time axis. A plan the collision rule refuses is tried on
+the task phase's other IK branches (:func:`joint_space_reach`: the 7-DoF arm holds the same tool
+path with other elbow positions) before it is refused. :func:`retime_from` re-times a planned motion
 from another measured start (a replacement of a running motion).
 :func:`switch_task_start` finds the task phase of a demonstration without gripper signal.
 """
@@ -23,6 +25,7 @@ from tref6_ros.robot import (
     TOOL_FRAME,
     CartesianReport,
     Gen3,
+    PlanningStopped,
     TrajectoryRejected,
     ValidatedPlan,
     cartesian_to_joint,
@@ -127,7 +130,10 @@ def plan_motion(
     """Generalise ``skill`` to ``frame`` from joint state ``q_now`` and validate the joint plan.
 
     When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
-    (:func:`joint_space_reach`) before giving up; the task phase is never altered. ``stop``
+    (:func:`joint_space_reach`) before giving up; the task phase is never altered. When the
+    validator's collision rule refuses the plan, the other IK branches of the task phase are
+    tried in :func:`joint_space_reach`'s order (the same tool path, another elbow posture; the
+    first one that passes is taken, ``reach`` then says ``"joint"``). ``stop``
     (None: never) is asked between IK waypoints and attempts: the IK of a far frame takes tens
     of seconds, and a node that shuts down must not wait for it. ``clearance`` adds the
     validator's ``collision`` rule (the task phase is the contact phase); None: not checked.
@@ -174,7 +180,27 @@ def plan_motion(
                             f"before waypoints {report.jumps[:10].tolist()} (the arm would "
                             "leave the Cartesian path between them)")
     events = on_trajectory(skill.gripper_events, trajectory.times, trajectory.task_start_index)
-    validated = _timed(model, q, q_now, trajectory, velocity_fraction, max_duration, clearance)
+
+    def validate(q: np.ndarray, path: PoseTrajectory) -> ValidatedPlan:
+        return _timed(model, q, q_now, path, velocity_fraction, max_duration, clearance)
+
+    try:
+        validated = validate(q, trajectory)
+    except MotionRefused as exc:
+        if clearance is None or "[collision]" not in str(exc):
+            raise
+        try:
+            # each branch keeps its own elbow (no centring step: it would draw them together)
+            posture = joint_space_reach(model, trajectory, q_now, stop=stop, accept=validate,
+                                        posture_gain=0.0)
+            why = "and on no other IK branch of the task phase"
+        except PlanningStopped:  # the budget is spent: the refusal stands, with its reason
+            posture, why = None, "(the search for another posture was stopped)"
+        if posture is None:
+            raise MotionRefused(exc.stage, f"{str(exc).removeprefix(exc.stage + ': ')} "
+                                f"{why}") from None
+        (q, report, trajectory), reach = posture, "joint"
+        validated = validate(q, trajectory)
     return Motion(trajectory, report, validated, scale, reach,
                   retime(events, trajectory.times, validated.times))
 
@@ -225,6 +251,8 @@ def joint_space_reach(
     q_now: np.ndarray,
     seeds: int = REACH_SEEDS,
     stop: Callable[[], bool] | None = None,
+    accept: Callable[[np.ndarray, PoseTrajectory], object] | None = None,
+    **ik_settings: float | int | None,
 ) -> tuple[np.ndarray, CartesianReport, PoseTrajectory] | None:
     """The reach replanned in joint space, for a path whose Cartesian reach IK cannot follow.
 
@@ -234,9 +262,12 @@ def joint_space_reach(
     of that pose (from ``home``, ``retract``, ``q_now`` and seeded random configurations) are
     tried in turn until one tracks the whole task phase; the reach becomes a minimum-jerk joint
     move from ``q_now`` to it over the reach's own duration, and its Cartesian path is the
-    forward kinematics of that move. The task phase is unchanged. ``None`` when there is no
-    reach (task phase from the first sample) or no branch tracks the task phase; ``stop`` as
-    in :func:`plan_motion`.
+    forward kinematics of that move. The task phase is unchanged. ``accept(q, path)``, when
+    given, must also pass (it raises :class:`MotionRefused` otherwise: say the collision rule
+    refuses that posture) for a branch to be taken. ``None`` when there is no reach (task phase
+    from the first sample) or no branch tracks the task phase (and is accepted); ``stop`` as in
+    :func:`plan_motion`; ``ik_settings`` go to the task phase's IK
+    (:func:`~tref6_ros.robot.cartesian_to_joint`).
     """
     k = trajectory.task_start_index
     if not k:
@@ -253,11 +284,27 @@ def joint_space_reach(
         grasp = model.solve(target, start, TOOL_FRAME, restarts=0)
         if not grasp.converged:
             continue
-        q_task, report = cartesian_to_joint(model, positions, quaternions, grasp.q, stop=stop)
-        if report.ok and not report.jumps.size:
-            break
-    else:
-        return None
+        q_task, report = cartesian_to_joint(model, positions, quaternions, grasp.q, stop=stop,
+                                            **ik_settings)
+        if not report.ok or report.jumps.size:
+            continue
+        branch = _joint_reach(model, trajectory, q_now, q_task, report)
+        if accept is None:
+            return branch
+        try:
+            accept(branch[0], branch[2])
+        except MotionRefused:
+            continue
+        return branch
+    return None
+
+
+def _joint_reach(model: Gen3, trajectory: PoseTrajectory, q_now: np.ndarray,
+                 q_task: np.ndarray, report: CartesianReport
+                 ) -> tuple[np.ndarray, CartesianReport, PoseTrajectory]:
+    """The plan of :func:`joint_space_reach` for one task-phase branch ``q_task``."""
+    k = trajectory.task_start_index
+    positions, quaternions = trajectory.positions[k:], trajectory.quaternions[k:]
     times = trajectory.times[: k + 1]
     u = minimum_jerk((times - times[0]) / (times[-1] - times[0]))
     q_reach = q_now + u[:, None] * model.limits.wrapped_delta(q_now, q_task[0])
