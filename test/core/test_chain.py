@@ -83,3 +83,14 @@ def test_an_interaction_point_on_the_wrong_object_is_a_wrong_segment(model):
     assert out.frame["origin_m"] < 0.01 and out.frame["interaction_m"] > 0.3
     assert not out.ok
     assert out.reason == "perception: wrong segment", out.detail
+
+
+def test_a_bottom_hinged_door_brings_the_wrist_to_the_table_in_every_posture(door, model):
+    # Opening it 75 deg with the handle held turns the gripper up under the door: the wrist
+    # centre, which the tool's pose alone places, ends at the table top's height.
+    out = run_variation(door, "hinge_bottom-frontal", model=model,
+                        collision=CollisionModel(model))
+    assert not out.ok and out.reason == "collision"
+    assert "is placed by the tool's pose alone, in the task phase: no other posture helps" \
+        in out.detail
+    assert "spherical_wrist_2_link" in out.detail

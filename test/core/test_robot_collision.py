@@ -180,3 +180,22 @@ def test_scene_points_out_of_reach_or_on_the_table_are_dropped(model):
     kept = checker(model, points).points
     np.testing.assert_allclose(kept, points[2:])
     assert TABLE == "table"
+
+
+def test_the_tool_fixed_volumes_do_not_move_with_the_posture(model):
+    from tref6_ros.robot.collision import TOOL_FIXED
+
+    robot = model.robot
+    rng = np.random.default_rng(5)
+    target = robot.fk(HOME, "tool_frame")
+    branches = [robot.solve(target, robot.random_configuration(rng), "tool_frame", restarts=0)
+                for _ in range(20)]
+    q = np.array([b.q for b in branches if b.converged])
+    assert len(q) >= 5
+    start, end, _ = model.segments(q)
+    spread = np.max(np.ptp(np.concatenate([start, end], axis=-1), axis=0), axis=-1)
+    for name, moved in zip(model.names, spread, strict=True):
+        if name in TOOL_FIXED:
+            assert moved < 1e-3, name  # joint_6 sits 0.175 mm off joint_5's axis
+    assert spread[model.names.index("spherical_wrist_1_link")] > 0.05  # the elbow's circle
+    assert spread[model.names.index("half_arm_2_link")] > 0.05

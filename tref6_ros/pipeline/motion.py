@@ -33,6 +33,7 @@ from tref6_ros.robot import (
     time_parameterize,
 )
 from tref6_ros.robot.clearance import ClearanceChecker, PlanClearance
+from tref6_ros.robot.collision import TOOL_FIXED
 from tref6_ros.robot.workspace import reachability_refusal
 from tref6_ros.skill import Demonstration, PoseTrajectory, Skill
 from tref6_ros.skill.gripper import GripperEvent, on_trajectory, retime
@@ -189,6 +190,10 @@ def plan_motion(
     except MotionRefused as exc:
         if clearance is None or "[collision]" not in str(exc):
             raise
+        fixed = _fixed_by_the_tool(clearance, q, q_now, trajectory.task_start_index)
+        if fixed:
+            raise MotionRefused(exc.stage, f"{str(exc).removeprefix(exc.stage + ': ')} "
+                                f"({fixed}: no other posture helps)") from None
         try:
             # each branch keeps its own elbow (no centring step: it would draw them together)
             posture = joint_space_reach(model, trajectory, q_now, stop=stop, accept=validate,
@@ -203,6 +208,22 @@ def plan_motion(
         validated = validate(q, trajectory)
     return Motion(trajectory, report, validated, scale, reach,
                   retime(events, trajectory.times, validated.times))
+
+
+def _fixed_by_the_tool(clearance: ClearanceChecker, q: np.ndarray, q_now: np.ndarray,
+                       task_start: int) -> str:
+    """Why no posture can clear a refused plan, or '' (another IK branch may).
+
+    When the first contact is in the task phase (its tool path is kept on every branch) and
+    one of its links is placed by the tool's pose alone (:data:`TOOL_FIXED`), every branch
+    has that link there.
+    """
+    contact = clearance.check(q, q_now, task_start).contact
+    if contact is None or contact.index < task_start:
+        return ""
+    fixed = [link for link in contact.links if link in TOOL_FIXED]
+    return (f"{fixed[0]} is placed by the tool's pose alone, in the task phase" if fixed
+            else "")
 
 
 def _timed(model: Gen3, q: np.ndarray, q_now: np.ndarray, trajectory: PoseTrajectory,

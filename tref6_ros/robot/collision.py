@@ -33,6 +33,11 @@ TOOL = "tool"
 TABLE = "table"
 #: Flat-ended volumes (the others are capsules).
 CYLINDERS = frozenset({"base_link", "bracelet_link", TOOL})
+#: Volumes whose place the tool's pose alone fixes, whatever the posture: joint_6's origin lies
+#: on the axes of joints 5, 6 and 7 (the Gen3's wrist centre; the URDF puts it 0.175 mm off
+#: joint_5's axis), and these volumes run from it along joint_7's axis to the tool point. No
+#: other IK branch moves them by more than 0.4 mm.
+TOOL_FIXED = frozenset({"spherical_wrist_2_link", "bracelet_link", TOOL})
 #: Grid points per joint when deciding which two-joints-apart pairs can fold together.
 FOLD_GRID = 25
 _MIN_TOOL = 1e-3  # m, a shorter tool offset has no tool volume
@@ -306,4 +311,4 @@ class CollisionModel:
         return np.where(capsule, to_axis - radius, cylinder)
 
 
-__all__ = ["CYLINDERS", "LINKS", "TABLE", "TOOL", "CollisionModel", "Volume"]
+__all__ = ["CYLINDERS", "LINKS", "TABLE", "TOOL", "TOOL_FIXED", "CollisionModel", "Volume"]
