@@ -160,10 +160,12 @@ def test_a_plan_refused_for_its_elbow_is_planned_on_another_ik_branch(model):
     reach = np.asarray(model.fk(out.plan.positions[:k], TOOL_FRAME)).reshape(-1, 4, 4)
     np.testing.assert_allclose(reach[:, :3, 3], out.trajectory.positions[:k], atol=1e-9)
 
-    # a point on the bracelet (its place is fixed by the tool's pose): no posture helps
+    # a point the reach passes (the wrist on its way): the skill's reach is refused as it is
     bracelet = start[(k + len(tool)) // 2, 7]
     fixed = ClearanceChecker(collision, Obstacles(bracelet[None], 0.0), clearance=0.015,
                              contact_radius=0.0)
-    with pytest.raises(motion.MotionRefused, match="collision.* and on no other IK branch"):
+    assert fixed.check(free.plan.positions, HOME, k).contact.index < k
+    with pytest.raises(motion.MotionRefused, match=r"\[collision\]") as info:
         motion.plan_motion(skill, model, NEW_SCENE.frame(), np.asarray(HOME), clearance=fixed,
                            **settings)
+    assert "posture" not in str(info.value) and "IK branch" not in str(info.value)

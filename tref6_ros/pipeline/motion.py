@@ -5,10 +5,11 @@ generalise the skill (or the paper's baseline DMP), a cheap reachability check
 (:func:`~tref6_ros.robot.workspace.reachability_refusal`: milliseconds, where the IK of an
 unreachable path takes a minute), IK along the Cartesian path, time parameterisation from the
 arm's joint state, and the validator. A refusal names its stage. The motion carries the
-skill's gripper events on the plan's time axis. A plan the collision rule refuses is tried on
-the task phase's other IK branches (:func:`joint_space_reach`: the 7-DoF arm holds the same tool
-path with other elbow positions) before it is refused. :func:`retime_from` re-times a planned motion
-from another measured start (a replacement of a running motion).
+skill's gripper events on the plan's time axis. A plan the collision rule refuses in its task
+phase is tried on the task phase's other IK branches (:func:`joint_space_reach`: the 7-DoF arm
+holds the same tool path with other elbow positions) before it is refused.
+:func:`retime_from` re-times a planned motion from another measured start (a replacement of a
+running motion).
 :func:`switch_task_start` finds the task phase of a demonstration without gripper signal.
 """
 
@@ -132,9 +133,11 @@ def plan_motion(
 
     When the IK cannot follow the path from ``q_now``, the reach is replanned in joint space
     (:func:`joint_space_reach`) before giving up; the task phase is never altered. When the
-    validator's collision rule refuses the plan, the other IK branches of the task phase are
-    tried in :func:`joint_space_reach`'s order (the same tool path, another elbow posture; the
-    first one that passes is taken, ``reach`` then says ``"joint"``). ``stop``
+    validator's collision rule refuses the plan at a point of the task phase, for a link the
+    elbow's posture moves (not one of :data:`~tref6_ros.robot.collision.TOOL_FIXED`), the
+    other IK branches of the task phase are tried in :func:`joint_space_reach`'s order (the
+    same tool path, another elbow posture; the first one that passes is taken, ``reach`` then
+    says ``"joint"``). ``stop``
     (None: never) is asked between IK waypoints and attempts: the IK of a far frame takes tens
     of seconds, and a node that shuts down must not wait for it. ``clearance`` adds the
     validator's ``collision`` rule (the task phase is the contact phase); None: not checked.
@@ -190,10 +193,14 @@ def plan_motion(
     except MotionRefused as exc:
         if clearance is None or "[collision]" not in str(exc):
             raise
-        fixed = _fixed_by_the_tool(clearance, q, q_now, trajectory.task_start_index)
-        if fixed:
+        contact = clearance.check(q, q_now, trajectory.task_start_index).contact
+        if contact is None or contact.index < trajectory.task_start_index:
+            raise  # in the reach: the skill's reach path is refused as it is
+        fixed = [link for link in contact.links if link in TOOL_FIXED]
+        if fixed:  # every branch has that link there
             raise MotionRefused(exc.stage, f"{str(exc).removeprefix(exc.stage + ': ')} "
-                                f"({fixed}: no other posture helps)") from None
+                                f"({fixed[0]} is placed by the tool's pose alone, in the task "
+                                "phase: no other posture helps)") from None
         try:
             # each branch keeps its own elbow (no centring step: it would draw them together)
             posture = joint_space_reach(model, trajectory, q_now, stop=stop, accept=validate,
@@ -208,22 +215,6 @@ def plan_motion(
         validated = validate(q, trajectory)
     return Motion(trajectory, report, validated, scale, reach,
                   retime(events, trajectory.times, validated.times))
-
-
-def _fixed_by_the_tool(clearance: ClearanceChecker, q: np.ndarray, q_now: np.ndarray,
-                       task_start: int) -> str:
-    """Why no posture can clear a refused plan, or '' (another IK branch may).
-
-    When the first contact is in the task phase (its tool path is kept on every branch) and
-    one of its links is placed by the tool's pose alone (:data:`TOOL_FIXED`), every branch
-    has that link there.
-    """
-    contact = clearance.check(q, q_now, task_start).contact
-    if contact is None or contact.index < task_start:
-        return ""
-    fixed = [link for link in contact.links if link in TOOL_FIXED]
-    return (f"{fixed[0]} is placed by the tool's pose alone, in the task phase" if fixed
-            else "")
 
 
 def _timed(model: Gen3, q: np.ndarray, q_now: np.ndarray, trajectory: PoseTrajectory,
