@@ -168,7 +168,7 @@ dmp_node:
       (robot.yaml); the validator's collision rule
   clearance:
     type: double
-    default_value: 0.015
+    default_value: 0.02
     description: >-
       smallest distance (m) a plan may keep from the table and the scene's points (chosen on
       the tuning seeds of tref6-bench safety)
@@ -182,9 +182,10 @@ dmp_node:
       bounds<>: [-2.0, 2.0]
   contact_radius:
     type: double
-    default_value: 0.08
+    default_value: 0.12
     description: >-
       scene points within this distance (m) of the tool point are the task object while the tool
       is in contact (task phase, and the approach within this distance of its start): not obstacles
+      (chosen with clearance on the tuning seeds of tref6-bench safety)
     validation:
       bounds<>: [0.0, 0.3]

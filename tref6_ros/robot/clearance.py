@@ -43,6 +43,9 @@ from tref6_ros.robot.collision import TABLE, CollisionModel
 from tref6_ros.robot.trajectory import JointTrajectoryPlan
 from tref6_ros.robot.validator import Violation
 
+#: From this many configurations on, scene pairs are found tree against tree.
+SPARSE_PAIRS = 64
+
 
 @dataclass(frozen=True)
 class Obstacles:
@@ -114,6 +117,31 @@ def _segment_distances(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.nd
                                                                                  0.0, 1.0), s))
     t = np.clip(t, 0.0, 1.0)
     return np.linalg.norm(a0 + d1 * s[..., None] - b0 - d2 * t[..., None], axis=-1)
+
+
+def _pairs_within(centre: np.ndarray, reach: np.ndarray, tree: cKDTree
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(configuration, volume, scene point) index triples with the point within ``reach``.
+
+    ``centre`` (N, V, 3) and ``reach`` (N, V): each volume's search ball per configuration
+    (a volume's radius is the same in every one). Many configurations (the bounds of a whole
+    plan): one tree of each volume's centres against the scene's, pairs as arrays; few (an
+    exact run): ball queries.
+    """
+    n, volumes = reach.shape
+    if n < SPARSE_PAIRS:
+        found = tree.query_ball_point(centre.reshape(-1, 3), reach.ravel(), return_sorted=False)
+        counts = np.fromiter(map(len, found), dtype=int, count=len(found))
+        idx = np.fromiter(itertools.chain.from_iterable(found), dtype=int,
+                          count=int(counts.sum()))
+        config, v = np.divmod(np.repeat(np.arange(len(found)), counts), volumes)
+        return config, v, idx
+    found = [cKDTree(centre[:, k]).sparse_distance_matrix(tree, float(reach[:, k].max()),
+                                                           output_type="ndarray")
+             for k in range(volumes)]
+    return (np.concatenate([f["i"] for f in found]).astype(int),
+            np.concatenate([np.full(len(f), k) for k, f in enumerate(found)]),
+            np.concatenate([f["j"] for f in found]).astype(int))
 
 
 class ClearanceChecker:
@@ -293,16 +321,12 @@ class ClearanceChecker:
         radii = self.model.radii[moving]
         centre = (s + e) / 2
         reach = np.linalg.norm(e - s, axis=-1) / 2 + radii + self.clearance + extra
-        found = tree.query_ball_point(centre.reshape(-1, 3), reach.ravel(), return_sorted=False)
-        counts = np.fromiter(map(len, found), dtype=int, count=len(found))
         out = np.full(len(s), np.inf)
         vol = np.zeros(len(s), dtype=int)
         near = np.zeros((len(s), 3))
-        if not counts.sum():
+        config, v, idx = _pairs_within(centre, reach, tree)
+        if not len(idx):
             return out, vol, near
-        pair = np.repeat(np.arange(len(found)), counts)
-        idx = np.fromiter(itertools.chain.from_iterable(found), dtype=int, count=int(counts.sum()))
-        config, v = np.divmod(pair, len(moving))
         p = points[idx]
         # the task object near the tool first (cheap): most pairs of a tool in contact
         exempt = self.contact_radius - np.broadcast_to(tool_sweep, (len(s),))[config]
