@@ -75,14 +75,16 @@ def test_true_frames_skip_grounding(door, model):
 
 def test_an_interaction_point_on_the_wrong_object_is_a_wrong_segment(model):
     # The wrist camera sees the red rod from above: the peg skill's "red cube" is grounded on
-    # it (not the green ring), so the grasp is planned 36 cm from the object, and the arm
-    # reaches for the rod: the collision check refuses that plan, a perception failure.
+    # it (not the green ring), so the grasp is planned 36 cm from the object. The release over
+    # the rod meets the peg criterion, which judges the motion as if the ring were held: a
+    # perception failure all the same, with or without the collision check.
     peg = learn_demo("peg", camera="wrist")
-    out = run_variation(peg, "green_ring-red_rod", model=model,
-                        collision=CollisionModel(model))
-    assert out.frame["origin_m"] < 0.01 and out.frame["interaction_m"] > 0.3
-    assert not out.ok
-    assert out.reason == "perception: wrong segment", out.detail
+    for collision in (None, CollisionModel(model)):
+        out = run_variation(peg, "green_ring-red_rod", model=model, collision=collision)
+        assert out.frame["origin_m"] < 0.01 and out.frame["interaction_m"] > 0.3
+        assert not out.ok
+        assert out.reason == "perception: wrong segment", out.detail
+        assert "grounded 36 cm from the true one" in out.detail or "[collision]" in out.detail
 
 
 def test_a_bottom_hinged_door_brings_the_wrist_to_the_table_in_every_posture(door, model):

@@ -11,7 +11,9 @@ The same core calls the ROS nodes make, in the same order, without a ROS graph:
 2. :func:`run_variation`: the new scene's image, grounding with the demo's descriptions, then
    :func:`~tref6_ros.pipeline.motion.plan_motion` (generalisation, IK, time parameterisation,
    validator) from the arm's start joint state, and the task's success criterion
-   (:mod:`tref6_ros.pipeline.success`) on the planned motion through forward kinematics.
+   (:mod:`tref6_ros.pipeline.success`) on the planned motion through forward kinematics. The
+   criterion judges the motion as if the object were held: a run whose interaction point (the
+   grasp, the handle) was grounded more than 3 cm from the true one fails as a wrong segment.
 
 Every failure is caught and classified (:data:`REASONS`): perception (no segment, wrong
 segment, bad normal), reachability (IK), trajectory rejected (timing, validator), or the motion
@@ -258,7 +260,12 @@ def run_variation(
     out.report, out.tool_poses = judge(learnt, out.motion, truth,
                                           criteria or load_criteria(), model)
     out.ok = bool(out.report["ok"])
-    if not out.ok:
+    off = out.frame.get("interaction_m", 0.0)
+    if out.ok and off > WRONG_SEGMENT_M:  # the criterion judges the motion as if it held it
+        out.ok, out.reason = False, "perception: wrong segment"
+        out.detail = (f"the interaction point (grasp, handle) was grounded {off * 100:.0f} cm "
+                      f"from the true one; {report_line(task, out.report)}")
+    elif not out.ok:
         out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
         out.detail = report_line(task, out.report)
     return out
