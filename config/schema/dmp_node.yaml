@@ -150,6 +150,15 @@ dmp_node:
       the topic (or reports the gripper missing)
     validation:
       bounds<>: [0.0, 30.0]
+  goal_response_timeout:
+    type: double
+    default_value: 5.0
+    description: >-
+      how long (s) the controller or the gripper may take to accept or reject a goal; without an
+      answer the motion is abandoned (an error on status, the JTC's stop on the topic, nothing
+      more sent, a late acceptance cancelled)
+    validation:
+      bounds<>: [0.1, 60.0]
   collision_check:
     type: bool
     default_value: true
@@ -159,7 +168,7 @@ dmp_node:
       (robot.yaml); the validator's collision rule
   clearance:
     type: double
-    default_value: 0.015
+    default_value: 0.02
     description: >-
       smallest distance (m) a plan may keep from the table and the scene's points (chosen on
       the tuning seeds of tref6-bench safety)
@@ -173,9 +182,10 @@ dmp_node:
       bounds<>: [-2.0, 2.0]
   contact_radius:
     type: double
-    default_value: 0.08
+    default_value: 0.12
     description: >-
       scene points within this distance (m) of the tool point are the task object while the tool
       is in contact (task phase, and the approach within this distance of its start): not obstacles
+      (chosen with clearance on the tuning seeds of tref6-bench safety)
     validation:
       bounds<>: [0.0, 0.3]

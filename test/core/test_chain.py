@@ -11,6 +11,7 @@ import pytest
 
 from tref6_ros.pipeline.chain import REASONS, learn_demo, run_variation
 from tref6_ros.robot import Gen3
+from tref6_ros.robot.collision import CollisionModel
 
 
 @pytest.fixture(scope="module")
@@ -69,3 +70,29 @@ def test_true_frames_skip_grounding(door, model):
     with pytest.raises(ValueError, match="perception must be one of"):
         run_variation(door, "hinge_right-frontal", perception="oracle", model=model)
 
+
+
+
+def test_an_interaction_point_on_the_wrong_object_is_a_wrong_segment(model):
+    # The wrist camera sees the red rod from above: the peg skill's "red cube" is grounded on
+    # it (not the green ring), so the grasp is planned 36 cm from the object. The release over
+    # the rod meets the peg criterion, which judges the motion as if the ring were held: a
+    # perception failure all the same, with or without the collision check.
+    peg = learn_demo("peg", camera="wrist")
+    for collision in (None, CollisionModel(model)):
+        out = run_variation(peg, "green_ring-red_rod", model=model, collision=collision)
+        assert out.frame["origin_m"] < 0.01 and out.frame["interaction_m"] > 0.3
+        assert not out.ok
+        assert out.reason == "perception: wrong segment", out.detail
+        assert "grounded 36 cm from the true one" in out.detail or "[collision]" in out.detail
+
+
+def test_a_bottom_hinged_door_brings_the_wrist_to_the_table_in_every_posture(door, model):
+    # Opening it 75 deg with the handle held turns the gripper up under the door: the wrist
+    # centre, which the tool's pose alone places, ends at the table top's height.
+    out = run_variation(door, "hinge_bottom-frontal", model=model,
+                        collision=CollisionModel(model))
+    assert not out.ok and out.reason == "collision"
+    assert "is placed by the tool's pose alone, in the task phase: no other posture helps" \
+        in out.detail
+    assert "spherical_wrist_2_link" in out.detail

@@ -133,6 +133,19 @@ def test_the_contact_region_near_the_tool_is_exempt_only_in_contact(model):
     assert far.check(q, UP, contact_start=2).contact is not None  # outside the radius
 
 
+def test_a_subset_of_pairs_has_the_distances_of_the_full_computation(model):
+    every = model.pair_distances(INTO_TABLE, 0.0)
+    ids = model.table_pair_ids
+    assert ids[0] == -1 and sorted(ids[1:]) == list(range(len(model.self_pairs), len(every)))
+    wanted = np.array([1, ids[6], ids[7]])  # a self pair, the wrist and the bracelet to table
+    subset = model.pair_distances(INTO_TABLE, 0.0, wanted)
+    assert [(a, b) for a, b, *_ in subset] == [every[k][:2] for k in wanted]
+    assert [b for _, b, *_ in subset[1:]] == [TABLE, TABLE]
+    # coal's GJK stops at its tolerance (1e-6 m): repeated calls differ below it
+    np.testing.assert_allclose([x[2] for x in subset], [every[k][2] for k in wanted], atol=1e-6)
+    assert subset[1][2] < 0  # the wrist is in the table
+
+
 def test_the_plan_check_finds_the_same_first_point_as_checking_every_point(model):
     s = np.linspace(0.0, 1.0, 400)[:, None]
     target = HOME + np.array([0.3, 1.2, 0.0, 0.4, 0.0, -0.5, 0.0])
@@ -167,3 +180,22 @@ def test_scene_points_out_of_reach_or_on_the_table_are_dropped(model):
     kept = checker(model, points).points
     np.testing.assert_allclose(kept, points[2:])
     assert TABLE == "table"
+
+
+def test_the_tool_fixed_volumes_do_not_move_with_the_posture(model):
+    from tref6_ros.robot.collision import TOOL_FIXED
+
+    robot = model.robot
+    rng = np.random.default_rng(5)
+    target = robot.fk(HOME, "tool_frame")
+    branches = [robot.solve(target, robot.random_configuration(rng), "tool_frame", restarts=0)
+                for _ in range(20)]
+    q = np.array([b.q for b in branches if b.converged])
+    assert len(q) >= 5
+    start, end, _ = model.segments(q)
+    spread = np.max(np.ptp(np.concatenate([start, end], axis=-1), axis=0), axis=-1)
+    for name, moved in zip(model.names, spread, strict=True):
+        if name in TOOL_FIXED:
+            assert moved < 1e-3, name  # joint_6 sits 0.175 mm off joint_5's axis
+    assert spread[model.names.index("spherical_wrist_1_link")] > 0.05  # the elbow's circle
+    assert spread[model.names.index("half_arm_2_link")] > 0.05

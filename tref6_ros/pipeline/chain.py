@@ -11,7 +11,9 @@ The same core calls the ROS nodes make, in the same order, without a ROS graph:
 2. :func:`run_variation`: the new scene's image, grounding with the demo's descriptions, then
    :func:`~tref6_ros.pipeline.motion.plan_motion` (generalisation, IK, time parameterisation,
    validator) from the arm's start joint state, and the task's success criterion
-   (:mod:`tref6_ros.pipeline.success`) on the planned motion through forward kinematics.
+   (:mod:`tref6_ros.pipeline.success`) on the planned motion through forward kinematics. The
+   criterion judges the motion as if the object were held: a run whose interaction point (the
+   grasp, the handle) was grounded more than 3 cm from the true one fails as a wrong segment.
 
 Every failure is caught and classified (:data:`REASONS`): perception (no segment, wrong
 segment, bad normal), reachability (IK), trajectory rejected (timing, validator), or the motion
@@ -54,7 +56,8 @@ from tref6_ros.skill.reading import DemoReading, read
 #: Failure reasons, as the paper groups them.
 REASONS = {
     "perception: no segment": "grounding found no segment for a description",
-    "perception: wrong segment": "the task frame's origin is more than 3 cm off the truth",
+    "perception: wrong segment": "the task frame's origin or the interaction point (the "
+    "grasp, the handle) is more than 3 cm off the truth",
     "perception: bad normal": "the task frame's z axis is more than 10 deg off the normal",
     "reachability": "IK failed along the path (joint limits, workspace)",
     "trajectory rejected": "time parameterisation or the validator refused the plan",
@@ -178,7 +181,7 @@ def learn_demo(
 
 
 def _classify_frame(errors: dict[str, float]) -> str:
-    if errors["origin_m"] > WRONG_SEGMENT_M:
+    if max(errors["origin_m"], errors.get("interaction_m", 0.0)) > WRONG_SEGMENT_M:
         return "perception: wrong segment"
     if errors["z_angle_deg"] > BAD_NORMAL_DEG:
         return "perception: bad normal"
@@ -257,7 +260,12 @@ def run_variation(
     out.report, out.tool_poses = judge(learnt, out.motion, truth,
                                           criteria or load_criteria(), model)
     out.ok = bool(out.report["ok"])
-    if not out.ok:
+    off = out.frame.get("interaction_m", 0.0)
+    if out.ok and off > WRONG_SEGMENT_M:  # the criterion judges the motion as if it held it
+        out.ok, out.reason = False, "perception: wrong segment"
+        out.detail = (f"the interaction point (grasp, handle) was grounded {off * 100:.0f} cm "
+                      f"from the true one; {report_line(task, out.report)}")
+    elif not out.ok:
         out.reason = (_classify_frame(out.frame) if out.frame else "") or "task missed"
         out.detail = report_line(task, out.report)
     return out
