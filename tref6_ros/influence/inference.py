@@ -25,6 +25,7 @@ from tref6_ros.influence.orbit import (
     fit_orbit,
     orbit_distance,
     orbit_explains,
+    with_rests,
 )
 from tref6_ros.influence.validation import (
     check_accelerations,
@@ -328,20 +329,28 @@ def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
     (:func:`~tref6_ros.influence.orbit.orbit_explains`) and agrees with ``est`` (squared
     Mahalanobis distance under both covariances within AGREEMENT_CHI2), a noisy
     recording's point (``refine``) becomes the orbit's centre. When it explains them but
-    disagrees, the two cues contradict each other and ``est`` is returned, its point
-    unchanged, with the disagreement in its uncertainty (:func:`flag_disagreement`): this
-    is what sees the smooth low-frequency tremor whose own curvature the directions fit.
+    disagrees, one of the two models fails: on a noisy recording the orbit's centre is
+    kept when its own uncertainty is smaller than both the gap between the two and the
+    directional uncertainty (the orbit is well conditioned, the directions are not: twice
+    differentiated millimetres of noise); otherwise, and always on a recording with no
+    measured noise, ``est`` is returned, its point unchanged, with the disagreement in its
+    uncertainty (:func:`flag_disagreement`): this is what sees the smooth low-frequency
+    tremor whose own curvature the directions fit.
     """
     measure = path.measure
     # no measured noise (the scale at its default) gives the robust loss no scale
     orbit = fit_orbit(measure.raw, est.point, measure.roughness, robust=refine)
     if orbit is None or est.covariance is None or not orbit_explains(orbit, measure.roughness):
         return est
-    if orbit_distance(orbit, est.point, est.covariance) > AGREEMENT_CHI2[est.point.shape[0]]:
-        return flag_disagreement(est, orbit, max_uncertainty)
-    if not refine:
-        return est
+    if refine:
+        orbit = _orbit_with_rests(orbit, measure)
     uncertainty = float(np.sqrt(max(np.trace(orbit.covariance), 0.0)))
+    if orbit_distance(orbit, est.point, est.covariance) > AGREEMENT_CHI2[est.point.shape[0]]:
+        gap = float(np.linalg.norm(orbit.point - est.point))
+        if not refine or not uncertainty < min(gap, est.uncertainty or np.inf):
+            return flag_disagreement(est, orbit, max_uncertainty)
+    elif not refine:
+        return est
     return dataclasses.replace(
         est,
         point=orbit.point,
@@ -352,6 +361,22 @@ def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
         flag_reason=_limit_reason(uncertainty, max_uncertainty),
         orbit=True,
     )
+
+
+def _orbit_with_rests(orbit: Orbit, measure: RecordingMeasure) -> Orbit:
+    """The orbit refitted with the rests that sit on it (the hand holding the handle).
+
+    The rests carry no curvature but are positions on the orbit all the same: at the arc's
+    ends, where they pin its radius and centre best. ``orbit`` itself when no rest is on
+    it, or the refit fails or no longer explains the samples.
+    """
+    samples = with_rests(measure.samples, measure.moving, orbit, measure.roughness)
+    if samples.shape[0] == measure.raw.shape[0]:
+        return orbit
+    refit = fit_orbit(samples, orbit.point, measure.roughness)
+    if refit is None or not orbit_explains(refit, measure.roughness):
+        return orbit
+    return refit
 
 
 def flag_disagreement(est: InfluenceEstimate, orbit: Orbit, max_uncertainty: float | None

@@ -70,7 +70,8 @@ class RecordingMeasure(NamedTuple):
     dropped; ``path_length`` of the kept, smoothed path (m); ``rest_speed`` the speed
     threshold used (m/s); ``raw`` the moving samples as recorded (duplicates merged; block
     means of a dense noisy recording); ``roughness`` the larger of their noise and the
-    tremor-like roughness (m).
+    tremor-like roughness (m); ``samples`` every sample ``raw`` was taken from (rests
+    included) and ``moving`` (bool, per sample) which of them it kept.
     """
 
     positions: np.ndarray
@@ -83,6 +84,8 @@ class RecordingMeasure(NamedTuple):
     rest_speed: float
     raw: np.ndarray
     roughness: float
+    samples: np.ndarray
+    moving: np.ndarray
 
 
 def block_means(values: np.ndarray, block: int) -> np.ndarray:
@@ -245,6 +248,7 @@ def measure_recording(
         x, t = block_means(x, block), block_means(t, block)
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     moving, threshold, speed = moving_samples(x, step, noise / np.sqrt(block))
+    samples = x
     x, t = x[moving], t[moving]
     raw = x
     kept = x.shape[0] * block
@@ -270,7 +274,8 @@ def measure_recording(
         window = min(window, MAX_WINDOW_FRACTION * length, max_window or np.inf)
         if window > default_window:
             x = _smooth_in_time(x, t, window, length)
-    return RecordingMeasure(x, t, noise, window, total, kept, length, threshold, raw, rough)
+    return RecordingMeasure(x, t, noise, window, total, kept, length, threshold, raw, rough,
+                            samples, moving)
 
 
 def _smooth_in_time(x: np.ndarray, t: np.ndarray, window: float, length: float) -> np.ndarray:

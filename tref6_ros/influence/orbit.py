@@ -39,18 +39,30 @@ ORBIT_RELATIVE = 0.01
 AGREEMENT_CHI2 = {2: 13.8, 3: 16.3}
 # soft-L1 loss scale, in measured-noise units
 LOSS_SCALE = 2.0
+# a rest's mean on the orbit: chi-square with 1 (2-D) or 2 (3-D) dof at 99.9 %
+REST_CHI2 = {1: 10.8, 2: 13.8}
+# fewest samples of a rest tested (fewer: the speed fit's edge, not a rest)
+REST_MIN_SAMPLES = 3
 # at most this many samples enter the fit: denser recordings are averaged in blocks of
 # consecutive samples (noise / sqrt(block); the motion is smooth over a block)
 MAX_SAMPLES = 800
 
 
 class Orbit(NamedTuple):
-    """A fitted orbit: its centre (the point), covariance of the centre, radius, RMS residual."""
+    """A fitted orbit: its centre (the point), covariance of the centre, radius, RMS residual.
+
+    ``params`` / ``params_covariance`` the fitted parameters (centre, radius and, in 3-D,
+    the plane's two tilts about ``basis`` = (normal0, e1, e2); None in 2-D) and their
+    covariance, for predicting where the orbit passes (:func:`rest_on_orbit`).
+    """
 
     point: np.ndarray
     covariance: np.ndarray
     radius: float
     rms: float
+    params: np.ndarray
+    params_covariance: np.ndarray
+    basis: tuple | None
 
 
 def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -58,6 +70,18 @@ def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e1 = np.cross(normal, helper)
     e1 /= np.linalg.norm(e1)
     return e1, np.cross(normal, e1)
+
+
+def orbit_residuals(params: np.ndarray, x: np.ndarray, basis: tuple | None) -> np.ndarray:
+    """Distances of ``x`` (n, D) to the orbit's sphere, then (3-D) to its plane: (n,) or (2n,)."""
+    dim = x.shape[1]
+    d = x - params[:dim]
+    radial = np.linalg.norm(d, axis=1) - params[dim]
+    if basis is None:
+        return radial
+    normal0, e1, e2 = basis
+    n = normal0 + params[dim + 1] * e1 + params[dim + 2] * e2
+    return np.concatenate([radial, d @ (n / np.linalg.norm(n))])
 
 
 def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float, robust: bool = True
@@ -87,31 +111,19 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float, robust: bo
     noise = noise / np.sqrt(block)
     dim = x.shape[1]
     r0 = float(np.mean(np.linalg.norm(x - start, axis=1)))
+    basis = None
+    theta0 = np.concatenate([start, [r0]])
     if dim == 3:
         normal0 = np.linalg.svd(x - x.mean(axis=0), full_matrices=False)[2][-1]
-        e1, e2 = _plane_basis(normal0)
-
-        def residuals(theta: np.ndarray) -> np.ndarray:
-            p, r = theta[:3], theta[3]
-            n = normal0 + theta[4] * e1 + theta[5] * e2
-            n = n / np.linalg.norm(n)
-            d = x - p
-            return np.concatenate([np.linalg.norm(d, axis=1) - r, d @ n])
-
-        theta0 = np.concatenate([start, [r0, 0.0, 0.0]])
-    else:
-
-        def residuals(theta: np.ndarray) -> np.ndarray:
-            return np.linalg.norm(x - theta[:2], axis=1) - theta[2]
-
-        theta0 = np.concatenate([start, [r0]])
+        basis = (normal0, *_plane_basis(normal0))
+        theta0 = np.concatenate([theta0, [0.0, 0.0]])
     scale = LOSS_SCALE * max(noise, 1e-12)
     try:
-        fit = least_squares(residuals, theta0, loss="soft_l1" if robust else "linear",
-                            f_scale=scale, x_scale="jac")
+        fit = least_squares(orbit_residuals, theta0, loss="soft_l1" if robust else "linear",
+                            f_scale=scale, x_scale="jac", args=(x, basis))
     except (ValueError, np.linalg.LinAlgError):
         return None
-    res = residuals(fit.x)
+    res = orbit_residuals(fit.x, x, basis)
     rms = float(np.sqrt(np.mean(res * res)))
     jac = fit.jac
     try:
@@ -122,7 +134,43 @@ def fit_orbit(positions: np.ndarray, start: np.ndarray, noise: float, robust: bo
     if not np.all(np.isfinite(point)) or not np.all(np.isfinite(cov)):
         return None
     # the RMS residual per recorded sample (a block mean has 1 / sqrt(block) of it)
-    return Orbit(point, cov[:dim, :dim], float(fit.x[dim]), rms * np.sqrt(block))
+    return Orbit(point, cov[:dim, :dim], float(fit.x[dim]), rms * np.sqrt(block), fit.x, cov,
+                 basis)
+
+
+def rest_on_orbit(orbit: Orbit, rest: np.ndarray, noise: float) -> bool:
+    """Whether a rest's samples (k, D) sit on the orbit: a hand holding the handle.
+
+    The mean of the rest's samples against where the orbit passes: its distances to the
+    orbit's sphere and plane, their covariance that of the mean (noise^2 / k) plus the
+    orbit's own, propagated from its parameters; chi-square within REST_CHI2. A rest
+    before a reach, or anywhere off the orbit, fails and stays dropped.
+    """
+    mean = rest.mean(axis=0, keepdims=True)
+    off = orbit_residuals(orbit.params, mean, orbit.basis)
+    step = 1e-7
+    grad = np.stack([(orbit_residuals(orbit.params + step * e, mean, orbit.basis) - off) / step
+                     for e in np.eye(orbit.params.size)], axis=1)
+    spread = grad @ orbit.params_covariance @ grad.T + np.eye(off.size) * noise**2 / len(rest)
+    try:
+        return bool(off @ np.linalg.solve(spread, off) <= REST_CHI2[off.size])
+    except np.linalg.LinAlgError:
+        return False
+
+
+def with_rests(measure_samples: np.ndarray, moving: np.ndarray, orbit: Orbit, noise: float
+               ) -> np.ndarray:
+    """The moving samples and those of every rest on the orbit, in their recorded order.
+
+    Rests are the runs of ``~moving``; each is tested with :func:`rest_on_orbit`.
+    """
+    keep = moving.copy()
+    edges = np.flatnonzero(np.diff(np.concatenate([[1], moving.astype(np.int8), [1]])))
+    for start, stop in zip(edges[::2], edges[1::2], strict=True):
+        if stop - start >= REST_MIN_SAMPLES and rest_on_orbit(
+                orbit, measure_samples[start:stop], noise):
+            keep[start:stop] = True
+    return measure_samples[keep]
 
 
 def orbit_explains(orbit: Orbit, noise: float) -> bool:

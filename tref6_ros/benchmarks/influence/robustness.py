@@ -68,31 +68,61 @@ def motion_of(kind: str, draw: int, rng: np.random.Generator, subset: str) -> re
     return rec.reach_then_arc(rng, rec.AXES[draw % 3])
 
 
-def circle_bound(positions: np.ndarray, point: np.ndarray, noise: float) -> float:
-    """RMSE bound (m) on the hinge point from noisy samples of its circle, radius unknown.
+def circle_covariance(positions: np.ndarray, point: np.ndarray, noise: float) -> np.ndarray:
+    """Cramer-Rao covariance (m^2) of the hinge point from noisy samples of its circle.
 
-    As :mod:`tref6_ros.influence.crb` does for directions: the Fisher information of the
-    point from each sample's radial and axial position (std ``noise``), the radius
-    profiled out; sqrt(trace F^-1). Any estimator using only these samples does no better.
+    As :mod:`tref6_ros.influence.crb` does for directions: the Fisher information from
+    each sample's distance to the circle's sphere and to its plane (std ``noise`` each,
+    the model :func:`~tref6_ros.influence.orbit.fit_orbit` fits), the radius and the
+    plane's two tilts (the hinge's direction: unknown to the estimator) profiled out.
+    Any unbiased estimator using only these samples has at least this covariance.
     """
     if noise <= 0 or positions.shape[0] < 4:
-        return 0.0
-    centred = positions - positions.mean(axis=0)
-    axis = np.linalg.svd(centred, full_matrices=False)[2][-1]
+        return np.zeros((3, 3))
+    normal = np.linalg.svd(positions - positions.mean(axis=0), full_matrices=False)[2][-1]
+    e1, e2 = np.linalg.svd(np.eye(3) - np.outer(normal, normal))[0][:, :2].T
     d = positions - point
-    d -= np.outer(d @ axis, axis)
+    d -= np.outer(d @ normal, normal)
     u = d / np.linalg.norm(d, axis=1, keepdims=True)
-    # residual_k = |x_k - p|_plane - r (radial) and (x_k - p).axis (axial): gradients
-    # in (p, r) are (-u_k, -1) and (-axis, 0)
-    jac = np.hstack([-u, -np.ones((u.shape[0], 1))])
-    info = jac.T @ jac
-    info[:3, :3] += u.shape[0] * np.outer(axis, axis)
-    info /= noise**2
+    k = u.shape[0]
+    # gradients in (p, r, tilt_1, tilt_2): radial (-u, -1, 0, 0); axial (-n, 0, d.e1, d.e2)
+    radial = np.hstack([-u, -np.ones((k, 1)), np.zeros((k, 2))])
+    axial = np.hstack([-np.tile(normal, (k, 1)), np.zeros((k, 1)), (d @ e1)[:, None],
+                       (d @ e2)[:, None]])
+    jac = np.vstack([radial, axial])
     try:
-        cov = np.linalg.inv(info)
+        return np.linalg.inv(jac.T @ jac / noise**2)[:3, :3]
     except np.linalg.LinAlgError:
-        return float("inf")
-    return float(np.sqrt(max(np.trace(cov[:3, :3]), 0.0)))
+        return np.full((3, 3), np.inf)
+
+
+def circle_bound(positions: np.ndarray, point: np.ndarray, noise: float) -> float:
+    """RMSE bound (m) on the hinge point: sqrt(trace) of :func:`circle_covariance`."""
+    return float(np.sqrt(max(np.trace(circle_covariance(positions, point, noise)), 0.0)))
+
+
+def efficient_worst(covariances: list[np.ndarray], replicas: int = 2000) -> float:
+    """Median over ``replicas`` of the worst error (m) of an efficient estimator on a cell.
+
+    Each draw's error drawn from N(0, its Cramer-Rao covariance), the largest over the
+    cell's draws taken; its median is what the best unbiased estimator's worst error is
+    on a cell like this one (a fixed generator: the same number on every run).
+    """
+    covariances = [c for c in covariances if np.all(np.isfinite(c))]
+    if not covariances or not any(np.trace(c) > 0 for c in covariances):
+        return 0.0
+    gen = np.random.default_rng(0)
+    errors = np.stack([
+        np.linalg.norm(gen.standard_normal((replicas, 3)) @ _root(c).T, axis=1)
+        for c in covariances
+    ], axis=1)
+    return float(np.median(errors.max(axis=1)))
+
+
+def _root(cov: np.ndarray) -> np.ndarray:
+    """A square root of a covariance (eigen-decomposition: singular ones too)."""
+    values, vectors = np.linalg.eigh(cov)
+    return vectors * np.sqrt(np.clip(values, 0.0, None))
 
 
 def robustness_task(task: tuple) -> dict:
@@ -113,8 +143,9 @@ def robustness_task(task: tuple) -> dict:
         closed = recording.gripper >= 0.5
         phase = np.flatnonzero(closed)
         x, t = x[phase[0] : phase[-1] + 1], t[phase[0] : phase[-1] + 1]
-    out["bound"] = 1e3 * circle_bound(_moving_truth(motion, recording), motion.point,
-                                      noise_mm * 1e-3)
+    cov = circle_covariance(_fitted_truth(motion, recording), motion.point, noise_mm * 1e-3)
+    out["bound"] = 1e3 * float(np.sqrt(max(np.trace(cov), 0.0)))
+    out["bound_covariance"] = (1e6 * cov).tolist()
     try:
         est = infer_influence_point(x, t, parameterization="arc_length")
     except ValueError as exc:
@@ -128,14 +159,16 @@ def robustness_task(task: tuple) -> dict:
     return out
 
 
-def _moving_truth(motion: rec.Motion, recording: rec.Recording) -> np.ndarray:
-    """The clean arc's positions at the recording's instants while the hand moves on it."""
-    arc = motion.gripper >= 0.5
-    speed = np.linalg.norm(np.gradient(motion.positions, motion.times, axis=0), axis=1)
-    keep = arc & (speed > 1e-3 * speed.max())
-    t0, t1 = motion.times[keep][[0, -1]]
-    local = recording.true_times - recording.rest_before
-    local = local[(local >= t0) & (local <= t1)]
+def _fitted_truth(motion: rec.Motion, recording: rec.Recording) -> np.ndarray:
+    """The clean positions at the recording's instants where it is on the arc.
+
+    Every instant of the fitted part (the gripper-closed phase of a two-phase motion),
+    rests included: a hand resting at the arc's ends, holding the handle, is on the
+    circle, and the estimator fits such rests too.
+    """
+    local = np.clip(recording.true_times - recording.rest_before, 0.0, motion.times[-1])
+    on_arc = np.interp(local, motion.times, motion.gripper) >= 0.5
+    local = local[on_arc]
     return np.stack([np.interp(local, motion.times, motion.positions[:, k]) for k in range(3)],
                     axis=1)
 
@@ -226,6 +259,8 @@ def _cell(results, kind, noise, rate, tremor, subset) -> dict:
         "refused": int(np.sum(~np.isfinite(err))),
         "flagged": int(sum(r["flagged"] for r in rows)),
         "bound": float(np.mean([r["bound"] for r in rows])) if rows else float("nan"),
+        "efficient_worst": 1e3 * efficient_worst(
+            [1e-6 * np.asarray(r["bound_covariance"]) for r in rows]),
         "uncertainty": float(np.nanmean([r["uncertainty"] for r in rows])) if ok.size else
         float("nan"),
     }
@@ -238,12 +273,24 @@ def _target(noise: float) -> tuple[float, float] | None:
     return None
 
 
-def _verdict(cell: dict, noise: float) -> str:
+def _verdict(cell: dict, noise: float, use_bound: bool = True) -> str:
+    """"met", or "**missed**"; "missed, bound X" where no efficient estimator meets it.
+
+    The bound: the cell's mean ``bound`` above the target mean, or the worst error an
+    efficient estimator has on the cell's draws (:func:`efficient_worst`, X mm) above the
+    target worst (``use_bound``: white noise only, the bound knows no tremor).
+    """
     target = _target(noise)
     if target is None:
         return ""
     met = cell["mean"] <= target[0] and cell["worst"] <= target[1] and cell["refused"] == 0
-    return "met" if met else "**missed**"
+    if met or not use_bound:
+        return "met" if met else "**missed**"
+    if cell["efficient_worst"] > target[1]:
+        return f"missed, bound {cell['efficient_worst']:.0f} > {target[1]:g}"
+    if cell["bound"] > target[0]:
+        return f"missed, bound {cell['bound']:.1f} > {target[0]:g}"
+    return "**missed**"
 
 
 def markdown(results: list[dict], command: str, draws: int) -> str:
@@ -262,9 +309,14 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
         "directional estimate disagreeing by more; they count in the errors), `worst unfl.` "
         "the worst error of the unflagged ones. "
         "`unc.` is the mean reported uncertainty (mm). `bound` is the mean over the draws of "
-        "a Cramer-Rao bound on the hinge point from the moving samples of the clean arc at the "
-        "recording's instants, noise known, radius unknown (`circle_bound`): no estimator "
-        "using these samples does better on average. Targets (held-out): <= 0.5 mm noise "
+        "a Cramer-Rao bound (RMS, mm) on the hinge point from the clean arc at the "
+        "recording's instants on it (moving, and resting at the arc's ends holding the "
+        "handle), noise known, radius and hinge direction unknown (`circle_covariance`): no "
+        "unbiased estimator using these samples does better on average. `eff. worst` is "
+        "the worst error over the cell's draws of an efficient estimator (each draw's error "
+        "from N(0, its bound's covariance); median over 2000 replicas, `efficient_worst`): "
+        "a cell whose target an efficient estimator misses says `missed, bound X > target`. "
+        "Targets (held-out): <= 0.5 mm noise "
         "mean <= 3 / worst <= 10; 2 mm 10 / 30; 5 mm 25 / 60 (1 mm: the 2 mm row). The "
         "targets are for white noise; the tremor rows (100 Hz, tremor of 0.5-3 mm at 1-12 Hz "
         "on top of the white noise) are judged against the same row for information.",
@@ -273,7 +325,8 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
     for subset in [s for s in ("held-out", "tuning") if any(r["subset"] == s for r in results)]:
         lines += [f"## {subset.capitalize()} seeds", ""]
         lines += ["| motion | noise (mm) | rate (Hz) | tremor | mean | worst | refused | "
-                  "flagged | worst unfl. | unc. | bound | target |", "|---" * 12 + "|"]
+                  "flagged | worst unfl. | unc. | bound | eff. worst | target |",
+                  "|---" * 13 + "|"]
         for kind in MOTIONS:
             for noise in NOISE_MM:
                 conditions = [(r, False) for r in RATES]
@@ -281,13 +334,14 @@ def markdown(results: list[dict], command: str, draws: int) -> str:
                     conditions.append((TREMOR_RATE, True))
                 for rate, tremor in conditions:
                     c = _cell(results, kind, noise, rate, tremor, subset)
-                    verdict = _verdict(c, noise)
+                    verdict = _verdict(c, noise, use_bound=not tremor)
                     verdict = f"({verdict}, informative)" if tremor and verdict else verdict
                     lines.append(
                         f"| {kind} | {noise:g} | {rate:g} | {'on' if tremor else 'off'} | "
                         f"{c['mean']:.2f} | {c['worst']:.2f} | {c['refused']} | {c['flagged']} | "
                         f"{c['unflagged']:.2f} | "
-                        f"{c['uncertainty']:.1f} | {c['bound']:.2f} | {verdict} |"
+                        f"{c['uncertainty']:.1f} | {c['bound']:.2f} | "
+                        f"{c['efficient_worst']:.1f} | {verdict} |"
                     )
         lines.append("")
     lines += _switch_lines(results)
