@@ -174,3 +174,58 @@ def test_clean_and_lightly_noisy_door_arcs_are_not_flagged(axis):
             est = infer_influence_point(rec.positions, rec.times, parameterization="arc_length")
             assert np.linalg.norm(est.point - rec.point) < 3e-3
             assert not est.flagged and est.uncertainty < 0.005
+
+
+def test_a_5mm_door_arc_at_30hz_is_within_the_target():
+    # 5 mm of white noise, 30 Hz, rests of 0.5 s at both ends: the orbit fitted to the
+    # positions and to the rests that sit on it (the hand holding the handle) puts the
+    # hinge within the 5 mm row (mean <= 25 mm, worst <= 60 mm)
+    errors = []
+    for seed in range(16):
+        rng = np.random.default_rng([seed, 12])
+        rec = record(door_arc(rng, "vertical"), rng, rate=30.0, noise=5e-3,
+                     rest_before=0.5, rest_after=0.5)
+        est = infer_influence_point(rec.positions, rec.times, parameterization="arc_length")
+        assert est.orbit
+        errors.append(np.linalg.norm(est.point - rec.point))
+    assert np.mean(errors) < 0.025 and np.max(errors) < 0.06
+
+
+def test_a_rest_on_the_orbit_joins_its_fit_and_a_rest_off_it_does_not():
+    from tref6_ros.influence.orbit import fit_orbit, rest_on_orbit, with_rests
+
+    rng = np.random.default_rng(4)
+    angle = np.linspace(0.0, 1.2, 60)
+    centre, radius, sigma = np.array([0.5, 0.1, 0.4]), 0.4, 2e-3
+    arc = centre + radius * np.stack([np.cos(angle), np.sin(angle), 0 * angle], axis=1)
+    moving = arc + rng.normal(scale=sigma, size=arc.shape)
+    orbit = fit_orbit(moving, centre + 0.02, sigma)
+    on = arc[-1] + rng.normal(scale=sigma, size=(30, 3))  # resting at the arc's end
+    off = arc[0] + np.array([0.0, -0.05, 0.03]) + rng.normal(scale=sigma, size=(30, 3))
+    assert rest_on_orbit(orbit, on, sigma)
+    assert not rest_on_orbit(orbit, off, sigma)
+    samples = np.vstack([off, moving, on])
+    mask = np.r_[np.zeros(30, bool), np.ones(60, bool), np.zeros(30, bool)]
+    kept = with_rests(samples, mask, orbit, sigma)
+    np.testing.assert_array_equal(kept, np.vstack([moving, on]))
+    refit = fit_orbit(kept, orbit.point, sigma)
+    assert np.trace(refit.covariance) < np.trace(orbit.covariance)
+
+
+def test_disagreeing_cues_keep_the_better_conditioned_orbit():
+    # the held-out draw 33 of the robustness benchmark's 5 mm, 30 Hz vertical-hinge cell:
+    # the curvature directions put the point ~20 cm off with an uncertainty of their own
+    # far below that gap (chi-square beyond 99.9 %); the orbit, far better conditioned,
+    # is kept: ~1 cm from the hinge, flagged only because its own uncertainty (~23 mm)
+    # exceeds the 2 cm default
+    rng = np.random.default_rng([1033, 5000, 30, 0])
+    motion = door_arc(rng, "vertical")
+    rec = record(motion, rng, rate=30.0, noise=5e-3, rest_before=rng.uniform(0.0, 1.0),
+                 rest_after=rng.uniform(0.0, 1.0))
+    est = infer_influence_point(rec.positions, rec.times, parameterization="arc_length")
+    assert est.orbit and np.linalg.norm(est.point - rec.point) < 0.02
+    assert est.flagged and "too noisy" in est.flag_reason
+    loose = infer_influence_point(rec.positions, rec.times, parameterization="arc_length",
+                                  max_uncertainty=0.03)
+    np.testing.assert_array_equal(loose.point, est.point)
+    assert not loose.flagged and loose.flag_reason == ""
