@@ -64,10 +64,11 @@ class InfluenceEstimate:
     flag_reason : str
         Why it is flagged, with the numbers ("" when not flagged): the uncertainty alone, or
         the orbit fit of the positions disagreeing with the directional estimate
-        (:func:`tref6_ros.influence.orbit.orbit_disagreement`).
+        (:func:`tref6_ros.influence.inference.flag_disagreement`).
     orbit : bool
         The point is the centre of the orbit fitted to a noisy recording's positions
-        (:mod:`tref6_ros.influence.orbit`), not the directional estimate.
+        (:mod:`tref6_ros.influence.orbit`: its moving samples and the rests on the orbit),
+        not the directional estimate.
     """
 
     point: np.ndarray

@@ -262,7 +262,8 @@ def infer_influence_point(
         noise, its rests and pauses (dropped), duplicate stamps (merged); the
         differentiation window grows from ``window_length`` with the measured noise, and a
         noisy recording that one orbit about a point explains gets that orbit's centre
-        (:mod:`~tref6_ros.influence.orbit`). Noise-free input is differentiated as before.
+        (:mod:`~tref6_ros.influence.orbit`; fitted to the moving samples and the rests
+        that sit on it). Noise-free input is differentiated as before.
     max_uncertainty : float or None
         The estimate is returned ``flagged`` when its uncertainty (m, sqrt of the trace of
         its covariance) exceeds this (default: config/influence.yaml, 2 cm; None: never).

@@ -17,8 +17,17 @@ directional estimate (Mahalanobis distance under both covariances below AGREEMEN
 Otherwise -- a wiping loop, a peg's descent, any path that is not one orbit -- the
 directional estimate stands. Its covariance is (J^T J)^-1 s^2 from the fit's Jacobian.
 
+The rests the measurement dropped (they carry no curvature) are positions all the same:
+a rest whose mean lies on the orbit fitted to the moving samples, to within its own noise
+and the orbit's covariance (:func:`rest_on_orbit`, chi-square at 99.9 %), is the hand
+holding the handle at the arc's end, and the orbit is refitted with it
+(:func:`with_rests`): at 30 Hz and millimetres of noise the arc's ends pin the centre far
+better than its few moving samples do. A rest off the orbit (before a reach) stays out.
+
 When the orbit explains the positions but disagrees with the directional estimate, the
-two cues contradict each other: the directional point is kept and flagged
+two cues contradict each other: on a noisy recording the orbit's centre is kept when its
+uncertainty is below both the gap and the directional uncertainty (the better-conditioned
+cue); otherwise the directional point is kept and flagged
 (:func:`tref6_ros.influence.inference.flag_disagreement`). A recording with no measured
 noise -- smooth tremor of a few hertz, which the curvature directions follow -- is
 checked that way too, with a plain least-squares orbit (no noise scale for the loss).
