@@ -25,6 +25,7 @@ from tref6_ros.influence.orbit import (
     fit_orbit,
     orbit_distance,
     orbit_explains,
+    orbit_within_noise,
     with_rests,
 )
 from tref6_ros.influence.validation import (
@@ -331,9 +332,11 @@ def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
     Mahalanobis distance under both covariances within AGREEMENT_CHI2), a noisy
     recording's point (``refine``) becomes the orbit's centre. When it explains them but
     disagrees, one of the two models fails: on a noisy recording the orbit's centre is
-    kept when its own uncertainty is smaller than both the gap between the two and the
-    directional uncertainty (the orbit is well conditioned, the directions are not: twice
-    differentiated millimetres of noise); otherwise, and always on a recording with no
+    kept when the orbit explains the positions to within their measured noise
+    (:func:`~tref6_ros.influence.orbit.orbit_within_noise`) and its own uncertainty is
+    smaller than both the gap between the two and the directional uncertainty (the orbit
+    is well conditioned, the directions are not: twice differentiated millimetres of
+    noise); otherwise, and always on a recording with no
     measured noise, ``est`` is returned, its point unchanged, with the disagreement in its
     uncertainty (:func:`flag_disagreement`): this is what sees the smooth low-frequency
     tremor whose own curvature the directions fit.
@@ -348,7 +351,9 @@ def refine_orbit(est: InfluenceEstimate, path: PreparedPath, accel: np.ndarray,
     uncertainty = float(np.sqrt(max(np.trace(orbit.covariance), 0.0)))
     if orbit_distance(orbit, est.point, est.covariance) > AGREEMENT_CHI2[est.point.shape[0]]:
         gap = float(np.linalg.norm(orbit.point - est.point))
-        if not refine or not uncertainty < min(gap, est.uncertainty or np.inf):
+        better = (refine and orbit_within_noise(orbit, measure.roughness)
+                  and uncertainty < min(gap, est.uncertainty or np.inf))
+        if not better:
             return flag_disagreement(est, orbit, max_uncertainty)
     elif not refine:
         return est

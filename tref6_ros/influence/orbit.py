@@ -187,6 +187,16 @@ def orbit_explains(orbit: Orbit, noise: float) -> bool:
     return orbit.rms <= max(ORBIT_CONSISTENCY * noise, ORBIT_RELATIVE * orbit.radius)
 
 
+def orbit_within_noise(orbit: Orbit, noise: float) -> bool:
+    """Whether the orbit explains the positions to within their measured noise alone.
+
+    The strict half of :func:`orbit_explains` (no allowance relative to the radius, which a
+    huge circle through a path that is no orbit meets): what an orbit must show before its
+    centre replaces a directional estimate it disagrees with.
+    """
+    return orbit.rms <= ORBIT_CONSISTENCY * noise
+
+
 def orbit_distance(orbit: Orbit, point: np.ndarray, covariance: np.ndarray) -> float:
     """Squared Mahalanobis distance of ``point`` from the orbit's centre, both covariances.
 
