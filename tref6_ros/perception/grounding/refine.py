@@ -51,7 +51,14 @@ import open3d as o3d
 
 from tref6_ros.perception.grounding.rgbd import RGBD
 from tref6_ros.perception.grounding.segmentation import depth_edges
-from tref6_ros.perception.grounding.shapes import Segment, dilate, dominant_plane, pca
+from tref6_ros.perception.grounding.shapes import (
+    Segment,
+    dilate,
+    direction_std_deg,
+    dominant_plane,
+    pca,
+)
+from tref6_ros.perception.grounding.surface import CarrierPlane, carrier_plane
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -77,6 +84,9 @@ class RefineParams:
     edge_jump_m: float = 0.015
     max_normal_std_deg: float = 0.5
     max_radius_growth: float = 2.0
+    surface_radius_m: float = 0.12
+    max_rms_ratio: float = 0.45
+    max_height_m: float = 0.1
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -91,6 +101,10 @@ class RefineParams:
             raise ValueError("exclude_px must be >= 0 and edge_jump_m > 0")
         if self.max_normal_std_deg <= 0 or self.max_radius_growth < 1:
             raise ValueError("max_normal_std_deg must be > 0 and max_radius_growth >= 1")
+        if self.surface_radius_m <= 0 or not 0 < self.max_rms_ratio < 1 or self.max_height_m <= 0:
+            raise ValueError(
+                "surface_radius_m and max_height_m must be > 0 and max_rms_ratio in (0, 1)"
+            )
 
 
 @dataclass(frozen=True)
@@ -109,16 +123,22 @@ class SurfaceFit:
     inliers: int
 
 
-def direction_std_deg(values: np.ndarray, n: int, axis: bool = False) -> float:
-    """Standard deviation (deg) of a PCA direction fitted to ``n`` points.
-
-    ``values`` are the covariance's eigenvalues (ascending). A plane's normal (the smallest
-    eigenvector) tilts by sqrt(l0 / ((n - 3) l1)); a line's axis (``axis=True``, the largest)
-    by sqrt(l1 / ((n - 3) l2)).
+def carrier(
+    image: RGBD, segment: Segment, near: np.ndarray | None, params: RefineParams
+) -> CarrierPlane | None:
+    """The plane of the surface carrying a flush feature, fitted within
+    ``surface_radius_m`` of its point nearest ``near`` (its centroid without one); see
+    :func:`~tref6_ros.perception.grounding.surface.carrier_plane`. Inlier distance and depth
+    edges as for the local fit (``plane_inlier_m``, ``edge_jump_m``, scaled by the noise).
     """
-    lo, hi = (values[1], values[2]) if axis else (values[0], values[1])
-    dof = max(n - 3, 1)
-    return float(np.degrees(np.sqrt(max(lo, 0.0) / (dof * max(hi, 1e-12)))))
+    reference = segment.centroid if near is None else np.asarray(near, float)
+    anchor = segment.points[int(np.argmin(np.linalg.norm(segment.points - reference, axis=1)))]
+    z = max(float(image.camera.to_camera(anchor)[0, 2]), 1e-3)
+    inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    return carrier_plane(image, segment, anchor, params.surface_radius_m, inlier,
+                         params.exclude_px, edges, params.min_points)
 
 
 def require_points(segment: Segment, what: str, params: RefineParams) -> None:

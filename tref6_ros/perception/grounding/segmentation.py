@@ -53,6 +53,7 @@ from tref6_ros.perception.grounding.shapes import (
     make_segment,
     pca,
 )
+from tref6_ros.perception.grounding.surface import CarrierPlane, height_map
 from tref6_ros.perception.grounding.vocabulary import (
     ACHROMATIC,
     COLOUR_RANGES,
@@ -113,6 +114,10 @@ RIVAL_FRACTION = 0.5
 #: handle, 0.7, against an object, 0.85): ranking such candidates by class alone would be a
 #: coin toss.
 RIVAL_PREFERENCE = 0.75
+
+
+#: A thing standing on the surface is of the named colour when this share of its pixels is.
+ON_SURFACE_COLOUR = 0.8
 
 
 class GroundingAmbiguous(ValueError):
@@ -351,6 +356,61 @@ class OfflineSegmenter:
                 [c.shape for c in found],
             )
         return self._best_by_shape(found, colour, query, near)
+
+    def find_on(
+        self,
+        image: RGBD,
+        description: str | FeatureQuery,
+        plane: CarrierPlane,
+        max_height_m: float,
+        exclude: np.ndarray,
+        near: np.ndarray | None = None,
+    ) -> Candidate | None:
+        """The described part among those on the surface ``plane`` (a handle on the door
+        whose seam is the feature), or None when nothing of its colour is there.
+
+        Candidates lie at a height of ``-2 x inlier`` to ``max_height_m`` above the plane,
+        off ``exclude`` (the feature's mask, grown by 3 px: a proud seam's own fringe): the
+        things standing proud of the plane (over ``inlier``: connected in the image and in
+        depth, whatever their colour) whose feet lie on the plane's outline
+        (:meth:`~tref6_ros.perception.grounding.surface.CarrierPlane.stands_on`) and of which
+        at least ``ON_SURFACE_COLOUR`` of the pixels have the named colour (HSV range or Lab
+        hue); for a protruding shape noun (handle, object, rod) the named colour's flush
+        components within the outline only when nothing of its colour stands there (a
+        recessed grip), for any other noun with them. Depth
+        relative to the fitted plane tells a handle from the door of its colour, a cube's
+        shaded face does not make it black, and the cabinet, the wall or a gripper off the
+        door are never candidates. Candidates whose class the noun excludes (the door itself,
+        a plane, for "handle") are dropped; the rest ranked by :meth:`_best_by_shape`.
+        """
+        query = (
+            description if isinstance(description, FeatureQuery) else parse_description(description)
+        )
+        colour = self._query_colour(image, query, None)
+        h = height_map(image, plane.point, plane.normal)
+        feature = cv2.dilate(exclude.astype(np.uint8), _kernel(3)).astype(bool)
+        over = ~feature & (h >= -2.0 * plane.inlier_m) & (h <= max_height_m)
+        proud = plane.standing(image, over & (h > plane.inlier_m), h)
+        named = colour_mask(image.hsv, colour)
+        if has_hue(colour):
+            named |= chroma_mask(*image.hue_chroma, colour)
+        # whole things standing on the surface, their colour judged over all their pixels
+        found = [m for m in self._components(image, proud)
+                 if np.mean(named[m]) >= ON_SURFACE_COLOUR]
+        found = self._classified(image, found, colour)
+        if not found or query.shape not in PROTRUDING:  # a recessed grip, a flush plate
+            flush = colour_mask(image.hsv, colour) & over & ~proud & plane.outline
+            found += self._classified(image, self._components(image, flush), colour)
+        found = [c for c in self._scored(found, query, None) if c.score > 0.0]
+        if not found:  # nothing there answers the noun (a brush lying on the table beside)
+            return None
+        return self._best_by_shape(found, colour, query, near)
+
+    def _classified(self, image: RGBD, masks: list[np.ndarray], colour: str) -> list[Candidate]:
+        """Candidates of the masks with enough depth points, their shape classes measured."""
+        segments = [make_segment(m, image, self.shape_params, colour, SAMPLE_POINTS) for m in masks]
+        return [Candidate(seg, classify(seg, self.shape_params)) for seg in segments
+                if seg.n_points >= max(3, self.min_component_px)]
 
     def _nearest_hint(
         self, found: list[Candidate], colour: str, query: FeatureQuery, hint: np.ndarray

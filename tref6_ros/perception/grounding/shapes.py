@@ -81,6 +81,18 @@ def pca(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.eigh(np.cov((points - points.mean(axis=0)).T))
 
 
+def direction_std_deg(values: np.ndarray, n: int, axis: bool = False) -> float:
+    """Standard deviation (deg) of a PCA direction fitted to ``n`` points.
+
+    ``values`` are the covariance's eigenvalues (ascending). A plane's normal (the smallest
+    eigenvector) tilts by sqrt(l0 / ((n - 3) l1)); a line's axis (``axis=True``, the largest)
+    by sqrt(l1 / ((n - 3) l2)).
+    """
+    lo, hi = (values[1], values[2]) if axis else (values[0], values[1])
+    dof = max(n - 3, 1)
+    return float(np.degrees(np.sqrt(max(lo, 0.0) / (dof * max(hi, 1e-12)))))
+
+
 def dominant_plane(points: np.ndarray, inlier: float, rounds: int = 3) -> np.ndarray:
     """Mask of the points on the dominant plane: open3d RANSAC, then least-squares rounds.
 

@@ -21,19 +21,23 @@ from tref6_ros.perception.grounding import overlays
 from tref6_ros.perception.grounding.config import section
 from tref6_ros.perception.grounding.refine import (
     RefineParams,
+    SurfaceFit,
     anchor_point,
+    carrier,
     interaction_centre,
     require_points,
     surface_normal,
 )
 from tref6_ros.perception.grounding.rgbd import RGBD, pixel_of
 from tref6_ros.perception.grounding.segmentation import (
+    GroundingAmbiguous,
     OfflineSegmenter,
     Segmenter,
     make_segmenter,
 )
-from tref6_ros.perception.grounding.shapes import classify, make_segment
-from tref6_ros.perception.grounding.vocabulary import parse_description
+from tref6_ros.perception.grounding.shapes import Segment, classify, make_segment
+from tref6_ros.perception.grounding.surface import CarrierPlane
+from tref6_ros.perception.grounding.vocabulary import HANDLE, ROD, parse_description
 
 if TYPE_CHECKING:
     from tref6_ros.perception.camera import PinholeCamera
@@ -142,6 +146,41 @@ def _shape_of(segmenter: Segmenter, description: str, segment) -> str:
     return classify(segment, params)
 
 
+def _interaction_mask(
+    segmenter: Segmenter,
+    image: RGBD,
+    interaction: str,
+    feature: Segment,
+    plane: CarrierPlane | None,
+    params: RefineParams,
+) -> np.ndarray:
+    """Mask of the interaction feature: on the feature's surface when it has one.
+
+    The offline segmenter looks first among the parts on that surface
+    (:meth:`~tref6_ros.perception.grounding.segmentation.OfflineSegmenter.find_on`); else
+    among the whole image's segments, an equal rival told apart by its distance to the
+    feature (a brush may lie on the table beside the board); a handle found off the
+    surface then is refused (a handle is mounted on the surface its door's seam lies on:
+    one taken from the cabinet or the gripper would be a wrong frame).
+    """
+    if not isinstance(segmenter, OfflineSegmenter):
+        return np.asarray(segmenter.segment(image, interaction, hint=None), bool)
+    if plane is not None:
+        found = segmenter.find_on(image, interaction, plane, params.max_height_m, feature.mask,
+                                  near=feature.centroid)
+        if found is not None:
+            return found.segment.mask
+    found = segmenter.find(image, interaction, near=feature.centroid)
+    mounted = parse_description(interaction).shape == HANDLE
+    if mounted and plane is not None and not plane.on_surface(found.segment, params.max_height_m):
+        raise GroundingAmbiguous(
+            f"no segment for {interaction!r} on the surface the feature lies on; the one "
+            f"found ({found.segment.colour} {found.shape}, centre "
+            f"{np.round(found.segment.centroid, 3).tolist()}) is off it"
+        )
+    return found.segment.mask
+
+
 def extract_task_frame(
     rgb: np.ndarray,
     depth: np.ndarray,
@@ -206,32 +245,41 @@ def extract_task_frame(
         feature_mask = np.asarray(segmenter.segment(image, feature, hint=point), dtype=bool)
     timings["segment_feature"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    if isinstance(segmenter, OfflineSegmenter):  # equal rivals: the one by the feature
-        near = image.points_of(feature_mask)[0]
-        near = near.mean(axis=0) if len(near) else None
-        interaction_mask = segmenter.find(image, interaction, near=near).segment.mask
-    else:
-        interaction_mask = np.asarray(segmenter.segment(image, interaction, hint=None), bool)
+    shape_params = getattr(segmenter, "shape_params", None) or OfflineSegmenter().shape_params
+    feature_seg = make_segment(feature_mask, image, shape_params)
+    require_points(feature_seg, f"feature {feature!r}", rparams)
+    shape = _shape_of(segmenter, feature, feature_seg)
+    surface = shape != ROD and rparams.normal_support == "surface"
+    plane = carrier(image, feature_seg, point, rparams) if surface else None
+    if plane is not None and plane.rms_ratio > rparams.max_rms_ratio:
+        raise GroundingAmbiguous(
+            f"the surface around {feature!r} is no single plane: its fit's residuals have an "
+            f"RMS of {plane.rms_ratio:.2f} of the inlier band (a single noisy plane: "
+            f"<= {rparams.max_rms_ratio}); a frame from it would be tilted"
+        )
+    timings["geometry"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    interaction_mask = _interaction_mask(segmenter, image, interaction, feature_seg, plane,
+                                         rparams)
     timings["segment_interaction"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    shape_params = getattr(segmenter, "shape_params", None) or OfflineSegmenter().shape_params
-    feature_seg = make_segment(feature_mask, image, shape_params)
     interaction_seg = make_segment(interaction_mask, image, shape_params)
-    require_points(feature_seg, f"feature {feature!r}", rparams)
     require_points(interaction_seg, f"interaction {interaction!r}", rparams)
-    shape = _shape_of(segmenter, feature, feature_seg)
     interaction_point = interaction_centre(interaction_seg)
     refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams)
     pixel_of(camera, refined, "refined point")
-    stands_out = feature_seg.stand_out_fraction > shape_params.stand_out
-    fit = surface_normal(image, feature_seg, shape, refined, rparams, stands_out)
+    if plane is not None:
+        fit = SurfaceFit(plane.normal, plane.std_deg, plane.inliers)
+    else:
+        stands_out = feature_seg.stand_out_fraction > shape_params.stand_out
+        fit = surface_normal(image, feature_seg, shape, refined, rparams, stands_out)
     normal = fit.normal
     try:
         frame = TaskFrame.from_normal_and_interaction(refined, normal, interaction_point)
     except ValueError as err:
         raise ValueError(f"task frame undefined: {err}") from err
-    timings["geometry"] = time.perf_counter() - t0
+    timings["geometry"] += time.perf_counter() - t0
     timings["total"] = time.perf_counter() - start
     _LOG.debug(
         "task frame: %s %r at %s, normal %s",
