@@ -58,7 +58,7 @@ from tref6_ros.perception.grounding.shapes import (
     dominant_plane,
     pca,
 )
-from tref6_ros.perception.grounding.surface import CarrierPlane, carrier_plane
+from tref6_ros.perception.grounding.surface import CarrierPlane, carrier_plane, tighten
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -87,6 +87,7 @@ class RefineParams:
     surface_radius_m: float = 0.12
     max_rms_ratio: float = 0.45
     max_height_m: float = 0.1
+    max_rod_tilt_deg: float = 20.0
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -163,10 +164,15 @@ def _towards(vector: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return vector if vector @ direction >= 0 else -vector
 
 
-def rod_axis(segment: Segment, image: RGBD) -> tuple[np.ndarray, np.ndarray]:
-    """(point on the axis, unit direction towards the camera's side) of a rod's points."""
+def rod_axis(
+    segment: Segment, image: RGBD, axis: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(point on the axis, unit direction towards the camera's side) of a rod's points;
+    the direction is ``axis`` when given (the normal of the surface it stands on), else the
+    points' principal one.
+    """
     to_camera = image.camera.position - segment.centroid
-    direction = _towards(segment.axes[:, 0], to_camera)
+    direction = _towards(segment.axes[:, 0] if axis is None else np.asarray(axis), to_camera)
     view = -to_camera / np.linalg.norm(to_camera)
     across_view = view - direction * (view @ direction)
     norm = np.linalg.norm(across_view)
@@ -178,9 +184,11 @@ def rod_axis(segment: Segment, image: RGBD) -> tuple[np.ndarray, np.ndarray]:
     return segment.centroid + across_view * (np.pi / 4.0) * radius, direction
 
 
-def rod_top(segment: Segment, image: RGBD, params: RefineParams) -> np.ndarray:
-    """Top centre of a rod (see the module docstring)."""
-    point, direction = rod_axis(segment, image)
+def rod_top(
+    segment: Segment, image: RGBD, params: RefineParams, axis: np.ndarray | None = None
+) -> np.ndarray:
+    """Top centre of a rod (see the module docstring), along ``axis`` when given."""
+    point, direction = rod_axis(segment, image, axis)
     t = (segment.points - point) @ direction
     ranked = np.sort(t)
     high = ranked[-min(3, len(ranked))]
@@ -195,14 +203,15 @@ def anchor_point(
     interaction_point: np.ndarray,
     image: RGBD,
     params: RefineParams,
+    axis: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The refined point (rules in the module docstring)."""
+    """The refined point (rules in the module docstring); ``axis``: a rod's direction."""
     if params.anchor == "nearest" or shape == PLANE:
         reference = interaction_point if influence_point is None else influence_point
         d = np.linalg.norm(segment.points - reference, axis=1)
         return segment.points[int(np.argmin(d))]
     if shape == ROD:
-        return rod_top(segment, image, params)
+        return rod_top(segment, image, params, axis)
     if shape == STRIP:
         axis = segment.axes[:, 0]
         t = (segment.points - segment.centroid) @ axis
@@ -342,7 +351,16 @@ def surface_normal(
             return _standing_on(image, segment, params)
         values = pca(segment.points)[0]
         std = direction_std_deg(values, segment.n_points, axis=True)
-        return SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+        own = SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+        try:
+            base = _standing_on(image, segment, params)
+        except ValueError:
+            return own
+        # a rod stands square on its surface: that plane's normal, fitted to many more
+        # points, is its axis unless the rod's own points clearly say otherwise
+        if abs(float(base.normal @ own.normal)) >= np.cos(np.deg2rad(params.max_rod_tilt_deg)):
+            return base
+        return own
     radius, fit = params.normal_radius_m, None
     while fit is None or (
         params.normal_support == "surface"
@@ -386,7 +404,8 @@ def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> Surface
             f"and only {len(points)} surface points surround it"
         )
     inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
-    support = points[dominant_plane(points, inlier)]
+    support = points[tighten(points, dominant_plane(points, inlier), inlier,
+                             params.min_normal_points)]
     values, vectors = pca(support)
     if len(support) < params.min_normal_points or values[0] > params.max_flatness * values[1]:
         raise ValueError(

@@ -157,7 +157,7 @@ def carrier_plane(
     keep = _plane_of_feature(points, segment, inlier, min_points)
     if keep is None:
         return None
-    keep = _tighten(points, keep, inlier, min_points)
+    keep = tighten(points, keep, inlier, min_points)
     values, vectors = pca(points[keep])
     if values[0] > 0.3 * values[1]:
         return None
@@ -222,7 +222,7 @@ def _plane_of_feature(
     return best
 
 
-def _tighten(points: np.ndarray, keep: np.ndarray, inlier: float, min_points: int,
+def tighten(points: np.ndarray, keep: np.ndarray, inlier: float, min_points: int,
              rounds: int = 5) -> np.ndarray:
     """Inliers re-selected within ``TIGHTEN_SIGMAS`` robust standard deviations (1.4826 MAD
     of the inliers' residuals) of their least-squares plane, at most ``inlier`` away: a

@@ -267,12 +267,16 @@ def extract_task_frame(
     interaction_seg = make_segment(interaction_mask, image, shape_params)
     require_points(interaction_seg, f"interaction {interaction!r}", rparams)
     interaction_point = interaction_centre(interaction_seg)
-    refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams)
+    stands_out = feature_seg.stand_out_fraction > shape_params.stand_out
+    axis = None
+    if shape == ROD:  # its axis first: the top lies along it
+        fit = surface_normal(image, feature_seg, shape, feature_seg.centroid, rparams, stands_out)
+        axis = fit.normal
+    refined = anchor_point(feature_seg, shape, point, interaction_point, image, rparams, axis)
     pixel_of(camera, refined, "refined point")
     if plane is not None:
         fit = SurfaceFit(plane.normal, plane.std_deg, plane.inliers)
-    else:
-        stands_out = feature_seg.stand_out_fraction > shape_params.stand_out
+    elif shape != ROD:
         fit = surface_normal(image, feature_seg, shape, refined, rparams, stands_out)
     normal = fit.normal
     try:
