@@ -48,6 +48,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
+from scipy.optimize import least_squares
 
 from tref6_ros.perception.grounding.rgbd import RGBD
 from tref6_ros.perception.grounding.segmentation import depth_edges
@@ -58,7 +59,12 @@ from tref6_ros.perception.grounding.shapes import (
     dominant_plane,
     pca,
 )
-from tref6_ros.perception.grounding.surface import CarrierPlane, carrier_plane, tighten
+from tref6_ros.perception.grounding.surface import (
+    CarrierPlane,
+    carrier_plane,
+    tighten,
+    window_points,
+)
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -165,11 +171,16 @@ def _towards(vector: np.ndarray, direction: np.ndarray) -> np.ndarray:
 
 
 def rod_axis(
-    segment: Segment, image: RGBD, axis: np.ndarray | None = None
+    segment: Segment,
+    image: RGBD,
+    axis: np.ndarray | None = None,
+    params: RefineParams | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(point on the axis, unit direction towards the camera's side) of a rod's points;
     the direction is ``axis`` when given (the normal of the surface it stands on), else the
-    points' principal one.
+    points' principal one. The point: the centroid moved away from the camera by pi/4 of
+    the radius (the visible half-cylinder's bias), refined with ``params`` by
+    :func:`rod_centre` (a thick rod's circle, or its cap seen from above).
     """
     to_camera = image.camera.position - segment.centroid
     direction = _towards(segment.axes[:, 0] if axis is None else np.asarray(axis), to_camera)
@@ -181,14 +192,58 @@ def rod_axis(
     across_view /= norm
     lateral = np.cross(direction, across_view)
     radius = np.sqrt(3.0) * np.std((segment.points - segment.centroid) @ lateral)
-    return segment.centroid + across_view * (np.pi / 4.0) * radius, direction
+    centre = segment.centroid + across_view * (np.pi / 4.0) * radius
+    if params is not None:
+        centre = rod_centre(segment.points, direction, centre, radius, image, params)
+    return centre, direction
+
+
+def rod_centre(
+    points: np.ndarray,
+    direction: np.ndarray,
+    centre: np.ndarray,
+    radius: float,
+    image: RGBD,
+    params: RefineParams,
+) -> np.ndarray:
+    """A point on a rod's axis from its points seen across the axis.
+
+    The points below the top band (``rod_top_band_m``) lie on the side: a least-squares
+    circle (scipy ``least_squares``, soft-L1 loss at the depth noise) through their
+    projection orthogonal to the axis gives the axis, kept when its radius is within a
+    factor 2 of the spread's and its centre within two radii of ``centre``. Else the cap
+    (the points in the band, a whole disc seen from above) gives it by its centroid when it
+    holds at least ``min_normal_points``; else ``centre`` stays.
+    """
+    e1 = np.cross(direction, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.1:
+        e1 = np.cross(direction, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(direction, e1)
+    rel = points - centre
+    q, t = rel @ np.column_stack([e1, e2]), rel @ direction
+    band = params.rod_top_band_m * image.tolerance_scale
+    cap = t >= np.sort(t)[-min(3, len(t))] - band
+    z = max(float(np.median(image.camera.to_camera(points)[:, 2])), 1e-3)
+    noise = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z) / 3.0
+    side = q[~cap]
+    if len(side) >= params.min_normal_points and radius > 0:
+        fit = least_squares(lambda p: np.hypot(*(side - p[:2]).T) - p[2], [0.0, 0.0, radius],
+                            loss="soft_l1", f_scale=noise)
+        c, r = fit.x[:2], fit.x[2]
+        if 0.5 * radius <= r <= 2.0 * radius and np.hypot(*c) <= 2.0 * radius:
+            return centre + c[0] * e1 + c[1] * e2
+    if cap.sum() >= params.min_normal_points:
+        c = q[cap].mean(axis=0)
+        return centre + c[0] * e1 + c[1] * e2
+    return centre
 
 
 def rod_top(
     segment: Segment, image: RGBD, params: RefineParams, axis: np.ndarray | None = None
 ) -> np.ndarray:
     """Top centre of a rod (see the module docstring), along ``axis`` when given."""
-    point, direction = rod_axis(segment, image, axis)
+    point, direction = rod_axis(segment, image, axis, params)
     t = (segment.points - point) @ direction
     ranked = np.sort(t)
     high = ranked[-min(3, len(ranked))]
@@ -381,9 +436,12 @@ def surface_normal(
 def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> SurfaceFit:
     """A rod seen along its axis (its points show none): the normal of what it stands on.
 
-    The surface is the valid depth around the rod's silhouette (a ring ``normal_radius_m``
-    wide at the rod's range, its dilated mask and depth edges left out): its RANSAC plane's
-    normal, towards the camera's side, is the axis of a rod standing on it.
+    The surface is the valid depth around the rod's silhouette (in the image box spanning
+    ``surface_radius_m`` about it at its range, its dilated mask and depth edges left out,
+    an even pixel grid): its RANSAC plane, tightened
+    (:func:`~tref6_ros.perception.grounding.surface.tighten`: a base's top and side are near
+    the rod too), has the normal, towards the camera's side, that is the axis of a rod
+    standing on it.
 
     Raises
     ------
@@ -392,12 +450,11 @@ def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> Surface
     """
     extents = np.round(segment.extents, 3).tolist()
     z = max(float(np.median(image.camera.to_camera(segment.points)[:, 2])), 1e-3)
-    outer = max(params.exclude_px + 2, round(params.normal_radius_m * image.camera.fx / z))
     jump = params.edge_jump_m * image.tolerance_scale
     edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
-    ring = dilate(segment.mask, outer) & ~dilate(segment.mask, params.exclude_px + 1)
-    points, _ = image.points_of(ring & ~dilate(edges, 1))
-    points = points[:: -(-len(points) // SUPPORT_POINTS)] if len(points) else points
+    excluded = dilate(segment.mask, params.exclude_px + 1) | dilate(edges, 1)
+    points, _ = window_points(image, segment.centroid, params.surface_radius_m, excluded,
+                              ball=False)
     if len(points) < params.min_normal_points:
         raise ValueError(
             f"normal undefined: the rod's points show no clear axis (extents {extents} m) "

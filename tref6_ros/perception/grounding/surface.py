@@ -118,10 +118,13 @@ def height_map(image: RGBD, point: np.ndarray, normal: np.ndarray) -> np.ndarray
     return offset + image.depth * (xy[..., 0] * m[0] + xy[..., 1] * m[1] + m[2])
 
 
-def _window(
-    image: RGBD, anchor: np.ndarray, radius: float, excluded: np.ndarray
+def window_points(
+    image: RGBD, anchor: np.ndarray, radius: float, excluded: np.ndarray, ball: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Valid points within ``radius`` of the anchor off ``excluded``, on an even pixel grid."""
+    """Valid points off ``excluded`` in the image box spanning ``radius`` about the anchor
+    at its range, on an even pixel grid; with ``ball`` only those within ``radius`` of it
+    in 3D (without: a rod seen end-on, its points far above the surface it stands on).
+    """
     u, v = image.pixel_of(anchor, "refined point")
     z = max(float(image.camera.to_camera(anchor)[0, 2]), 1e-3)
     half = int(np.ceil(radius * max(image.camera.fx, image.camera.fy) / z)) + 2
@@ -130,6 +133,8 @@ def _window(
     v0, u0 = max(0, round(v) - half), max(0, round(u) - half)
     grid[v0 : round(v) + half + 1 : step, u0 : round(u) + half + 1 : step] = True
     points, index = image.points_of(grid & ~excluded)
+    if not ball:
+        return points, index
     close = np.linalg.norm(points - anchor, axis=1) <= radius
     return points[close], index[close]
 
@@ -151,7 +156,7 @@ def carrier_plane(
     depth-edge map left out with the feature's mask dilated by ``exclude_px``.
     """
     excluded = dilate(segment.mask, exclude_px) | dilate(edges, 1)
-    points, index = _window(image, anchor, radius, excluded)
+    points, index = window_points(image, anchor, radius, excluded)
     if len(points) < min_points:
         return None
     keep = _plane_of_feature(points, segment, inlier, min_points)
