@@ -118,6 +118,9 @@ RIVAL_PREFERENCE = 0.75
 
 #: A thing standing on the surface is of the named colour when this share of its pixels is.
 ON_SURFACE_COLOUR = 0.8
+#: ... or, for a neutral colour word, when at most this share of them is in a chromatic
+#: colour's HSV range (dim light on a bluish steel reads neither grey nor blue).
+NEUTRAL_HUED = 0.05
 
 
 class GroundingAmbiguous(ValueError):
@@ -370,18 +373,24 @@ class OfflineSegmenter:
         whose seam is the feature), or None when nothing of its colour is there.
 
         Candidates lie at a height of ``-2 x inlier`` to ``max_height_m`` above the plane,
-        off ``exclude`` (the feature's mask, grown by 3 px: a proud seam's own fringe): the
-        things standing proud of the plane (over ``inlier``: connected in the image and in
-        depth, whatever their colour) whose feet lie on the plane's outline
-        (:meth:`~tref6_ros.perception.grounding.surface.CarrierPlane.stands_on`) and of which
-        at least ``ON_SURFACE_COLOUR`` of the pixels have the named colour (HSV range or Lab
-        hue); for a protruding shape noun (handle, object, rod) the named colour's flush
-        components within the outline only when nothing of its colour stands there (a
-        recessed grip), for any other noun with them. Depth
-        relative to the fitted plane tells a handle from the door of its colour, a cube's
-        shaded face does not make it black, and the cabinet, the wall or a gripper off the
-        door are never candidates. Candidates whose class the noun excludes (the door itself,
-        a plane, for "handle") are dropped; the rest ranked by :meth:`_best_by_shape`.
+        off ``exclude`` (the feature's mask, grown by 3 px: a proud seam's own fringe):
+
+        - the things standing proud of the plane (over ``inlier``: connected in the image
+          and in depth, whatever their colour) on its outline
+          (:meth:`~tref6_ros.perception.grounding.surface.CarrierPlane.standing`), of which
+          at least ``ON_SURFACE_COLOUR`` of the pixels have the named colour (HSV range or
+          Lab hue; for a neutral word, or at most ``NEUTRAL_HUED`` of them in a chromatic
+          colour's range: lightness and a faint cast do not tell grey from black under
+          coloured light), the surest of these three kinds of evidence present deciding;
+        - the named colour's flush components within the outline: for a protruding shape
+          noun (handle, object, rod) only when nothing of its colour stands there (a
+          recessed grip).
+
+        Depth relative to the fitted plane tells a handle from the door of its colour, a
+        cube's shaded face does not make it black, and the cabinet, the wall or a gripper
+        off the door are never candidates. Candidates whose class the noun excludes (the
+        door itself, a plane, for "handle") are dropped; the rest ranked by
+        :meth:`_best_by_shape`.
         """
         query = (
             description if isinstance(description, FeatureQuery) else parse_description(description)
@@ -392,19 +401,45 @@ class OfflineSegmenter:
         over = ~feature & (h >= -2.0 * plane.inlier_m) & (h <= max_height_m)
         proud = plane.standing(image, over & (h > plane.inlier_m), h)
         named = colour_mask(image.hsv, colour)
-        if has_hue(colour):
-            named |= chroma_mask(*image.hue_chroma, colour)
-        # whole things standing on the surface, their colour judged over all their pixels
-        found = [m for m in self._components(image, proud)
-                 if np.mean(named[m]) >= ON_SURFACE_COLOUR]
+
+        def evidence(mask: np.ndarray) -> int:
+            """0: the named colour's HSV range; 1: its Lab hue (a whole-image pass, only if
+            need be); 2: a neutral word, no hue on it; 3: none.
+            """
+            if np.mean(named[mask]) >= ON_SURFACE_COLOUR:
+                return 0
+            if colour in ACHROMATIC:
+                return 2 if self._hued_share(image, mask) <= NEUTRAL_HUED else 3
+            if has_hue(colour):
+                share = np.mean(named[mask] | chroma_mask(*image.hue_chroma, colour)[mask])
+                return 1 if share >= ON_SURFACE_COLOUR else 3
+            return 3
+
+        # whole things standing on the surface, their colour judged over all their pixels;
+        # only the surest colour evidence present counts
+        graded = [(evidence(m), m) for m in self._components(image, proud)]
+        surest = min((g for g, _ in graded), default=3)
+        found = [m for g, m in graded if g == surest < 3]
         found = self._classified(image, found, colour)
         if not found or query.shape not in PROTRUDING:  # a recessed grip, a flush plate
-            flush = colour_mask(image.hsv, colour) & over & ~proud & plane.outline
+            flush = named & over & ~proud & plane.outline
             found += self._classified(image, self._components(image, flush), colour)
         found = [c for c in self._scored(found, query, None) if c.score > 0.0]
         if not found:  # nothing there answers the noun (a brush lying on the table beside)
             return None
         return self._best_by_shape(found, colour, query, near)
+
+    @staticmethod
+    def _hued_share(image: RGBD, mask: np.ndarray) -> float:
+        """Share of the masked pixels in a chromatic colour's HSV range (a dark bluish steel
+        under dim light is in none: neither grey nor blue; an orange cube's lit faces are).
+        """
+        hsv = image.hsv[mask][None]
+        hued = np.zeros(hsv.shape[1], dtype=bool)
+        for name in COLOUR_RANGES:
+            if name not in ACHROMATIC:
+                hued |= colour_mask(hsv, name)[0]
+        return float(np.mean(hued)) if hued.size else 0.0
 
     def _classified(self, image: RGBD, masks: list[np.ndarray], colour: str) -> list[Candidate]:
         """Candidates of the masks with enough depth points, their shape classes measured."""

@@ -94,16 +94,6 @@ class CarrierPlane:
         out.ravel()[index[ok]] = True
         return out
 
-    def on_surface(self, segment: Segment, max_height_m: float) -> bool:
-        """Whether most of a segment lies within the outline at a height in
-        [-2 x ``inlier_m``, ``max_height_m``] (on the surface or standing on it).
-        """
-        if segment.n_points == 0:
-            return False
-        h = float(np.median(self.heights(segment.points)))
-        inside = float(np.mean(self.outline.ravel()[segment.index]))
-        return inside >= 0.5 and -2.0 * self.inlier_m <= h <= max_height_m
-
 
 def height_map(image: RGBD, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """(H, W) height (m) of every pixel's depth point above the plane (NaN without depth).

@@ -157,11 +157,16 @@ def _interaction_mask(
     """Mask of the interaction feature: on the feature's surface when it has one.
 
     The offline segmenter looks first among the parts on that surface
-    (:meth:`~tref6_ros.perception.grounding.segmentation.OfflineSegmenter.find_on`); else
-    among the whole image's segments, an equal rival told apart by its distance to the
-    feature (a brush may lie on the table beside the board); a handle found off the
-    surface then is refused (a handle is mounted on the surface its door's seam lies on:
-    one taken from the cabinet or the gripper would be a wrong frame).
+    (:meth:`~tref6_ros.perception.grounding.segmentation.OfflineSegmenter.find_on`). A
+    handle is mounted on the surface its door's seam lies on: none there is a refusal (one
+    taken from the cabinet, the gripper or a distractor of another colour would be a wrong
+    frame). Anything else may lie beside it (a brush on the table beside the board): then
+    the whole image's segments, an equal rival told apart by its distance to the feature.
+
+    Raises
+    ------
+    GroundingAmbiguous
+        A handle with nothing of its colour on the feature's surface.
     """
     if not isinstance(segmenter, OfflineSegmenter):
         return np.asarray(segmenter.segment(image, interaction, hint=None), bool)
@@ -170,15 +175,14 @@ def _interaction_mask(
                                   near=feature.centroid)
         if found is not None:
             return found.segment.mask
-    found = segmenter.find(image, interaction, near=feature.centroid)
-    mounted = parse_description(interaction).shape == HANDLE
-    if mounted and plane is not None and not plane.on_surface(found.segment, params.max_height_m):
-        raise GroundingAmbiguous(
-            f"no segment for {interaction!r} on the surface the feature lies on; the one "
-            f"found ({found.segment.colour} {found.shape}, centre "
-            f"{np.round(found.segment.centroid, 3).tolist()}) is off it"
-        )
-    return found.segment.mask
+        query = parse_description(interaction)
+        if query.shape == HANDLE:
+            raise GroundingAmbiguous(
+                f"nothing {query.colour or ''} on the surface the feature lies on answers "
+                f"{interaction!r} (a handle stands on its door): the colour and the surface "
+                "disagree"
+            )
+    return segmenter.find(image, interaction, near=feature.centroid).segment.mask
 
 
 def extract_task_frame(
