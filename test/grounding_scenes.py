@@ -130,3 +130,72 @@ def tilted_board(tilt_deg: float = 75.0, stain: str = "blue", distractor: str | 
     eye = centre + np.array([-0.2, -0.05, 0.7])  # from above: a tilted board foreshortens
     return _shoot(parts, eye, centre, seed=seed, influence_point=at + 0.0004 * n, normal=n,
                   interaction_point=cube_at)
+
+
+def cabinet_door(handle: str = "vertical", seam_m: float = 0.0005, door_albedo=GREY,
+                 handle_albedo=GREY, yaw_deg: float = 20.0, distance: float = 0.8,
+                 seed: int = 0) -> Built:
+    """A cabinet door (0.45 x 0.6 m, ``door_albedo``) 2 cm proud of its cabinet body, whose
+    rim shows 1.5 cm around it; a blue seam 15 mm wide taped ``seam_m`` thick along the hinge
+    edge, 3 mm from it; a bar handle (``vertical`` or ``horizontal``, on two feet, 3 cm off
+    the face) of ``handle_albedo`` 5.5 cm from the free edge; seen obliquely from below,
+    ``distance`` in front of the door.
+    """
+    yaw = np.deg2rad(yaw_deg)
+    n = np.array([-np.cos(yaw), -np.sin(yaw), 0.0])
+    across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    centre = np.array([0.9, 0.0, 0.6])
+    parts = [
+        Part("cabinet", box((0.48, 0.63, 0.3), frame_from_axes(centre - 0.16 * n, across, z=n)),
+             WHITE),
+        Part("door", box((0.45, 0.6, 0.02), frame_from_axes(centre, across, z=n)), door_albedo),
+    ]
+    face = centre + 0.01 * n
+    seam_at = face - (0.225 - 0.003 - 0.0075) * across
+    parts.append(Part("seam", box((0.015, 0.58, seam_m), frame_from_axes(
+        seam_at + 0.5 * seam_m * n, across, z=n)), BLUE))
+    grip = face + 0.17 * across
+    along = up if handle == "vertical" else across
+    centre_h = grip + 0.039 * n
+    parts.append(Part("handle", cylinder(0.009, 0.14, frame_from_axes(
+        centre_h, np.cross(along, n), z=along)), handle_albedo))
+    for end in (-0.055, 0.055):
+        parts.append(Part("foot", cylinder(0.006, 0.03, frame_from_axes(
+            grip + end * along + 0.015 * n, across, z=n)), handle_albedo))
+    eye = centre + distance * (n - 0.25 * up + 0.3 * across)
+    influence = seam_at + seam_m * n
+    influence[2] = centre_h[2]
+    return _shoot(parts, eye, centre, seed=seed, influence_point=influence, normal=n,
+                  interaction_point=centre_h)
+
+
+def rod_on_board(radius: float = 0.015, height: float = 0.12, base: bool = True,
+                 tilt_deg: float = 20.0, seed: int = 0) -> Built:
+    """A red rod (``radius``, ``height``) standing square on a white board tilted
+    ``tilt_deg`` about y, on a grey base disc 1 cm tall when ``base``; a blue cube beside it;
+    seen obliquely from above. The influence point is the rod's top centre, the normal its
+    axis (the board's normal)."""
+    tilt = np.deg2rad(tilt_deg)
+    n = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])
+    along = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
+    centre = np.array([0.6, 0.0, 0.05 + 0.2 * np.sin(tilt)])
+    parts = [
+        Part("table", box((1.2, 1.2, 0.04), frame_from_axes([0.6, 0.0, -0.02], [1, 0, 0],
+                                                            z=[0, 0, 1])), (0.45, 0.45, 0.47)),
+        Part("board", box((0.4, 0.5, 0.012), frame_from_axes(centre, along, z=n)), WHITE),
+    ]
+    foot = centre + 0.006 * n
+    base_h = 0.01 if base else 0.0
+    if base:
+        parts.append(Part("base", cylinder(2.5 * radius + 0.015, base_h, frame_from_axes(
+            foot + 0.5 * base_h * n, along, z=n)), GREY))
+    parts.append(Part("rod", cylinder(radius, height, frame_from_axes(
+        foot + (base_h + 0.5 * height) * n, along, z=n)), RED))
+    cube_at = foot + 0.12 * np.array([0.0, 1.0, 0.0]) + 0.025 * n
+    parts.append(Part("cube", box((0.05, 0.05, 0.05), frame_from_axes(cube_at, along, z=n)),
+                      BLUE))
+    top = foot + (base_h + height) * n
+    eye = centre + np.array([-0.45, -0.25, 0.55])
+    return _shoot(parts, eye, top, seed=seed, influence_point=top, normal=n,
+                  interaction_point=cube_at)
