@@ -51,7 +51,7 @@ import open3d as o3d
 from scipy.optimize import least_squares
 
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.segmentation import depth_edges
+from tref6_ros.perception.grounding.segmentation import GroundingAmbiguous, depth_edges
 from tref6_ros.perception.grounding.shapes import (
     Segment,
     dilate,
@@ -94,6 +94,7 @@ class RefineParams:
     max_rms_ratio: float = 0.45
     max_height_m: float = 0.1
     max_rod_tilt_deg: float = 20.0
+    max_end_on_deg: float = 45.0
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -403,7 +404,17 @@ def surface_normal(
                     "normal undefined: the rod's points show no clear axis (extents "
                     f"{np.round(segment.extents, 3).tolist()} m) and it does not stand out"
                 )
-            return _standing_on(image, segment, params)
+            fit = _standing_on(image, segment, params)
+            to_camera = image.camera.position - segment.centroid
+            seen_at = np.degrees(np.arccos(abs(fit.normal @ to_camera) / np.linalg.norm(to_camera)))
+            if seen_at > params.max_end_on_deg:  # a rod seen that obliquely shows its length
+                raise GroundingAmbiguous(
+                    f"the rod's points show no axis (extents "
+                    f"{np.round(segment.extents, 3).tolist()} m), as if seen end-on, but the "
+                    f"surface around it is seen {seen_at:.0f} deg off its normal: the rod is "
+                    "hidden or is not standing on that surface"
+                )
+            return fit
         values = pca(segment.points)[0]
         std = direction_std_deg(values, segment.n_points, axis=True)
         own = SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)

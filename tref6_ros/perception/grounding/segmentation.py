@@ -399,7 +399,9 @@ class OfflineSegmenter:
         h = height_map(image, plane.point, plane.normal)
         feature = cv2.dilate(exclude.astype(np.uint8), _kernel(3)).astype(bool)
         over = ~feature & (h >= -2.0 * plane.inlier_m) & (h <= max_height_m)
-        proud = plane.standing(image, over & (h > plane.inlier_m), h)
+        raised = over & (h > plane.inlier_m)  # without specks: noise at the band's edge
+        raised = cv2.morphologyEx(raised.astype(np.uint8), cv2.MORPH_OPEN, _kernel(1))
+        proud = plane.standing(image, raised.astype(bool), h)
         named = colour_mask(image.hsv, colour)
 
         def evidence(mask: np.ndarray) -> int:
@@ -411,7 +413,9 @@ class OfflineSegmenter:
             if colour in ACHROMATIC:
                 return 2 if self._hued_share(image, mask) <= NEUTRAL_HUED else 3
             if has_hue(colour):
-                share = np.mean(named[mask] | chroma_mask(*image.hue_chroma, colour)[mask])
+                hued = image.memo(("chroma_mask", colour),
+                                  lambda: chroma_mask(*image.hue_chroma, colour))
+                share = np.mean(named[mask] | hued[mask])
                 return 1 if share >= ON_SURFACE_COLOUR else 3
             return 3
 

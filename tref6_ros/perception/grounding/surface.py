@@ -237,11 +237,10 @@ def tighten(points: np.ndarray, keep: np.ndarray, inlier: float, min_points: int
 
 
 def _filled_hull(mask: np.ndarray) -> np.ndarray:
-    """(H, W) bool: the filled convex hull of the mask's pixels."""
-    vs, us = np.nonzero(mask)
-    out = np.zeros(mask.shape, dtype=np.uint8)
-    if len(us) >= 3:
-        hull = cv2.convexHull(np.column_stack([us, vs]).astype(np.int32))
-        cv2.fillConvexPoly(out, hull, 1)
-    out[mask] = 1
-    return out.astype(bool)
+    """(H, W) bool: the filled convex hull of the mask's pixels (of its outer contours)."""
+    m8 = mask.astype(np.uint8)
+    contours, _ = cv2.findContours(m8, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if contours:
+        hull = cv2.convexHull(np.concatenate(contours))
+        cv2.fillConvexPoly(m8, hull, 1)
+    return m8.astype(bool)

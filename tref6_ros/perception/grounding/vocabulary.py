@@ -271,7 +271,7 @@ def chroma_mask(hue: np.ndarray, chroma: np.ndarray, threshold: float, colour: s
     if colour not in hues:
         raise ValueError(f"colour {colour!r} has no Lab hue; hue colours: {sorted(hues)}")
     names = list(hues)
-    gaps = np.stack([np.abs(np.angle(np.exp(1j * (hue - hues[n])))) for n in names])
+    gaps = np.stack([np.abs((hue - hues[n] + np.pi) % (2.0 * np.pi) - np.pi) for n in names])
     return (chroma >= threshold) & (np.argmin(gaps, axis=0) == names.index(colour))
 
 
