@@ -58,3 +58,8 @@ refine:                       # tref6_ros.perception.grounding.refine.RefinePara
   edge_jump_m: 0.015          # ... and depth steps above this at 1 m (scaled by the noise)
   max_normal_std_deg: 0.5     # normal's std above this: the support window grows ...
   max_radius_growth: 2.0      # ... by 1.5 up to this many times normal_radius_m
+  surface_radius_m: 0.12      # a flush feature's carrier plane (and a rod's surface) fitted this wide
+  max_rms_ratio: 0.45         # its inliers' RMS / inlier band above this: no single plane, refused
+  max_height_m: 0.1           # the interaction stands at most this high on the feature's surface
+  max_rod_tilt_deg: 20.0      # a rod's axis = its surface's normal when its points agree this well
+  max_end_on_deg: 45.0        # a rod with no visible axis on a surface seen more obliquely: refused

@@ -22,19 +22,29 @@ point; the influence point itself only picks the segment (the one nearest to it)
 
 ``anchor="nearest"`` uses that plain rule for every class.
 
-Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up for a
-camera looking down); a rod seen along its axis (no clear one in its points) stands on the
-surface around it, whose normal is taken. Everything else: the normal of the surface that
-carries the feature, estimated from the points within ``normal_radius_m`` (at most
+Normal. Rods: the normal of the surface they stand on (the valid depth in an image box
+``surface_radius_m`` wide at the rod's range, its mask and depth edges left out: a RANSAC
+plane, MAD-tightened) when that lies within ``max_rod_tilt_deg`` of the axis of the rod's own
+points (PCA), else that axis; pointing to the camera's side. A rod seen along its axis (no
+clear one in its points) takes the surface's normal, and is refused when that surface is
+seen more than ``max_end_on_deg`` off its normal (it would show its length). Its axis point:
+a least-squares circle through its side points, or its cap's centroid (:func:`rod_centre`).
+
+Everything else, with ``normal_support="surface"`` (default): the normal of the feature's
+*carrier plane* (:func:`carrier`, :mod:`~tref6_ros.perception.grounding.surface`), fitted
+over ``surface_radius_m`` without the feature's own pixels and depth edges, parallel to the
+feature's own face; a fit whose residuals fill its inlier band (RMS over ``max_rms_ratio`` of
+it: two surfaces) is refused by the caller. When no carrier plane is found (a feature filling
+the window), the local fit: the points within ``normal_radius_m`` (at most
 ``normal_max_nn``) of the refined point by open3d's KD-tree and a PCA, oriented towards the
-camera. The points are, with ``normal_support="surface"`` (default), the inliers of an open3d
-RANSAC plane through the valid depth points around the feature *without the feature's own
-pixels* (its mask dilated by ``exclude_px``: a seam standing 4 mm proud of a door would tilt
-the fit) and without the pixels at depth discontinuities (``edge_jump_m``, scaled like the
-segmenter's); a feature so large that nothing else is near (a board, a plane) keeps its own
-points. ``"mask"``: only the feature's own points. Every fit reports its uncertainty
-(:class:`SurfaceFit`): the standard deviation of the normal's (or the axis's) direction from
-the inliers' covariance, sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
+camera; those points are the inliers of an open3d RANSAC plane through the valid depth points
+around the feature *without the feature's own pixels* (its mask dilated by ``exclude_px``: a
+seam standing 4 mm proud of a door would tilt the fit) and without the pixels at depth
+discontinuities (``edge_jump_m``, scaled like the segmenter's); a feature so large that
+nothing else is near (a board, a plane) keeps its own points. ``"mask"``: only the feature's
+own points. Every fit reports its uncertainty (:class:`SurfaceFit`): the standard deviation
+of the normal's (or the axis's) direction from the inliers' covariance,
+sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
 
 Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
 moved along their principal axis to the middle of their extent there (2nd-98th percentile),
@@ -113,6 +123,8 @@ class RefineParams:
             raise ValueError(
                 "surface_radius_m and max_height_m must be > 0 and max_rms_ratio in (0, 1)"
             )
+        if not 0 < self.max_rod_tilt_deg < 90 or not 0 < self.max_end_on_deg < 90:
+            raise ValueError("max_rod_tilt_deg and max_end_on_deg must lie in (0, 90)")
 
 
 @dataclass(frozen=True)

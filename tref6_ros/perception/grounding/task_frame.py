@@ -1,8 +1,10 @@
 """The public entry point: a 6-DoF task frame from one RGB-D frame and two descriptions.
 
-:func:`extract_task_frame` segments the influence feature and the interaction feature,
-refines the influence point onto the feature, estimates the surface normal there, takes the
-interaction point from the second mask and builds the frame with
+:func:`extract_task_frame` segments the influence feature, fits the plane of the surface
+carrying it (a flush feature; refused when no single plane), segments the interaction
+feature among the things on that surface (a handle on its door), refines the influence
+point onto the feature, takes the normal from that plane (a rod's from the surface it stands
+on), takes the interaction point from the second mask and builds the frame with
 :meth:`tref6_ros.frames.TaskFrame.from_normal_and_interaction` (z = normal, yz-plane through
 the interaction point). The rules are in :mod:`~tref6_ros.perception.grounding.refine`.
 """
