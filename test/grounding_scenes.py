@@ -50,6 +50,17 @@ def _shoot(parts: list[Part], eye, target, up=(0.0, 0.0, 1.0), seed=0, **truth) 
     return Built(rgb, depth, camera, ids=out.ids, names=[p.name for p in parts], **truth)
 
 
+def _bar_handle(grip, along, n, across, standoff: float, albedo) -> list[Part]:
+    """A bar 14 cm long (radius 9 mm) along ``along``, its axis ``standoff`` off the face at
+    ``grip``, on two feet of that length."""
+    parts = [Part("handle", cylinder(0.009, 0.14, frame_from_axes(
+        grip + standoff * n, np.cross(along, n), z=along)), albedo)]
+    for end in (-0.055, 0.055):
+        parts.append(Part("foot", cylinder(0.006, standoff, frame_from_axes(
+            grip + end * along + 0.5 * standoff * n, across, z=n)), albedo))
+    return parts
+
+
 def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal",
          seed: int = 0) -> Built:
     """A wood door (0.45 x 0.7 m) in a white wall, a blue seam along its hinge edge standing
@@ -84,11 +95,7 @@ def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal
     else:
         along = across if handle == "horizontal" else up
         centre_h = grip + 0.04 * n
-        parts.append(Part("handle", cylinder(0.009, 0.14, frame_from_axes(
-            centre_h, np.cross(along, n), z=along)), GREY))
-        for end in (-0.055, 0.055):
-            parts.append(Part("foot", cylinder(0.006, 0.04, frame_from_axes(
-                grip + end * along + 0.02 * n, across, z=n)), GREY))
+        parts += _bar_handle(grip, along, n, across, 0.04, GREY)
     eye = centre + 0.75 * n - 0.25 * up + 0.1 * across
     influence = seam_at + proud_m * n
     influence[2] = centre_h[2]
@@ -158,11 +165,7 @@ def cabinet_door(handle: str = "vertical", seam_m: float = 0.0005, door_albedo=G
     grip = face + 0.17 * across
     along = up if handle == "vertical" else across
     centre_h = grip + 0.039 * n
-    parts.append(Part("handle", cylinder(0.009, 0.14, frame_from_axes(
-        centre_h, np.cross(along, n), z=along)), handle_albedo))
-    for end in (-0.055, 0.055):
-        parts.append(Part("foot", cylinder(0.006, 0.03, frame_from_axes(
-            grip + end * along + 0.015 * n, across, z=n)), handle_albedo))
+    parts += _bar_handle(grip, along, n, across, 0.039, handle_albedo)
     eye = centre + distance * (n - 0.25 * up + 0.3 * across)
     influence = seam_at + seam_m * n
     influence[2] = centre_h[2]

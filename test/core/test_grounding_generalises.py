@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from grounding_scenes import door, tilted_board
+from grounding_scenes import cabinet_door, door, tilted_board
 
 from tref6_ros.perception.grounding import GroundingAmbiguous, extract_task_frame
 from tref6_ros.perception.grounding.rgbd import RGBD
@@ -29,9 +29,18 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return float((a & b).sum() / max(1, (a | b).sum()))
 
 
-@pytest.mark.parametrize("proud_m, yaw_deg", [(0.003, -25.0), (0.005, 0.0), (0.004, 30.0)])
-def test_a_proud_seam_does_not_tilt_the_door_normal(proud_m, yaw_deg):
-    scene = door(yaw_deg, proud_m, "horizontal")
+@pytest.mark.parametrize("build", [
+    lambda: door(-25.0, 0.003, "horizontal"),
+    lambda: door(0.0, 0.005, "horizontal"),
+    lambda: door(30.0, 0.004, "horizontal"),
+    # a seam 3 mm from the door's edge, the cabinet's rim 2 cm behind (issue 16): a local
+    # fit about the seam took the rim in, 1.3-3.5 deg off on these images
+    lambda: cabinet_door("horizontal", 0.0005, distance=1.0),
+    lambda: cabinet_door("horizontal", 0.004, distance=1.3),
+    lambda: cabinet_door("horizontal", 0.0005, distance=1.3, yaw_deg=-25.0),
+])
+def test_a_proud_seam_does_not_tilt_the_door_normal(build):
+    scene = build()
     result = extract_task_frame(scene.rgb, scene.depth, scene.camera,
                                 scene.influence_point + POINT_ERROR, "thin blue seam",
                                 "horizontal metal door handle")

@@ -58,8 +58,8 @@ class CarrierPlane:
     share : fraction of the window's candidate points on the plane.
     rms_ratio : inliers' RMS distance from the plane over the inlier distance.
     inlier_m : inlier distance used (metres, at the window's range).
-    region : (H, W) bool, the pixels on the plane connected to the window's inliers.
-    outline : (H, W) bool, the filled convex hull of ``region`` and the feature's mask.
+    outline : (H, W) bool, the filled convex hull of the plane's region (the pixels on it
+        connected to the window's inliers) and the feature's mask.
     """
 
     point: np.ndarray
@@ -69,12 +69,7 @@ class CarrierPlane:
     share: float
     rms_ratio: float
     inlier_m: float
-    region: np.ndarray = field(repr=False)
     outline: np.ndarray = field(repr=False)
-
-    def heights(self, points: np.ndarray) -> np.ndarray:
-        """Signed heights (m) of base-frame points above the plane, towards the camera."""
-        return (np.asarray(points) - self.point) @ self.normal
 
     def standing(self, image: RGBD, mask: np.ndarray, heights: np.ndarray) -> np.ndarray:
         """(H, W) bool: the pixels of ``mask`` whose point stands on the surface, i.e. whose
@@ -173,7 +168,7 @@ def carrier_plane(
     region = labels == np.bincount(hits).argmax()
     outline = _filled_hull(region | segment.mask)
     return CarrierPlane(centre, normal, std, int(keep.sum()), float(keep.mean()), rms_ratio,
-                        float(inlier), region, outline)
+                        float(inlier), outline)
 
 
 def _plane_of_feature(
