@@ -103,22 +103,29 @@ def door(yaw_deg: float = 0.0, proud_m: float = 0.004, handle: str = "horizontal
                   normal=n, interaction_point=centre_h)
 
 
-def tilted_board(tilt_deg: float = 75.0, stain: str = "blue", distractor: str | None = "orange",
-                 seed: int = 0, far_same: bool = False) -> Built:
-    """A white board on the table tilted ``tilt_deg`` about y (0 = flat), a stain disc on it
-    (``stain`` colour), a distractor stain of ``distractor`` colour, with ``far_same`` a
-    second stain of the stain's colour 18 cm away, a red cube beside it (the interaction); the
-    camera looks down from above, so a steep board is foreshortened."""
+def _board_on_table(tilt_deg: float):
+    """A white board (0.4 x 0.5 m) on the table tilted ``tilt_deg`` about y, facing the robot
+    (-x) as it tilts: (normal, up-slope axis, centre, [table, board])."""
     tilt = np.deg2rad(tilt_deg)
-    n = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])  # faces the robot (-x) as it tilts
+    n = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])
     along = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
-    side = np.array([0.0, 1.0, 0.0])
     centre = np.array([0.6, 0.0, 0.05 + 0.2 * np.sin(tilt)])
     parts = [
         Part("table", box((1.2, 1.2, 0.04), frame_from_axes([0.6, 0.0, -0.02], [1, 0, 0],
                                                             z=[0, 0, 1])), (0.45, 0.45, 0.47)),
         Part("board", box((0.4, 0.5, 0.012), frame_from_axes(centre, along, z=n)), WHITE),
     ]
+    return n, along, centre, parts
+
+
+def tilted_board(tilt_deg: float = 75.0, stain: str = "blue", distractor: str | None = "orange",
+                 seed: int = 0, far_same: bool = False) -> Built:
+    """A white board on the table tilted ``tilt_deg`` about y (0 = flat), a stain disc on it
+    (``stain`` colour), a distractor stain of ``distractor`` colour, with ``far_same`` a
+    second stain of the stain's colour 18 cm away, a red cube beside it (the interaction); the
+    camera looks down from above, so a steep board is foreshortened."""
+    n, along, centre, parts = _board_on_table(tilt_deg)
+    side = np.array([0.0, 1.0, 0.0])
     face = centre + 0.006 * n
     at = face - 0.05 * side
     colours = {"blue": BLUE, "orange": ORANGE, "red": RED}
@@ -179,15 +186,7 @@ def rod_on_board(radius: float = 0.015, height: float = 0.12, base: bool = True,
     ``tilt_deg`` about y, on a grey base disc 1 cm tall when ``base``; a blue cube beside it;
     seen obliquely from above. The influence point is the rod's top centre, the normal its
     axis (the board's normal)."""
-    tilt = np.deg2rad(tilt_deg)
-    n = np.array([-np.sin(tilt), 0.0, np.cos(tilt)])
-    along = np.array([np.cos(tilt), 0.0, np.sin(tilt)])
-    centre = np.array([0.6, 0.0, 0.05 + 0.2 * np.sin(tilt)])
-    parts = [
-        Part("table", box((1.2, 1.2, 0.04), frame_from_axes([0.6, 0.0, -0.02], [1, 0, 0],
-                                                            z=[0, 0, 1])), (0.45, 0.45, 0.47)),
-        Part("board", box((0.4, 0.5, 0.012), frame_from_axes(centre, along, z=n)), WHITE),
-    ]
+    n, along, centre, parts = _board_on_table(tilt_deg)
     foot = centre + 0.006 * n
     base_h = 0.01 if base else 0.0
     if base:
