@@ -404,12 +404,10 @@ class OfflineSegmenter:
         proud = plane.standing(image, raised.astype(bool), h)
         named = colour_mask(image.hsv, colour)
 
-        def evidence(mask: np.ndarray) -> int:
-            """0: the named colour's HSV range; 1: its Lab hue (a whole-image pass, only if
-            need be); 2: a neutral word, no hue on it; 3: none.
+        def weaker_evidence(mask: np.ndarray) -> int:
+            """1: the named colour's Lab hue (a whole-image pass); 2: a neutral word, no hue
+            on it; 3: none.
             """
-            if np.mean(named[mask]) >= ON_SURFACE_COLOUR:
-                return 0
             if colour in ACHROMATIC:
                 return 2 if self._hued_share(image, mask) <= NEUTRAL_HUED else 3
             if has_hue(colour):
@@ -420,10 +418,13 @@ class OfflineSegmenter:
             return 3
 
         # whole things standing on the surface, their colour judged over all their pixels;
-        # only the surest colour evidence present counts
-        graded = [(evidence(m), m) for m in self._components(image, proud)]
-        surest = min((g for g, _ in graded), default=3)
-        found = [m for g, m in graded if g == surest < 3]
+        # only the surest colour evidence present counts (the HSV range's first)
+        things = self._components(image, proud)
+        found = [m for m in things if np.mean(named[m]) >= ON_SURFACE_COLOUR]
+        if not found and things:
+            graded = [(weaker_evidence(m), m) for m in things]
+            surest = min(g for g, _ in graded)
+            found = [m for g, m in graded if g == surest < 3]
         found = self._classified(image, found, colour)
         if not found or query.shape not in PROTRUDING:  # a recessed grip, a flush plate
             flush = named & over & ~proud & plane.outline
