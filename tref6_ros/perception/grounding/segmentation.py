@@ -368,6 +368,7 @@ class OfflineSegmenter:
         max_height_m: float,
         exclude: np.ndarray,
         near: np.ndarray | None = None,
+        min_points: int = 20,
     ) -> Candidate | None:
         """The described part among those on the surface ``plane`` (a handle on the door
         whose seam is the feature), or None when nothing of its colour is there.
@@ -382,9 +383,12 @@ class OfflineSegmenter:
           Lab hue; for a neutral word, or at most ``NEUTRAL_HUED`` of them in a chromatic
           colour's range: lightness and a faint cast do not tell grey from black under
           coloured light), the surest of these three kinds of evidence present deciding;
-        - the named colour's flush components within the outline: for a protruding shape
-          noun (handle, object, rod) only when nothing of its colour stands there (a
-          recessed grip).
+        - the named colour's flush components within the outline: for a handle only when
+          nothing of its colour stands there (a recessed grip), for another protruding noun
+          (object, rod: a brush, a block) or none never (flush bits of it are not it).
+
+        Candidates with fewer than ``min_points`` depth points (too few for the frame) or a
+        class the noun excludes are dropped.
 
         Depth relative to the fitted plane tells a handle from the door of its colour, a
         cube's shaded face does not make it black, and the cabinet, the wall or a gripper
@@ -426,10 +430,12 @@ class OfflineSegmenter:
             surest = min(g for g, _ in graded)
             found = [m for g, m in graded if g == surest < 3]
         found = self._classified(image, found, colour)
-        if not found or query.shape not in PROTRUDING:  # a recessed grip, a flush plate
+        flat_noun = query.shape is not None and query.shape not in PROTRUDING
+        if (not found and query.shape == HANDLE) or flat_noun:
             flush = named & over & ~proud & plane.outline
             found += self._classified(image, self._components(image, flush), colour)
-        found = [c for c in self._scored(found, query, None) if c.score > 0.0]
+        found = [c for c in self._scored(found, query, None)
+                 if c.score > 0.0 and c.segment.n_points >= min_points]
         if not found:  # nothing there answers the noun (a brush lying on the table beside)
             return None
         return self._best_by_shape(found, colour, query, near)

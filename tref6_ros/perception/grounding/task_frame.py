@@ -174,7 +174,7 @@ def _interaction_mask(
         return np.asarray(segmenter.segment(image, interaction, hint=None), bool)
     if plane is not None:
         found = segmenter.find_on(image, interaction, plane, params.max_height_m, feature.mask,
-                                  near=feature.centroid)
+                                  near=feature.centroid, min_points=params.min_points)
         if found is not None:
             return found.segment.mask
         query = parse_description(interaction)
