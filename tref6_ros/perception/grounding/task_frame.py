@@ -162,22 +162,29 @@ def _interaction_mask(
     (:meth:`~tref6_ros.perception.grounding.segmentation.OfflineSegmenter.find_on`). A
     handle is mounted on the surface its door's seam lies on: none there is a refusal (one
     taken from the cabinet, the gripper or a distractor of another colour would be a wrong
-    frame). Anything else may lie beside it (a brush on the table beside the board): then
-    the whole image's segments, an equal rival told apart by its distance to the feature.
+    frame). Anything else may lie beside it (a brush on the table beside the board): with
+    nothing on the surface, or equal rivals there, the whole image's segments, an equal
+    rival told apart by its distance to the feature.
 
     Raises
     ------
     GroundingAmbiguous
-        A handle with nothing of its colour on the feature's surface.
+        A handle with nothing of its colour on the feature's surface, or two equal there.
     """
     if not isinstance(segmenter, OfflineSegmenter):
         return np.asarray(segmenter.segment(image, interaction, hint=None), bool)
     if plane is not None:
-        found = segmenter.find_on(image, interaction, plane, params.max_height_m, feature.mask,
-                                  near=feature.centroid, min_points=params.min_points)
+        query = parse_description(interaction)
+        try:
+            found = segmenter.find_on(image, interaction, plane, params.max_height_m,
+                                      feature.mask, near=feature.centroid,
+                                      min_points=params.min_points)
+        except GroundingAmbiguous:
+            if query.shape == HANDLE:
+                raise
+            found = None  # equal rivals on the surface: the thing may lie beside it
         if found is not None:
             return found.segment.mask
-        query = parse_description(interaction)
         if query.shape == HANDLE:
             raise GroundingAmbiguous(
                 f"nothing {query.colour or ''} on the surface the feature lies on answers "
