@@ -22,19 +22,29 @@ point; the influence point itself only picks the segment (the one nearest to it)
 
 ``anchor="nearest"`` uses that plain rule for every class.
 
-Normal. Rods: their axis (PCA of the rod's 3D points), pointing to the camera's side (up for a
-camera looking down); a rod seen along its axis (no clear one in its points) stands on the
-surface around it, whose normal is taken. Everything else: the normal of the surface that
-carries the feature, estimated from the points within ``normal_radius_m`` (at most
+Normal. Rods: the normal of the surface they stand on (the valid depth in an image box
+``surface_radius_m`` wide at the rod's range, its mask and depth edges left out: a RANSAC
+plane, MAD-tightened) when that lies within ``max_rod_tilt_deg`` of the axis of the rod's own
+points (PCA), else that axis; pointing to the camera's side. A rod seen along its axis (no
+clear one in its points) takes the surface's normal, and is refused when that surface is
+seen more than ``max_end_on_deg`` off its normal (it would show its length). Its axis point:
+a least-squares circle through its side points, or its cap's centroid (:func:`rod_centre`).
+
+Everything else, with ``normal_support="surface"`` (default): the normal of the feature's
+*carrier plane* (:func:`carrier`, :mod:`~tref6_ros.perception.grounding.surface`), fitted
+over ``surface_radius_m`` without the feature's own pixels and depth edges, parallel to the
+feature's own face; a fit whose residuals fill its inlier band (RMS over ``max_rms_ratio`` of
+it: two surfaces) is refused by the caller. When no carrier plane is found (a feature filling
+the window), the local fit: the points within ``normal_radius_m`` (at most
 ``normal_max_nn``) of the refined point by open3d's KD-tree and a PCA, oriented towards the
-camera. The points are, with ``normal_support="surface"`` (default), the inliers of an open3d
-RANSAC plane through the valid depth points around the feature *without the feature's own
-pixels* (its mask dilated by ``exclude_px``: a seam standing 4 mm proud of a door would tilt
-the fit) and without the pixels at depth discontinuities (``edge_jump_m``, scaled like the
-segmenter's); a feature so large that nothing else is near (a board, a plane) keeps its own
-points. ``"mask"``: only the feature's own points. Every fit reports its uncertainty
-(:class:`SurfaceFit`): the standard deviation of the normal's (or the axis's) direction from
-the inliers' covariance, sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
+camera; those points are the inliers of an open3d RANSAC plane through the valid depth points
+around the feature *without the feature's own pixels* (its mask dilated by ``exclude_px``: a
+seam standing 4 mm proud of a door would tilt the fit) and without the pixels at depth
+discontinuities (``edge_jump_m``, scaled like the segmenter's); a feature so large that
+nothing else is near (a board, a plane) keeps its own points. ``"mask"``: only the feature's
+own points. Every fit reports its uncertainty (:class:`SurfaceFit`): the standard deviation
+of the normal's (or the axis's) direction from the inliers' covariance,
+sqrt(lambda_min / ((n - 3) lambda_mid)), and the number of inliers.
 
 Interaction point: the centre of the interaction feature's visible 3D points: their centroid,
 moved along their principal axis to the middle of their extent there (2nd-98th percentile),
@@ -48,10 +58,23 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
+from scipy.optimize import least_squares
 
 from tref6_ros.perception.grounding.rgbd import RGBD
-from tref6_ros.perception.grounding.segmentation import depth_edges
-from tref6_ros.perception.grounding.shapes import Segment, dilate, dominant_plane, pca
+from tref6_ros.perception.grounding.segmentation import GroundingAmbiguous, depth_edges
+from tref6_ros.perception.grounding.shapes import (
+    Segment,
+    dilate,
+    direction_std_deg,
+    dominant_plane,
+    pca,
+)
+from tref6_ros.perception.grounding.surface import (
+    CarrierPlane,
+    carrier_plane,
+    tighten,
+    window_points,
+)
 from tref6_ros.perception.grounding.vocabulary import PLANE, ROD, STRIP
 
 #: The surface support keeps at most this many points (an even stride over the window).
@@ -77,6 +100,11 @@ class RefineParams:
     edge_jump_m: float = 0.015
     max_normal_std_deg: float = 0.5
     max_radius_growth: float = 2.0
+    surface_radius_m: float = 0.12
+    max_rms_ratio: float = 0.45
+    max_height_m: float = 0.1
+    max_rod_tilt_deg: float = 20.0
+    max_end_on_deg: float = 45.0
 
     def __post_init__(self) -> None:
         if self.normal_support not in ("surface", "mask"):
@@ -91,6 +119,12 @@ class RefineParams:
             raise ValueError("exclude_px must be >= 0 and edge_jump_m > 0")
         if self.max_normal_std_deg <= 0 or self.max_radius_growth < 1:
             raise ValueError("max_normal_std_deg must be > 0 and max_radius_growth >= 1")
+        if self.surface_radius_m <= 0 or not 0 < self.max_rms_ratio < 1 or self.max_height_m <= 0:
+            raise ValueError(
+                "surface_radius_m and max_height_m must be > 0 and max_rms_ratio in (0, 1)"
+            )
+        if not 0 < self.max_rod_tilt_deg < 90 or not 0 < self.max_end_on_deg < 90:
+            raise ValueError("max_rod_tilt_deg and max_end_on_deg must lie in (0, 90)")
 
 
 @dataclass(frozen=True)
@@ -109,16 +143,22 @@ class SurfaceFit:
     inliers: int
 
 
-def direction_std_deg(values: np.ndarray, n: int, axis: bool = False) -> float:
-    """Standard deviation (deg) of a PCA direction fitted to ``n`` points.
-
-    ``values`` are the covariance's eigenvalues (ascending). A plane's normal (the smallest
-    eigenvector) tilts by sqrt(l0 / ((n - 3) l1)); a line's axis (``axis=True``, the largest)
-    by sqrt(l1 / ((n - 3) l2)).
+def carrier(
+    image: RGBD, segment: Segment, near: np.ndarray | None, params: RefineParams
+) -> CarrierPlane | None:
+    """The plane of the surface carrying a flush feature, fitted within
+    ``surface_radius_m`` of its point nearest ``near`` (its centroid without one); see
+    :func:`~tref6_ros.perception.grounding.surface.carrier_plane`. Inlier distance and depth
+    edges as for the local fit (``plane_inlier_m``, ``edge_jump_m``, scaled by the noise).
     """
-    lo, hi = (values[1], values[2]) if axis else (values[0], values[1])
-    dof = max(n - 3, 1)
-    return float(np.degrees(np.sqrt(max(lo, 0.0) / (dof * max(hi, 1e-12)))))
+    reference = segment.centroid if near is None else np.asarray(near, float)
+    anchor = segment.points[int(np.argmin(np.linalg.norm(segment.points - reference, axis=1)))]
+    z = max(float(image.camera.to_camera(anchor)[0, 2]), 1e-3)
+    inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
+    jump = params.edge_jump_m * image.tolerance_scale
+    edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
+    return carrier_plane(image, segment, anchor, params.surface_radius_m, inlier,
+                         params.exclude_px, edges, params.min_points)
 
 
 def require_points(segment: Segment, what: str, params: RefineParams) -> None:
@@ -143,10 +183,20 @@ def _towards(vector: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return vector if vector @ direction >= 0 else -vector
 
 
-def rod_axis(segment: Segment, image: RGBD) -> tuple[np.ndarray, np.ndarray]:
-    """(point on the axis, unit direction towards the camera's side) of a rod's points."""
+def rod_axis(
+    segment: Segment,
+    image: RGBD,
+    axis: np.ndarray | None = None,
+    params: RefineParams | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(point on the axis, unit direction towards the camera's side) of a rod's points;
+    the direction is ``axis`` when given (the normal of the surface it stands on), else the
+    points' principal one. The point: the centroid moved away from the camera by pi/4 of
+    the radius (the visible half-cylinder's bias), refined with ``params`` by
+    :func:`rod_centre` (a thick rod's circle, or its cap seen from above).
+    """
     to_camera = image.camera.position - segment.centroid
-    direction = _towards(segment.axes[:, 0], to_camera)
+    direction = _towards(segment.axes[:, 0] if axis is None else np.asarray(axis), to_camera)
     view = -to_camera / np.linalg.norm(to_camera)
     across_view = view - direction * (view @ direction)
     norm = np.linalg.norm(across_view)
@@ -155,12 +205,58 @@ def rod_axis(segment: Segment, image: RGBD) -> tuple[np.ndarray, np.ndarray]:
     across_view /= norm
     lateral = np.cross(direction, across_view)
     radius = np.sqrt(3.0) * np.std((segment.points - segment.centroid) @ lateral)
-    return segment.centroid + across_view * (np.pi / 4.0) * radius, direction
+    centre = segment.centroid + across_view * (np.pi / 4.0) * radius
+    if params is not None:
+        centre = rod_centre(segment.points, direction, centre, radius, image, params)
+    return centre, direction
 
 
-def rod_top(segment: Segment, image: RGBD, params: RefineParams) -> np.ndarray:
-    """Top centre of a rod (see the module docstring)."""
-    point, direction = rod_axis(segment, image)
+def rod_centre(
+    points: np.ndarray,
+    direction: np.ndarray,
+    centre: np.ndarray,
+    radius: float,
+    image: RGBD,
+    params: RefineParams,
+) -> np.ndarray:
+    """A point on a rod's axis from its points seen across the axis.
+
+    The points below the top band (``rod_top_band_m``) lie on the side: a least-squares
+    circle (scipy ``least_squares``, soft-L1 loss at the depth noise) through their
+    projection orthogonal to the axis gives the axis, kept when its radius is within a
+    factor 2 of the spread's and its centre within two radii of ``centre``. Else the cap
+    (the points in the band, a whole disc seen from above) gives it by its centroid when it
+    holds at least ``min_normal_points``; else ``centre`` stays.
+    """
+    e1 = np.cross(direction, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.1:
+        e1 = np.cross(direction, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(direction, e1)
+    rel = points - centre
+    q, t = rel @ np.column_stack([e1, e2]), rel @ direction
+    band = params.rod_top_band_m * image.tolerance_scale
+    cap = t >= np.sort(t)[-min(3, len(t))] - band
+    z = max(float(np.median(image.camera.to_camera(points)[:, 2])), 1e-3)
+    noise = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z) / 3.0
+    side = q[~cap]
+    if len(side) >= params.min_normal_points and radius > 0:
+        fit = least_squares(lambda p: np.hypot(*(side - p[:2]).T) - p[2], [0.0, 0.0, radius],
+                            loss="soft_l1", f_scale=noise)
+        c, r = fit.x[:2], fit.x[2]
+        if 0.5 * radius <= r <= 2.0 * radius and np.hypot(*c) <= 2.0 * radius:
+            return centre + c[0] * e1 + c[1] * e2
+    if cap.sum() >= params.min_normal_points:
+        c = q[cap].mean(axis=0)
+        return centre + c[0] * e1 + c[1] * e2
+    return centre
+
+
+def rod_top(
+    segment: Segment, image: RGBD, params: RefineParams, axis: np.ndarray | None = None
+) -> np.ndarray:
+    """Top centre of a rod (see the module docstring), along ``axis`` when given."""
+    point, direction = rod_axis(segment, image, axis, params)
     t = (segment.points - point) @ direction
     ranked = np.sort(t)
     high = ranked[-min(3, len(ranked))]
@@ -175,14 +271,15 @@ def anchor_point(
     interaction_point: np.ndarray,
     image: RGBD,
     params: RefineParams,
+    axis: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The refined point (rules in the module docstring)."""
+    """The refined point (rules in the module docstring); ``axis``: a rod's direction."""
     if params.anchor == "nearest" or shape == PLANE:
         reference = interaction_point if influence_point is None else influence_point
         d = np.linalg.norm(segment.points - reference, axis=1)
         return segment.points[int(np.argmin(d))]
     if shape == ROD:
-        return rod_top(segment, image, params)
+        return rod_top(segment, image, params, axis)
     if shape == STRIP:
         axis = segment.axes[:, 0]
         t = (segment.points - segment.centroid) @ axis
@@ -319,10 +416,29 @@ def surface_normal(
                     "normal undefined: the rod's points show no clear axis (extents "
                     f"{np.round(segment.extents, 3).tolist()} m) and it does not stand out"
                 )
-            return _standing_on(image, segment, params)
+            fit = _standing_on(image, segment, params)
+            to_camera = image.camera.position - segment.centroid
+            seen_at = np.degrees(np.arccos(abs(fit.normal @ to_camera) / np.linalg.norm(to_camera)))
+            if seen_at > params.max_end_on_deg:  # a rod seen that obliquely shows its length
+                raise GroundingAmbiguous(
+                    f"the rod's points show no axis (extents "
+                    f"{np.round(segment.extents, 3).tolist()} m), as if seen end-on, but the "
+                    f"surface around it is seen {seen_at:.0f} deg off its normal: the rod is "
+                    "hidden or is not standing on that surface"
+                )
+            return fit
         values = pca(segment.points)[0]
         std = direction_std_deg(values, segment.n_points, axis=True)
-        return SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+        own = SurfaceFit(rod_axis(segment, image)[1], std, segment.n_points)
+        try:
+            base = _standing_on(image, segment, params)
+        except ValueError:
+            return own
+        # a rod stands square on its surface: that plane's normal, fitted to many more
+        # points, is its axis unless the rod's own points clearly say otherwise
+        if abs(float(base.normal @ own.normal)) >= np.cos(np.deg2rad(params.max_rod_tilt_deg)):
+            return base
+        return own
     radius, fit = params.normal_radius_m, None
     while fit is None or (
         params.normal_support == "surface"
@@ -343,9 +459,12 @@ def surface_normal(
 def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> SurfaceFit:
     """A rod seen along its axis (its points show none): the normal of what it stands on.
 
-    The surface is the valid depth around the rod's silhouette (a ring ``normal_radius_m``
-    wide at the rod's range, its dilated mask and depth edges left out): its RANSAC plane's
-    normal, towards the camera's side, is the axis of a rod standing on it.
+    The surface is the valid depth around the rod's silhouette (in the image box spanning
+    ``surface_radius_m`` about it at its range, its dilated mask and depth edges left out,
+    an even pixel grid): its RANSAC plane, tightened
+    (:func:`~tref6_ros.perception.grounding.surface.tighten`: a base's top and side are near
+    the rod too), has the normal, towards the camera's side, that is the axis of a rod
+    standing on it.
 
     Raises
     ------
@@ -354,19 +473,19 @@ def _standing_on(image: RGBD, segment: Segment, params: RefineParams) -> Surface
     """
     extents = np.round(segment.extents, 3).tolist()
     z = max(float(np.median(image.camera.to_camera(segment.points)[:, 2])), 1e-3)
-    outer = max(params.exclude_px + 2, round(params.normal_radius_m * image.camera.fx / z))
     jump = params.edge_jump_m * image.tolerance_scale
     edges = image.memo(("depth_edges", jump), lambda: depth_edges(image.depth, jump))
-    ring = dilate(segment.mask, outer) & ~dilate(segment.mask, params.exclude_px + 1)
-    points, _ = image.points_of(ring & ~dilate(edges, 1))
-    points = points[:: -(-len(points) // SUPPORT_POINTS)] if len(points) else points
+    excluded = dilate(segment.mask, params.exclude_px + 1) | dilate(edges, 1)
+    points, _ = window_points(image, segment.centroid, params.surface_radius_m, excluded,
+                              ball=False)
     if len(points) < params.min_normal_points:
         raise ValueError(
             f"normal undefined: the rod's points show no clear axis (extents {extents} m) "
             f"and only {len(points)} surface points surround it"
         )
     inlier = params.plane_inlier_m * image.tolerance_scale * max(1.0, z * z)
-    support = points[dominant_plane(points, inlier)]
+    support = points[tighten(points, dominant_plane(points, inlier), inlier,
+                             params.min_normal_points)]
     values, vectors = pca(support)
     if len(support) < params.min_normal_points or values[0] > params.max_flatness * values[1]:
         raise ValueError(

@@ -53,6 +53,7 @@ from tref6_ros.perception.grounding.shapes import (
     make_segment,
     pca,
 )
+from tref6_ros.perception.grounding.surface import CarrierPlane, height_map
 from tref6_ros.perception.grounding.vocabulary import (
     ACHROMATIC,
     COLOUR_RANGES,
@@ -113,6 +114,13 @@ RIVAL_FRACTION = 0.5
 #: handle, 0.7, against an object, 0.85): ranking such candidates by class alone would be a
 #: coin toss.
 RIVAL_PREFERENCE = 0.75
+
+
+#: A thing standing on the surface is of the named colour when this share of its pixels is.
+ON_SURFACE_COLOUR = 0.8
+#: ... or, for a neutral colour word, when at most this share of them is in a chromatic
+#: colour's HSV range (dim light on a bluish steel reads neither grey nor blue).
+NEUTRAL_HUED = 0.05
 
 
 class GroundingAmbiguous(ValueError):
@@ -351,6 +359,104 @@ class OfflineSegmenter:
                 [c.shape for c in found],
             )
         return self._best_by_shape(found, colour, query, near)
+
+    def find_on(
+        self,
+        image: RGBD,
+        description: str | FeatureQuery,
+        plane: CarrierPlane,
+        max_height_m: float,
+        exclude: np.ndarray,
+        near: np.ndarray | None = None,
+        min_points: int = 20,
+    ) -> Candidate | None:
+        """The described part among those on the surface ``plane`` (a handle on the door
+        whose seam is the feature), or None when nothing of its colour is there.
+
+        Candidates lie at a height of ``-2 x inlier`` to ``max_height_m`` above the plane,
+        off ``exclude`` (the feature's mask, grown by 3 px: a proud seam's own fringe):
+
+        - the things standing proud of the plane (over ``inlier``: connected in the image
+          and in depth, whatever their colour) on its outline
+          (:meth:`~tref6_ros.perception.grounding.surface.CarrierPlane.standing`), of which
+          at least ``ON_SURFACE_COLOUR`` of the pixels have the named colour (HSV range or
+          Lab hue; for a neutral word, or at most ``NEUTRAL_HUED`` of them in a chromatic
+          colour's range: lightness and a faint cast do not tell grey from black under
+          coloured light), the surest of these three kinds of evidence present deciding;
+        - the named colour's flush components within the outline: for a handle only when
+          nothing of its colour stands there (a recessed grip), for another protruding noun
+          (object, rod: a brush, a block) or none never (flush bits of it are not it).
+
+        Candidates with fewer than ``min_points`` depth points (too few for the frame) or a
+        class the noun excludes are dropped.
+
+        Depth relative to the fitted plane tells a handle from the door of its colour, a
+        cube's shaded face does not make it black, and the cabinet, the wall or a gripper
+        off the door are never candidates. Candidates whose class the noun excludes (the
+        door itself, a plane, for "handle") are dropped; the rest ranked by
+        :meth:`_best_by_shape`.
+        """
+        query = (
+            description if isinstance(description, FeatureQuery) else parse_description(description)
+        )
+        colour = self._query_colour(image, query, None)
+        h = height_map(image, plane.point, plane.normal)
+        feature = cv2.dilate(exclude.astype(np.uint8), _kernel(3)).astype(bool)
+        over = ~feature & (h >= -2.0 * plane.inlier_m) & (h <= max_height_m)
+        raised = over & (h > plane.inlier_m)  # without specks: noise at the band's edge
+        raised = cv2.morphologyEx(raised.astype(np.uint8), cv2.MORPH_OPEN, _kernel(1))
+        proud = plane.standing(image, raised.astype(bool), h)
+        named = colour_mask(image.hsv, colour)
+
+        def weaker_evidence(mask: np.ndarray) -> int:
+            """1: the named colour's Lab hue (a whole-image pass); 2: a neutral word, no hue
+            on it; 3: none.
+            """
+            if colour in ACHROMATIC:
+                return 2 if self._hued_share(image, mask) <= NEUTRAL_HUED else 3
+            if has_hue(colour):
+                hued = image.memo(("chroma_mask", colour),
+                                  lambda: chroma_mask(*image.hue_chroma, colour))
+                share = np.mean(named[mask] | hued[mask])
+                return 1 if share >= ON_SURFACE_COLOUR else 3
+            return 3
+
+        # whole things standing on the surface, their colour judged over all their pixels;
+        # only the surest colour evidence present counts (the HSV range's first)
+        things = self._components(image, proud)
+        found = [m for m in things if np.mean(named[m]) >= ON_SURFACE_COLOUR]
+        if not found and things:
+            graded = [(weaker_evidence(m), m) for m in things]
+            surest = min(g for g, _ in graded)
+            found = [m for g, m in graded if g == surest < 3]
+        found = self._classified(image, found, colour)
+        flat_noun = query.shape is not None and query.shape not in PROTRUDING
+        if (not found and query.shape == HANDLE) or flat_noun:
+            flush = named & over & ~proud & plane.outline
+            found += self._classified(image, self._components(image, flush), colour)
+        found = [c for c in self._scored(found, query, None)
+                 if c.score > 0.0 and c.segment.n_points >= min_points]
+        if not found:  # nothing there answers the noun (a brush lying on the table beside)
+            return None
+        return self._best_by_shape(found, colour, query, near)
+
+    @staticmethod
+    def _hued_share(image: RGBD, mask: np.ndarray) -> float:
+        """Share of the masked pixels in a chromatic colour's HSV range (a dark bluish steel
+        under dim light is in none: neither grey nor blue; an orange cube's lit faces are).
+        """
+        hsv = image.hsv[mask][None]
+        hued = np.zeros(hsv.shape[1], dtype=bool)
+        for name in COLOUR_RANGES:
+            if name not in ACHROMATIC:
+                hued |= colour_mask(hsv, name)[0]
+        return float(np.mean(hued)) if hued.size else 0.0
+
+    def _classified(self, image: RGBD, masks: list[np.ndarray], colour: str) -> list[Candidate]:
+        """Candidates of the masks with enough depth points, their shape classes measured."""
+        segments = [make_segment(m, image, self.shape_params, colour, SAMPLE_POINTS) for m in masks]
+        return [Candidate(seg, classify(seg, self.shape_params)) for seg in segments
+                if seg.n_points >= max(3, self.min_component_px)]
 
     def _nearest_hint(
         self, found: list[Candidate], colour: str, query: FeatureQuery, hint: np.ndarray
