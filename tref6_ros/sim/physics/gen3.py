@@ -12,7 +12,9 @@ the URDF:
   (``kv``, fed the command's velocity), joint damping and rotor armature, gravity
   compensated through the actuators (Kinova's low-level controller compensates gravity)
   and clamped to the URDF's effort limits (39 N m joints 1-4, 9 N m joints 5-7);
-- **a two-finger gripper standing in for the Robotiq 2F-85** on ``end_effector_link``: two
+- **a two-finger gripper standing in for the Robotiq 2F-85** on ``end_effector_link``, recessed
+  so that its pads' centre is ``end_effector_link`` itself (:attr:`GripperSpec.mount`: the
+  planner's tool point, ``config/robot.yaml``'s zero ``tool_offset``): two
   fingers on slide joints, 85 mm stroke, the knuckle's 0.0 (open) .. 0.8 rad (closed) mapped
   linearly to the fingers' opening (:func:`knuckle_to_closure`), rubber pads (condim 4, high
   friction), one position servo per finger with a force limit (``forcerange``);
@@ -118,13 +120,25 @@ class GripperSpec:
     friction: float = 1.5  # sliding friction of the pads (rubber on most things)
     base_mass: float = 0.725  # kg; with the fingers 0.925 kg, the 2F-85's mass
     finger_mass: float = 0.1  # kg
-    palm: float = 0.075  # m, end_effector_link to the fingers' root along the tool axis
+    palm: float = 0.075  # m, the gripper's base to the fingers' root along the tool axis
     finger_length: float = 0.065  # m
+    #: m, end_effector_link to the gripper's base along the tool axis: recessed by the pads'
+    #: depth (0.12 m), so the grasp centre is the pipeline's tool point (end_effector_link
+    #: + config/robot.yaml's tool_offset, zero), where the planner puts the handle.
+    mount: float = -0.12
+    #: m the bracelet's collision cylinder stops short of the flange, the room a grasped
+    #: object needs between the recessed pads (the gripper's base fills it on the real arm).
+    bracelet_clearance: float = 0.025
+
+    @property
+    def pad_depth(self) -> float:
+        """Distance (m) from the gripper's base to the pads' centre along the tool axis."""
+        return self.palm + self.finger_length - 0.02
 
     @property
     def grasp_depth(self) -> float:
         """Distance (m) from ``end_effector_link`` to the pads' centre along the tool axis."""
-        return self.palm + self.finger_length - 0.02
+        return self.mount + self.pad_depth
 
 
 def knuckle_to_closure(knuckle: float | np.ndarray) -> float | np.ndarray:
@@ -186,7 +200,7 @@ def _finger(side: str, sign: float, spec: GripperSpec) -> str:
 
 def _gripper(spec: GripperSpec) -> ET.Element:
     base = (
-        f'<body name="gripper_base" gravcomp="1">'
+        f'<body name="gripper_base" pos="0 0 {spec.mount:.6g}" gravcomp="1">'
         f'<inertial pos="0 0 {spec.palm / 2:.6g}" mass="{spec.base_mass:.6g}" '
         'diaginertia="0.0012 0.0010 0.0006"/>'
         f'<geom name="gripper_base_collision" type="cylinder" size="0.038 {spec.palm / 2:.6g}" '
@@ -212,6 +226,21 @@ def _servo_actuators(servo: ArmServo, spec: GripperSpec) -> str:
                      f'kv="{spec.kv:.6g}" ctrlrange="0 {STROKE / 2:.6g}" '
                      f'forcerange="{-spec.force:.6g} {spec.force:.6g}"/>')
     return "\n".join(lines)
+
+
+def _trim_bracelet(bracelet: ET.Element, clearance: float) -> None:
+    """Shorten the bracelet's collision cylinder by ``clearance`` at its flange end (its
+    -z end, where ``end_effector_link`` is), keeping its other end.
+    """
+    for geom in bracelet.findall("geom"):
+        if geom.get("type") != "cylinder" or clearance <= 0:
+            continue
+        radius, half = (float(v) for v in geom.get("size").split()[:2])
+        x, y, z = (float(v) for v in (geom.get("pos") or "0 0 0").split())
+        if clearance >= 2 * half:
+            raise ValueError(f"bracelet_clearance {clearance} m exceeds the bracelet's length")
+        geom.set("size", mjcf_numbers([radius, half - clearance / 2]))
+        geom.set("pos", mjcf_numbers([x, y, z + clearance / 2]))
 
 
 def gen3_fragment(
@@ -263,6 +292,7 @@ def gen3_fragment(
         element.set("damping", f"{servo.damping[j]:.9g}")
         element.set("armature", f"{servo.armature[j]:.9g}")
         element.set("actuatorgravcomp", "true")
+    _trim_bracelet(bodies["bracelet_link"], gripper.bracelet_clearance)
     bodies["end_effector_link"].append(_gripper(gripper))
     if wrist_intrinsics is not None:
         camera = wrist_intrinsics.at(np.eye(4), "camera_color_frame")

@@ -33,6 +33,7 @@ from tref6_ros.robot.model import ARM_JOINTS, NAMED_POSES
 from tref6_ros.robot.trajectory import JointTrajectoryPlan
 from tref6_ros.sim.arm import Finished, SimulatedController, Verdict
 from tref6_ros.sim.gripper import SimulatedGripper
+from tref6_ros.sim.physics.environment import environment_fragment
 from tref6_ros.sim.physics.fragment import SECTIONS, Contact, MjcfFragment, TaskState, compose
 from tref6_ros.sim.physics.gen3 import (
     FINGER_JOINTS,
@@ -46,10 +47,11 @@ from tref6_ros.sim.physics.gen3 import (
 from tref6_ros.sim.physics.gl import gl_backend
 from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, cos_incidence, lights_xml
 from tref6_ros.sim.scenes.noise import DepthNoise, apply_depth_noise, apply_rgb_noise
+from tref6_ros.sim.scenes.layout import load_config
 from tref6_ros.sim.scenes.render import Lighting
 
 __all__ = ["FIXED_CAMERA", "PhysicsWorld", "RgbdFrame", "TaskObject", "load_fragment",
-           "noisy_frame", "room_fragment", "view_fragment"]
+           "noisy_frame", "view_fragment", "world_option"]
 
 #: Name of the fixed camera in the model.
 FIXED_CAMERA = "fixed_camera"
@@ -86,26 +88,12 @@ def noisy_frame(frame: RgbdFrame, noise: DepthNoise, rng: np.random.Generator) -
     return replace(frame, rgb=rgb, depth=depth)
 
 
-def room_fragment(scenes_config: dict | None = None) -> MjcfFragment:
-    """The table and wall of the open3d scenes (``config/scenes.yaml``'s ``environment``)."""
-    from tref6_ros.sim.scenes.layout import load_config, vec
-
-    env = (scenes_config or load_config())["environment"]
-    table, wall = env["table"], env["wall"]
-    cx, cy = vec(table["center"], 2, "table.center")
-    sx, sy = vec(table["size"], 2, "table.size")
-    th = float(table["thickness"])
-    wh, wt = float(wall["height"]), float(wall["thickness"])
-    rgba = lambda albedo: " ".join(f"{float(v):.6g}" for v in albedo) + " 1"  # noqa: E731
-    parts = [
-        f'<geom name="table" type="box" size="{sx / 2:.6g} {sy / 2:.6g} {th / 2:.6g}" '
-        f'pos="{cx:.6g} {cy:.6g} {-th / 2:.6g}" rgba="{rgba(table["albedo"])}" '
-        'friction="0.8 0.01 0.001"/>',
-        f'<geom name="wall" type="box" size="{wt / 2:.6g} {sy / 2:.6g} {wh / 2:.6g}" '
-        f'pos="{float(wall["x"]) + wt / 2:.6g} {cy:.6g} {wh / 2:.6g}" '
-        f'rgba="{rgba(wall["albedo"])}"/>',
-    ]
-    return MjcfFragment("room", worldbody="\n".join(parts))
+def world_option(timestep: float = 0.002) -> str:
+    """The world's ``<option>``: implicit-fast integration and elliptic friction cones with
+    ``impratio`` 10, without which a held brush creeps out of the pads' grasp (measured).
+    """
+    return (f'<option timestep="{timestep:.6g}" integrator="implicitfast" cone="elliptic" '
+            'impratio="10"/>')
 
 
 def view_fragment(fixed_camera: PinholeCamera | None = None, lighting: Lighting | None = None
@@ -157,7 +145,9 @@ class PhysicsWorld:
     fragments
         More MJCF (e.g. :func:`load_fragment` of a scene file), without a state to report.
     environment
-        The table and wall; :func:`room_fragment` (the open3d scenes') by default.
+        The table and wall; :func:`~tref6_ros.sim.physics.environment.environment_fragment`
+        of ``config/scenes.yaml`` (the open3d scenes', geoms ``env_table``, ``env_wall``) by
+        default.
     fixed_camera
         A scene's external camera (pose in ``base_link`` and intrinsics), or ``None``.
     wrist_intrinsics
@@ -213,10 +203,9 @@ class PhysicsWorld:
         self._mujoco = mujoco
         self.tasks = list(tasks)
         parts = [gen3_fragment(servo=servo, gripper=gripper, wrist_intrinsics=wrist_intrinsics),
-                 environment or room_fragment(), view_fragment(fixed_camera, lighting),
+                 environment or environment_fragment(load_config()), view_fragment(fixed_camera, lighting),
                  *(t.fragment for t in self.tasks), *fragments]
-        self.xml = compose(parts, option=f'<option timestep="{timestep:.6g}" '
-                           'integrator="implicitfast"/>')
+        self.xml = compose(parts, option=world_option(timestep))
         try:
             self.model = mujoco.MjModel.from_xml_string(self.xml)
         except ValueError as err:
