@@ -10,7 +10,8 @@ import sys
 import tref6_ros.benchmarks as _pkg
 
 #: Modules of this package that serve a benchmark and are not one (no ``main``).
-HELPERS = frozenset({"tasks_report", "tasks_figures", "perception_randomised", "safety_cases"})
+HELPERS = frozenset({"tasks_report", "tasks_figures", "tasks_physics", "perception_randomised",
+                     "safety_cases"})
 
 
 def available() -> list[str]:

@@ -45,6 +45,8 @@ from tref6_ros.sim.scenes import list_variations
 
 TASKS = ("peg", "door", "wiping")
 DEFAULT_OUT = Path(__file__).resolve().parents[2] / "bench" / "results" / "tasks"
+#: Where the worlds write by default: the kinematic judge's and physics' (MuJoCo).
+WORLD_OUT = {"kinematic": DEFAULT_OUT, "mujoco": DEFAULT_OUT.with_name("tasks_mujoco")}
 
 
 @dataclass(frozen=True)
@@ -213,11 +215,21 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help="rows to run (default all; e.g. tref6 baseline 'no depth noise')")
     parser.add_argument("--variations", nargs="+", default=None,
                         help="only these variation names (default all)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="results directory")
+    parser.add_argument("--world", choices=sorted(WORLD_OUT), default="kinematic",
+                        help="who judges: the planned path's geometry (kinematic, default) or "
+                        "the motion executed in MuJoCo (mujoco: also the randomised family)")
+    parser.add_argument("--family", type=int, default=10,
+                        help="mujoco: randomised variations per task and split (tuning, "
+                        "held-out; default 10)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="results directory (default bench/results/tasks or tasks_mujoco)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds must be >= 1, got {args.seeds}")
+    if args.family < 0:
+        parser.error(f"--family must be >= 0, got {args.family}")
+    args.out = args.out or WORLD_OUT[args.world]
     return args
 
 
@@ -236,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rows, seeds = [all_rows[n] for n in names], list(range(args.seeds))
     command = " ".join([".venv/bin/tref6-bench", "tasks", *map(shlex.quote, argv)])
+    if args.world == "mujoco":
+        return main_physics(args, tasks, rows, seeds, command)
     t0 = time.perf_counter()
     records, cache = run_benchmark(tasks, rows, seeds, args.variations,
                                    progress=not args.no_progress)
@@ -267,6 +281,46 @@ def main(argv: list[str] | None = None) -> int:
               >= TARGET_RATE * sum(r.task == t and r.row == "tref6" for r in records)
               for t in tasks)
     return 0 if met and not errors else 1
+
+
+def main_physics(args: argparse.Namespace, tasks: list[str], rows: list[Row], seeds: list[int],
+                 command: str) -> int:
+    """``--world mujoco``: every plan executed and judged in physics
+    (:mod:`tref6_ros.benchmarks.tasks_physics`); 0 when tref6 meets the issue's targets
+    (90 % on the paper's variations, 80 % on the randomised ones) on every task.
+    """
+    from tref6_ros.benchmarks import tasks_physics as physics
+
+    t0 = time.perf_counter()
+    cache = LearntCache()
+    records = physics.run_benchmark(tasks, rows, seeds, args.family, args.variations, cache,
+                                    Record, progress=not args.no_progress)
+    if not records:
+        print("tref6-bench tasks: the selection has no runs", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    names = [r.name for r in rows]
+    for task in tasks:
+        figure = physics.task_figure(records, task, names, args.out / f"{task}.png")
+        text = physics.task_markdown(records, task, names, seeds, command, figure.name)
+        (args.out / f"{task}.md").write_text(text)
+    wall_s = time.perf_counter() - t0
+    meta = {"command": command, "world": "mujoco", "seeds": seeds, "tasks": tasks,
+            "rows": names, "family": args.family, "wall_s": wall_s}
+    write_json(args.out / "tasks.json", records, meta)
+    summary = physics.summary_markdown(records, tasks, names, seeds, command, wall_s)
+    (args.out / "summary.md").write_text(summary)
+    print(summary)
+    print(f"wall time {wall_s:.1f} s; results in {args.out}")
+
+    def met(task: str, sets: tuple[str, ...], target: float) -> bool:
+        chosen = [r for r in records if r.task == task and r.row == "tref6"
+                  and r.report.get("set") in sets]
+        return sum(r.ok for r in chosen) >= target * len(chosen)
+
+    ok = all(met(t, ("paper",), TARGET_RATE) and met(t, ("tuning", "held-out"), 0.8)
+             for t in tasks)
+    return 0 if ok and not any(r.reason == CHAIN_ERROR for r in records) else 1
 
 
 if __name__ == "__main__":

@@ -114,8 +114,9 @@ def scene_layout(task: str, mode: str) -> str:
 
 
 def _scene(task: str, variation: str, camera: str, *, seed: int, noise: bool,
-           layout: str = "variation") -> Scene:
-    return make_scene(task, variation, seed=seed, noise=noise, camera=camera, layout=layout)
+           layout: str = "variation", cfg: dict | None = None) -> Scene:
+    return make_scene(task, variation, seed=seed, noise=noise, camera=camera, layout=layout,
+                      cfg=cfg)
 
 
 def demo_influence(demo: Demonstration, *, estimator: str = "tref6", seed: int = 0
@@ -198,6 +199,7 @@ def run_variation(
     segmenter: Segmenter | None = None,
     criteria: dict | None = None,
     collision: CollisionModel | None = None,
+    cfg: dict | None = None,
 ) -> Outcome:
     """Generalise ``learnt`` to ``variation`` and judge the planned motion.
 
@@ -207,8 +209,9 @@ def run_variation(
     interaction point from the scene's ground truth instead of grounding them (what the
     rest of the chain can do with perfect perception). With a ``collision`` model the plan is
     checked against the table and the scene's points as ground_node publishes them
-    (:func:`scene_clearance`). Never raises for a failing variation: the :class:`Outcome` says
-    why it failed.
+    (:func:`scene_clearance`). ``cfg`` is the scenes configuration that names ``variation``
+    (a randomised variant's; ``config/scenes.yaml`` when None). Never raises for a failing
+    variation: the :class:`Outcome` says why it failed.
     """
     if perception not in PERCEPTION:
         raise ValueError(f"perception must be one of {PERCEPTION}, got {perception!r}")
@@ -217,8 +220,10 @@ def run_variation(
     out = Outcome(task, variation, ok=False)
     layout = scene_layout(task, mode)
     t0 = time.perf_counter()
-    scene = _scene(task, variation, camera, seed=seed, noise=noise, layout=layout)
-    q_start = start_joint_state(task, variation, camera, model=model)
+    scene = _scene(task, variation, camera, seed=seed, noise=noise, layout=layout, cfg=cfg)
+    # No start pose depends on the variation: a drawn one starts where the demo's does.
+    q_start = start_joint_state(task, variation if cfg is None else "demo", camera,
+                                model=model)
     out.seconds["scene"] = time.perf_counter() - t0
     truth = scene.truth
     frame, task_start = learnt.skill.frame, truth.interaction_point

@@ -2,7 +2,8 @@
 
 :class:`PhysicsWorld` composes one MuJoCo model from fragments (:mod:`.fragment`): the Gen3
 with its gripper and wrist camera (:mod:`.gen3`), the room (the open3d scenes' table, top at
-z = 0, and wall, from ``config/scenes.yaml``; the lights; a fixed camera placed where a
+z = 0, and wall, from ``config/scenes.yaml``: :mod:`.environment`'s ``env_table`` and
+``env_wall``; the lights; a fixed camera placed where a
 scene's :class:`~tref6_ros.perception.camera.PinholeCamera` is) and the caller's task objects
 (anything with a ``fragment`` and ``state(model, data) -> TaskState``), or MJCF files loaded
 with :func:`load_fragment`.
@@ -45,9 +46,9 @@ from tref6_ros.sim.physics.gen3 import (
     knuckle_to_closure,
 )
 from tref6_ros.sim.physics.gl import gl_backend
+from tref6_ros.sim.scenes.layout import load_config
 from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, cos_incidence, lights_xml
 from tref6_ros.sim.scenes.noise import DepthNoise, apply_depth_noise, apply_rgb_noise
-from tref6_ros.sim.scenes.layout import load_config
 from tref6_ros.sim.scenes.render import Lighting
 
 __all__ = ["FIXED_CAMERA", "PhysicsWorld", "RgbdFrame", "TaskObject", "load_fragment",
@@ -203,7 +204,8 @@ class PhysicsWorld:
         self._mujoco = mujoco
         self.tasks = list(tasks)
         parts = [gen3_fragment(servo=servo, gripper=gripper, wrist_intrinsics=wrist_intrinsics),
-                 environment or environment_fragment(load_config()), view_fragment(fixed_camera, lighting),
+                 environment or environment_fragment(load_config()),
+                 view_fragment(fixed_camera, lighting),
                  *(t.fragment for t in self.tasks), *fragments]
         self.xml = compose(parts, option=world_option(timestep))
         try:

@@ -93,6 +93,7 @@ def make_scene(
     layout: str = "variation",
     jitter: float = 0.0,
     noise_params: dict | None = None,
+    cfg: dict | None = None,
     **options: object,
 ) -> Scene:
     """Render one variation of a task as an RGB-D frame with its ground truth.
@@ -122,6 +123,9 @@ def make_scene(
         Uniform placement noise (m) on the objects' places.
     noise_params
         Overrides of the noise model's parameters.
+    cfg
+        The scenes configuration; ``config/scenes.yaml`` when None (a randomised variant's,
+        :mod:`tref6_ros.sim.physics.tasks.family`, names its variation in its own).
     **options
         Task-specific: ``distractors`` (peg: also place the other rods), ``door_angle``
         (door: opening angle, rad).
@@ -136,7 +140,7 @@ def make_scene(
         raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    cfg = load_config()
+    cfg = load_config() if cfg is None else cfg
     layout_rng = np.random.default_rng([int(seed), 0])
     noise_rng = np.random.default_rng([int(seed), 1])
 
