@@ -129,6 +129,10 @@ class GripperSpec:
     #: m the bracelet's collision cylinder stops short of the flange, the room a grasped
     #: object needs between the recessed pads (the gripper's base fills it on the real arm).
     bracelet_clearance: float = 0.025
+    #: rad, the gripper's turn about the tool axis: pi/2 closes the fingers along
+    #: end_effector_link's y, the project's tool convention (tool y is the closing
+    #: direction, :func:`tref6_ros.sim.demos.tasks.tool_rotation`), which every skill carries.
+    yaw: float = float(np.pi / 2)
 
     @property
     def pad_depth(self) -> float:
@@ -174,8 +178,8 @@ def _compiled_urdf(urdf: Path) -> ET.Element:
 def _finger(side: str, sign: float, spec: GripperSpec) -> str:
     """One finger: a body on a slide joint closing along -sign*x, a link and a pad.
 
-    The fingers move along end_effector_link's x, across the wrist camera's offset (y), so
-    that the camera looks past them as on the real arm.
+    The fingers move along the gripper base's x: end_effector_link's y at the default
+    :attr:`GripperSpec.yaw` (the tool convention's closing direction).
     """
     half = STROKE / 2.0
     length = spec.finger_length
@@ -200,7 +204,8 @@ def _finger(side: str, sign: float, spec: GripperSpec) -> str:
 
 def _gripper(spec: GripperSpec) -> ET.Element:
     base = (
-        f'<body name="gripper_base" pos="0 0 {spec.mount:.6g}" gravcomp="1">'
+        f'<body name="gripper_base" pos="0 0 {spec.mount:.6g}" '
+        f'quat="{np.cos(spec.yaw / 2):.9g} 0 0 {np.sin(spec.yaw / 2):.9g}" gravcomp="1">'
         f'<inertial pos="0 0 {spec.palm / 2:.6g}" mass="{spec.base_mass:.6g}" '
         'diaginertia="0.0012 0.0010 0.0006"/>'
         f'<geom name="gripper_base_collision" type="cylinder" size="0.038 {spec.palm / 2:.6g}" '
