@@ -194,34 +194,39 @@ def summary_markdown(records: list, tasks: list[str], rows: list[str], seeds: li
 
 
 def task_figure(records: list, task: str, rows: list[str], path: Path) -> Path:
-    """Success per set and the failures' reasons of one task's first row (bars)."""
+    """Success per set and the failures' reasons of one task, one panel per row (bars)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    row = rows[0]
     reasons = [f for f in (*FAILURES, LEARN_FAILED, CHAIN_ERROR)
                if any(r.reason == f for r in records if r.task == task and not r.ok)]
-    fig, ax = plt.subplots(figsize=(7, 4))
+    palette = [c for i, c in enumerate(plt.get_cmap("tab10").colors) if i != 2]  # no green
+    colours = dict(zip(reasons, palette, strict=False))
+    fig, axes = plt.subplots(1, len(rows), figsize=(3.2 * len(rows) + 2.2, 4), squeeze=False,
+                             sharey=True)
     x = np.arange(len(SETS))
-    bottom = np.zeros(len(SETS))
-    totals = np.array([max(sum(r.task == task and r.row == row and r.report.get("set") == s
-                               for r in records), 1) for s in SETS])
-    for label, test in [("success", lambda r: r.ok),
-                        *((f, lambda r, f=f: not r.ok and r.reason == f) for f in reasons)]:
-        share = np.array([100 * sum(test(r) for r in records if r.task == task and r.row == row
-                                    and r.report.get("set") == s) for s in SETS]) / totals
-        ax.bar(x, share, bottom=bottom, label=label,
-               color="tab:green" if label == "success" else None)
-        bottom += share
-    ax.set_xticks(x, [f"{s}\n({t} runs)" for s, t in zip(SETS, totals, strict=True)])
-    ax.set_ylabel("runs (%)")
-    ax.set_ylim(0, 105)
-    ax.set_title(f"{task}: {row} judged by physics (MuJoCo): success and failure reasons")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
-    fig.tight_layout()
+    for ax, row in zip(axes[0], rows, strict=True):
+        mine = [r for r in records if r.task == task and r.row == row]
+        totals = np.array([sum(r.report.get("set") == s for r in mine) for s in SETS])
+        bottom = np.zeros(len(SETS))
+        for label in ("success", *reasons):
+            hits = np.array([sum((r.ok if label == "success" else (not r.ok and r.reason == label))
+                                 for r in mine if r.report.get("set") == s) for s in SETS])
+            share = 100 * hits / np.maximum(totals, 1)
+            ax.bar(x, share, bottom=bottom, label=label,
+                   color="tab:green" if label == "success" else colours[label])
+            bottom += share
+        ax.set_xticks(x, [f"{s}\n({t} runs)" for s, t in zip(SETS, totals, strict=True)])
+        ax.set_title(row)
+        ax.set_ylim(0, 105)
+    axes[0][0].set_ylabel("runs (%)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center right", fontsize=8)
+    fig.suptitle(f"{task} judged by physics (MuJoCo): success and failure reasons per set")
+    fig.tight_layout(rect=(0, 0, 1 - 1.6 / (3.2 * len(rows) + 2.2), 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
