@@ -115,8 +115,8 @@ def run_episode(task: PhysicsTask, plan: JointTrajectoryPlan,
     world.step(0.05)  # the servos take the start state's load
     verdict = world.send_trajectory(plan)
     if not verdict.accepted:
-        return Episode(False, "controller", f"the controller refused the trajectory: "
-                       f"{verdict.reason}", {})
+        reasons = "; ".join(map(str, verdict.rejections))
+        return Episode(False, "controller", f"the controller refused the trajectory: {reasons}")
     th = {**load_physics()["judges"], **(thresholds or {})}
     start = world.time
     duration = float(np.asarray(plan.times)[-1])
