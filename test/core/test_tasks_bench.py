@@ -175,3 +175,20 @@ def test_every_paper_cell_matches_the_paper_source():
 def _label(name):
     return {"Peg-in-hole Dropping": "peg_in_hole", "Cabinet Door Opening": "door_open",
             "Surface Wiping": "wiping"}[name]
+
+
+def test_the_mujoco_world_is_an_option_with_its_own_results_and_the_family():
+    from tref6_ros.benchmarks.tasks_physics import SETS, jobs
+
+    args = bench.parse_args(["--world", "mujoco"])
+    assert args.out.name == "tasks_mujoco" and args.family == 10
+    assert bench.parse_args([]).out.name == "tasks"
+    with pytest.raises(SystemExit):
+        bench.parse_args(["--world", "mujoco", "--family", "-1"])
+    chosen = jobs(["door"], 2)
+    assert [sum(j.set == s for j in chosen) for s in SETS] == [12, 2, 2]
+    drawn = [j for j in chosen if j.set != "paper"]
+    assert all(j.cfg is not None and j.variation.startswith("hinge_") for j in drawn)
+    places = {str(j.cfg["door"]["placements"]) for j in drawn}
+    assert len(places) == 4  # the splits draw other cabinets from other seeds
+    assert "tasks_physics" not in available()
