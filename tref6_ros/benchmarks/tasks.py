@@ -14,6 +14,11 @@ table beside ours, every variation's outcome and failure reason, the success cri
 and wall time) and ``tasks.json`` (every outcome). Every plan passes dmp_node's collision
 check (the validator's ``collision`` rule against the table and the scene's points), as in
 dmp_node; a plan it refuses fails with the reason ``collision``.
+
+``--world mujoco`` (:mod:`tref6_ros.benchmarks.tasks_physics`) executes every plan in the
+physical world instead and lets physics judge it (the hinge angle, the peg at rest on its rod,
+the wiping force and the swept stain), over the paper's variations and ``--family`` randomised
+ones per split (tuning, held-out); results in ``bench/results/tasks_mujoco``.
 """
 
 from __future__ import annotations
