@@ -86,3 +86,19 @@ def test_fingers_open_by_the_stroke_and_map_the_knuckle(model):
 def test_servo_refuses_bad_gains():
     with pytest.raises(ValueError, match="kp"):
         ArmServo(kp=(1.0,) * 6)
+
+
+def test_the_grasp_centre_is_the_planners_tool_point_and_the_fingers_close_along_its_y(model):
+    data = mujoco.MjData(model)
+    data.qpos[:] = 0.0
+    mujoco.mj_kinematics(model, data)
+    ee = data.body("end_effector_link")
+    pads = [data.geom(f"gripper_{s}_pad").xpos for s in ("left", "right")]
+    centre = (pads[0] + pads[1]) / 2
+    assert np.linalg.norm(centre - ee.xpos) < 1e-6  # config/robot.yaml's tool_offset is zero
+    across = ee.xmat.reshape(3, 3).T @ (pads[0] - pads[1])
+    assert abs(across[1]) == pytest.approx(np.linalg.norm(across), abs=1e-9)
+    bracelet = model.geom("bracelet_link_collision")
+    end = data.geom("bracelet_link_collision").xpos + data.geom(
+        "bracelet_link_collision").xmat.reshape(3, 3)[:, 2] * -bracelet.size[1]
+    assert np.linalg.norm(end - ee.xpos) == pytest.approx(0.025 - 0.000475, abs=1e-4)
