@@ -34,15 +34,18 @@ from tref6_ros.skill.reach import minimum_jerk
 
 __all__ = ["PhysicalDemo", "Teacher", "physical_demo", "teach"]
 
-#: The physical gripper closes along end_effector_link's x; sim.demos' tool frames close
-#: along their y: the grasp orientation is the demo's turned by this about the tool axis.
-FINGER_TURN = Rotation.from_euler("z", 90.0, degrees=True)
+#: sim.demos' tool frames close the fingers along their y; the physical gripper closes along
+#: its base's x, turned by ``GripperSpec.yaw`` about the tool axis: the grasp orientation is
+#: the demo's turned by the difference (none at the default yaw of pi/2).
+FINGER_TURN = Rotation.from_euler("z", np.pi / 2 - GripperSpec().yaw)
 #: Depth (m, from end_effector_link along the tool axis) the handle or object is held at:
-#: just inside the pads' outer end, so the 12 mm handle bar lies between the pads.
-HOLD_DEPTH = GripperSpec().palm + GripperSpec().finger_length - 0.035
-#: The wiping brush (38 mm tall, felt included) is held by its top 20 mm, so that its felt
-#: stands 18 mm past the fingers' ends and they stay clear of the board.
-HOLD_DEPTHS = {"wiping": GripperSpec().palm + GripperSpec().finger_length - 0.02}
+#: 15 mm short of the pads' centre (``GripperSpec.grasp_depth``), so the 12 mm handle bar
+#: lies between the pads.
+HOLD_DEPTH = GripperSpec().grasp_depth - 0.015
+#: The wiping brush (38 mm tall, felt included) is held by its top 20 mm, at the pads'
+#: centre, so that its felt stands 18 mm past the fingers' ends and they stay clear of the
+#: board.
+HOLD_DEPTHS = {"wiping": GripperSpec().grasp_depth}
 #: Time (s) the teacher holds still after opening the gripper at the end.
 RELEASE_S = 0.8
 #: How far (m) the hand aims below a wiped surface while it presses and wipes: the felt's
