@@ -58,16 +58,17 @@ def test_plan_motion_refuses_what_the_validator_rejects(monkeypatch, model):
 
 
 def test_a_reach_the_ik_cannot_follow_is_replanned_in_joint_space(model):
-    # The wrist camera's door demonstration (tremor seed 1) starts at the observation pose;
-    # its reach to a left-hinged cabinet turned left drives joint_2 onto its limit.
+    # The wrist camera's door demonstration (tremor seed 0) starts at the observation pose;
+    # its reach to a left-hinged cabinet turned left is one the Cartesian IK cannot follow (seed 1's
+    # no longer does since issue 16's grounding moved its demonstration frame).
     from tref6_ros.frames import TaskFrame
     from tref6_ros.pipeline.chain import learn_demo
     from tref6_ros.robot import TOOL_FRAME, cartesian_to_joint
     from tref6_ros.sim.demos import start_joint_state
     from tref6_ros.sim.scenes import make_scene
 
-    learnt = learn_demo("door", camera="wrist", seed=1)
-    truth = make_scene("door", "hinge_left-left_angled", seed=1, noise=False,
+    learnt = learn_demo("door", camera="wrist", seed=0)
+    truth = make_scene("door", "hinge_left-left_angled", seed=0, noise=False,
                        resolution=(64, 48)).truth
     frame = TaskFrame.from_normal_and_interaction(truth.influence_point, truth.surface_normal,
                                                   truth.interaction_point)

@@ -25,6 +25,7 @@ IMPORT_KEYS = {
     "cv2": "python3-opencv",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
+    "PIL": "python3-pil",  # Pillow: the physical demo's GIF (sim.physics.playback)
     "tqdm": "python3-tqdm",
     "numba": "python3-numba",
     "open3d": "python3-open3d-pip",
