@@ -232,8 +232,9 @@ def test_the_door_demo_in_the_physical_world_is_judged_by_physics_and_filmed(tmp
     assert result.exit_code == 0, f"stage {result.failed_stage}: {result.message}"
     physics = result.summary["physics"]
     angle = physics["measures"]["max_angle_deg"]
-    assert angle > 5.0  # the executed skill moved the physical door on its hinge
-    assert physics["success"] == (angle >= 60.0) and "deg" in physics["reason"]
+    # The skill's grasp holds the handle between the fingers and pulls the door open.
+    assert physics["success"] and angle >= 60.0, physics["reason"]
+    assert "deg" in physics["reason"]
     with BagReader(result.bag) as reader:
         assert reader.topics["/tref6/sim/object_states"].count >= physics["states"] > 10
         assert reader.topics["/tref6/sim/contacts"].count >= physics["with_contacts"] > 10
