@@ -17,8 +17,7 @@ from tref6_ros.sim.physics.gen3 import (
     gen3_fragment,
     knuckle_to_closure,
 )
-
-_OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
+from tref6_ros.sim.scenes.mujoco_render import OPTICAL_TO_MJ
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +51,7 @@ def test_wrist_camera_sits_where_the_perception_mounting_puts_it(model):
     cam = model.camera(WRIST_CAMERA).id
     expected = wrist_camera_pose(robot.fk(q), "color")
     assert np.abs(data.cam_xpos[cam] - expected[:3, 3]).max() < 1e-6
-    R = data.cam_xmat[cam].reshape(3, 3) @ _OPTICAL_TO_MJ
+    R = data.cam_xmat[cam].reshape(3, 3) @ OPTICAL_TO_MJ
     assert np.abs(R - expected[:3, :3]).max() < 1e-6
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SECTIONS", "Contact", "MjcfFragment", "TaskState", "compose"]
+__all__ = ["SECTIONS", "Contact", "MjcfFragment", "TaskState", "active_contacts", "compose"]
 
 #: The MJCF sections a fragment may fill, in the order :func:`compose` writes them.
 SECTIONS = ("default", "asset", "worldbody", "contact", "equality", "tendon", "actuator",
@@ -92,6 +92,23 @@ class Contact:
     geom1: str
     geom2: str
     force: float
+
+
+def active_contacts(model, data, prefix: str = "") -> tuple[Contact, ...]:
+    """The model's active contacts with their normal forces (N), those involving a geom whose
+    name starts with ``prefix`` (every contact for ``""``); unnamed geoms read ``geom<id>``.
+    """
+    import mujoco
+
+    force = np.zeros(6)
+    found = []
+    for i in range(data.ncon):
+        names = [model.geom(int(g)).name or f"geom{int(g)}" for g in data.contact[i].geom]
+        if prefix and not any(name.startswith(prefix) for name in names):
+            continue
+        mujoco.mj_contactForce(model, data, i, force)
+        found.append(Contact(names[0], names[1], float(abs(force[0]))))
+    return tuple(found)
 
 
 @dataclass(frozen=True)

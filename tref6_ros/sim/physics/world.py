@@ -35,7 +35,14 @@ from tref6_ros.robot.trajectory import JointTrajectoryPlan
 from tref6_ros.sim.arm import Finished, SimulatedController, Verdict
 from tref6_ros.sim.gripper import SimulatedGripper
 from tref6_ros.sim.physics.environment import environment_fragment
-from tref6_ros.sim.physics.fragment import SECTIONS, Contact, MjcfFragment, TaskState, compose
+from tref6_ros.sim.physics.fragment import (
+    SECTIONS,
+    Contact,
+    MjcfFragment,
+    TaskState,
+    active_contacts,
+    compose,
+)
 from tref6_ros.sim.physics.gen3 import (
     FINGER_JOINTS,
     WRIST_CAMERA,
@@ -47,7 +54,14 @@ from tref6_ros.sim.physics.gen3 import (
 )
 from tref6_ros.sim.physics.gl import gl_backend
 from tref6_ros.sim.scenes.layout import load_config
-from tref6_ros.sim.scenes.mujoco_render import ZFAR, ZNEAR, camera_xml, cos_incidence, lights_xml
+from tref6_ros.sim.scenes.mujoco_render import (
+    OPTICAL_TO_MJ,
+    ZFAR,
+    ZNEAR,
+    camera_xml,
+    cos_incidence,
+    lights_xml,
+)
 from tref6_ros.sim.scenes.noise import DepthNoise, apply_depth_noise, apply_rgb_noise
 from tref6_ros.sim.scenes.render import Lighting
 
@@ -56,7 +70,6 @@ __all__ = ["FIXED_CAMERA", "PhysicsWorld", "RgbdFrame", "TaskObject", "load_frag
 
 #: Name of the fixed camera in the model.
 FIXED_CAMERA = "fixed_camera"
-_OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])  # optical (z forward, y down) <-> MuJoCo camera
 
 
 class TaskObject(Protocol):
@@ -344,15 +357,7 @@ class PhysicsWorld:
     # ------------------------------------------------------------------ sensing
     def contacts(self) -> tuple[Contact, ...]:
         """Every active contact: the two geoms' names and the normal force (N)."""
-        mujoco, model, data = self._mujoco, self.model, self.data
-        force = np.zeros(6)
-        found = []
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            mujoco.mj_contactForce(model, data, i, force)
-            names = [model.geom(int(g)).name or f"geom{int(g)}" for g in contact.geom]
-            found.append(Contact(names[0], names[1], float(abs(force[0]))))
-        return tuple(found)
+        return active_contacts(self.model, self.data)
 
     def task_states(self) -> dict[str, TaskState]:
         """What each task reports now, by its fragment's name."""
@@ -369,7 +374,7 @@ class PhysicsWorld:
             raise ValueError(f"no camera {name!r}; the world has {list(self.intrinsics)}")
         cam = self.model.camera(name).id
         T = np.eye(4)
-        T[:3, :3] = self.data.cam_xmat[cam].reshape(3, 3) @ _OPTICAL_TO_MJ
+        T[:3, :3] = self.data.cam_xmat[cam].reshape(3, 3) @ OPTICAL_TO_MJ
         T[:3, 3] = self.data.cam_xpos[cam]
         return self.intrinsics[name].at(T)
 

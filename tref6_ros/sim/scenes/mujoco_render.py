@@ -40,7 +40,7 @@ ZNEAR, ZFAR = 0.02, 30.0
 _HALF = {"box": (0.5, 0.5, 0.5), "cylinder": (1.0, 0.5), "capsule": (1.0, 0.5),
          "ellipsoid": (1.0, 1.0, 1.0)}
 #: Optical frame (z forward, y down) -> MuJoCo camera frame (looks along -z, y up).
-_OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
+OPTICAL_TO_MJ = np.diag([1.0, -1.0, -1.0])
 
 
 def mjcf_numbers(values) -> str:
@@ -63,7 +63,7 @@ def camera_xml(camera: PinholeCamera, name: str = "rgbd") -> str:
     if camera.has_distortion:
         raise ValueError("the MuJoCo renderer has no lens distortion: pass an ideal pinhole")
     T = np.eye(4)
-    T[:3, :3] = camera.T_base_camera[:3, :3] @ _OPTICAL_TO_MJ
+    T[:3, :3] = camera.T_base_camera[:3, :3] @ OPTICAL_TO_MJ
     T[:3, 3] = camera.T_base_camera[:3, 3]
     w, h = camera.width, camera.height
     # MuJoCo's principal point is the image centre's offset from it (measured against the

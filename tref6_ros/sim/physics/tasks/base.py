@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from tref6_ros.config import load_yaml
-from tref6_ros.sim.physics.fragment import Contact, MjcfFragment, TaskState
+from tref6_ros.sim.physics.fragment import MjcfFragment, TaskState, active_contacts
 from tref6_ros.sim.scenes.mujoco_render import mjcf_numbers, mjcf_pose
 from tref6_ros.sim.scenes.scene import SceneTruth
 
-__all__ = ["PhysicsTask", "TaskTruth", "geom_xml", "load_physics", "pose_xyzw", "task_contacts"]
+__all__ = ["PhysicsTask", "TaskTruth", "geom_xml", "load_physics", "pose_xyzw"]
 
 
 def load_physics() -> dict:
@@ -80,21 +80,6 @@ def pose_xyzw(data, body: str) -> tuple[np.ndarray, np.ndarray]:
     return b.xpos.copy(), np.array([x, y, z, w])
 
 
-def task_contacts(model, data, prefix: str) -> tuple[Contact, ...]:
-    """The contacts with a geom whose name starts with ``prefix``, with their normal forces."""
-    import mujoco
-
-    out, wrench = [], np.zeros(6)
-    for i in range(data.ncon):
-        g1, g2 = data.contact[i].geom
-        n1 = model.geom(g1).name
-        n2 = model.geom(g2).name
-        if n1.startswith(prefix) or n2.startswith(prefix):
-            mujoco.mj_contactForce(model, data, i, wrench)
-            out.append(Contact(n1, n2, float(wrench[0])))
-    return tuple(out)
-
-
 class PhysicsTask:
     """One variation's objects in the physical world.
 
@@ -131,5 +116,5 @@ class PhysicsTask:
             joints={j: float(data.joint(j).qpos[0]) for j in self.joints},
             poses={b: pose_xyzw(data, b) for b in self.bodies},
             forces=self.forces(model, data),
-            contacts=task_contacts(model, data, self.truth.prefix),
+            contacts=active_contacts(model, data, self.truth.prefix),
         )
